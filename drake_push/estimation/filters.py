@@ -21,7 +21,12 @@ states. Then it resamples.
 The kernel of the density estimate is the motion model's process noise
 (Gaussian), widened to at least the manifold sampling resolution: with that
 kernel the estimate is exactly the density of noise-perturbed propagated
-particles. It is cut off at 3 standard deviations (97% of a 3-D Gaussian's
+particles. In an update without motion (contact at t = 0) there is no
+transition noise, and the kernel of the manifold's sampling resolution is
+far narrower than the spacing of particles drawn from a broad prior: each
+particle would light up only the manifold samples next to it. There the
+kernel is at least Silverman's rule-of-thumb bandwidth of the particles
+(:func:`silverman_bandwidth`). It is cut off at 3 standard deviations (97% of a 3-D Gaussian's
 mass; 4 cost 60% more time for no measured change) and evaluated only at the
 manifold samples within that reach, found on a grid of the manifold
 (:class:`drake_push.estimation.manifold.ManifoldGrid`), in a compiled loop
@@ -58,8 +63,15 @@ class Belief:
         th = np.arctan2(w @ np.sin(self.particles[:, 2]), w @ np.cos(self.particles[:, 2]))
         return np.array([w @ self.particles[:, 0], w @ self.particles[:, 1], th])
 
+    def error(self, X_WO_true: np.ndarray) -> float:
+        """Position error of the weighted mean pose (m): the estimate's error."""
+        w, X = self.weights, self.particles
+        return float(np.hypot(w @ X[:, 0] - X_WO_true[0], w @ X[:, 1] - X_WO_true[1]))
+
     def rmse(self, X_WO_true: np.ndarray) -> float:
-        """Root of the weighted mean squared position error of the particles (m)."""
+        """Root of the weighted mean squared position error of the particles (m). It is the
+        estimate's error and the cloud's spread together, so a collapsed cloud (an
+        impoverished, overconfident filter) scores a smaller value than its error."""
         d = self.particles[:, :2] - np.asarray(X_WO_true, dtype=float)[:2]
         return float(np.sqrt(self.weights @ np.sum(d * d, axis=1)))
 
@@ -131,6 +143,22 @@ def _weigh(prior_w: np.ndarray, ll: np.ndarray, best: float) -> tuple[np.ndarray
     if w is None:
         w = prior_w
     return w, 1.0 / float(np.sum(w * w)), float(prior_w @ (ll >= best - 1.0)), float(ll.max())
+
+
+def silverman_bandwidth(X: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """Silverman's rule-of-thumb kernel std (x, y, theta) for weighted poses X (N, 3).
+
+    Per coordinate the weighted std (angles about their circular mean) times
+    (4 / ((d + 2) n))^(1 / (d + 4)), for d = 3 and n the effective sample size 1 / sum(w^2)
+    (resampled duplicates count once, with their summed weight).
+    """
+    w = np.asarray(weights, dtype=float)
+    w = w / w.sum()
+    X = np.asarray(X, dtype=float)
+    mean_xy = w @ X[:, :2]
+    d_th = se2.wrap(X[:, 2] - np.arctan2(w @ np.sin(X[:, 2]), w @ np.cos(X[:, 2])))
+    var = np.append(w @ (X[:, :2] - mean_xy) ** 2, w @ d_th ** 2)
+    return np.sqrt(var) * (4.0 / (5.0 * (1.0 / float(w @ w)))) ** (1.0 / 7.0)
 
 
 def _normalise(logw: np.ndarray) -> np.ndarray | None:
@@ -231,6 +259,8 @@ class ManifoldParticleFilter(ParticleFilter):
     reading (all of them when it is starved).
     min_bandwidth: smallest kernel std (x, y, theta) of the density estimate; at
     least the manifold's sampling resolution so that the estimate is smooth there.
+    The kernel is the process noise widened to ``min_bandwidth``, and at least Silverman's
+    bandwidth of the particles in an update without motion (see the module docstring).
     """
 
     name = "mpf"
@@ -265,17 +295,22 @@ class ManifoldParticleFilter(ParticleFilter):
         conv, ll, simulated = c.belief, c.log_likelihood, c.simulated
         travel = float(np.hypot(X_WH1[0] - X_WH0[0], X_WH1[1] - X_WH0[1]))
         n_dual = min(max(round(self.n * (1.0 - c.explained)), math.ceil(self.dual_fraction * self.n)), self.n)
+        prior_H = _relative(X_WH1, c.pushed)
         h = np.hypot(self.motion.noise.std(travel), self.min_bandwidth)
-        X = self._dual(z, n_dual, _relative(X_WH1, c.pushed), c.pushed_weights, h, rng)
+        if travel == 0.0:  # no motion, no transition noise to smooth with
+            h = np.maximum(h, silverman_bandwidth(prior_H, c.pushed_weights))
+        X = self._dual(z, n_dual, prior_H, c.pushed_weights, h, rng)
         if X is None:
             # No contact state near the propagated belief: the contact manifold carries no
             # posterior mass (a false positive in free space, say). The conventional update
             # is the posterior (with a sensor error); only if every propagated particle is
-            # infeasible do we trust the reading.
-            if np.isfinite(ll).any():
+            # infeasible do we trust the reading, and where no contact explains it either
+            # (perfect sensors, an impossible reading) we keep the propagated belief.
+            X = None if np.isfinite(ll).any() else self.manifold.sample(z, self.n, self.observation, rng)
+            if X is None:
                 b = self._resample(conv, rng)
                 return b, UpdateInfo(True, False, c.ess, c.starved, time.perf_counter() - start, simulated)
-            X, n_dual = self.manifold.sample(z, self.n, self.observation, rng), self.n
+            n_dual = self.n
             starved = True
         else:
             starved = False

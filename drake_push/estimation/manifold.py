@@ -86,22 +86,24 @@ class ContactManifold:
 
     def pattern_log_likelihoods(self, z: np.ndarray, observation: ContactObservationModel) -> np.ndarray:
         """(U,) log p(z | pattern_u), as observation.log_likelihood_of_contacts, by one product."""
-        log_fp, log_tn, log_fn, log_tp = observation.log_rates
         z = np.asarray(z, dtype=bool)
         n_tp = self._pattern_matrix @ z.astype(float)
         n_fn = self.pattern_sizes - n_tp
         n_fp = float(np.count_nonzero(z)) - n_tp
         n_tn = z.size - self.pattern_sizes - n_fp
-        return n_tp * log_tp + n_fn * log_fn + n_fp * log_fp + n_tn * log_tn
+        return observation.log_likelihood_of_counts(n_tp, n_fn, n_fp, n_tn)
 
     def pattern_log_weights(self, z: np.ndarray, observation: ContactObservationModel) -> np.ndarray:
         """log of count_u * p(z | pattern_u): the probability of drawing pattern u given z."""
         return np.log(self.counts) + observation.log_likelihood_of_contacts(z, self.patterns)
 
     def sample(self, z: np.ndarray, n: int, observation: ContactObservationModel,
-               rng: np.random.Generator) -> np.ndarray:
-        """n poses X_HO (n, 3) drawn from p(z | x) restricted to the manifold."""
+               rng: np.random.Generator) -> np.ndarray | None:
+        """n poses X_HO (n, 3) drawn from p(z | x) restricted to the manifold; None where no
+        manifold sample can explain z (perfect sensors and a reading no single contact makes)."""
         logw = self.pattern_log_weights(z, observation)
+        if not np.isfinite(logw).any():
+            return None
         p = np.exp(logw - logw.max())
         p /= p.sum()
         u = rng.choice(len(p), size=n, p=p)

@@ -9,6 +9,11 @@ patch, so
 
 States where the object penetrates the hand deeper than ``penetration_tol``
 are infeasible: probability zero whatever the reading.
+
+Rates of zero are perfect sensors: a state then explains a reading exactly or
+has probability zero (log-likelihood -inf). That is the sharpest contact
+manifold, the case in which a conventional particle filter starves: when no
+particle explains a reading, it has nothing to weight them by.
 """
 
 from __future__ import annotations
@@ -25,9 +30,10 @@ from drake_push.estimation.sensors import SensorLayout
 
 _IDENTITY = np.zeros(3)
 
-#: Smallest error rate the filters' model assumes (a rate of 0 would make one
-#: wrong reading annihilate every particle).
-MIN_RATE = 1e-3
+#: Stands for log(0) inside sums: finite, so that 0 * log(0) stays 0 and a sum
+#: with an impossible term stays far below any sum of possible ones (at most a
+#: few hundred patches, each at least log(1e-300) = -691), then becomes -inf.
+_IMPOSSIBLE = -1e9
 
 
 @dataclass(frozen=True)
@@ -49,7 +55,7 @@ class ContactObservationModel:
     """p(z | X_HO) for an object outline and a sensor layout, vectorised over poses.
 
     hand: every hand polygon (sensors and knuckles) in h, for penetration.
-    noise: the error rates the model assumes (floored at :data:`MIN_RATE`).
+    noise: the error rates the model assumes (zero: perfect sensors, see the module docstring).
     """
 
     layout: SensorLayout
@@ -109,10 +115,21 @@ class ContactObservationModel:
 
     @cached_property
     def log_rates(self) -> np.ndarray:
-        """log of (false positive, true negative, false negative, true positive) rates."""
-        fp = max(self.noise.false_positive, MIN_RATE)
-        fn = max(self.noise.false_negative, MIN_RATE)
-        return np.array([np.log(fp), np.log1p(-fp), np.log(fn), np.log1p(-fn)])
+        """log of (false positive, true negative, false negative, true positive) rates
+        (-inf for a rate of zero)."""
+        fp, fn = self.noise.false_positive, self.noise.false_negative
+        with np.errstate(divide="ignore"):
+            return np.array([np.log(fp), np.log1p(-fp), np.log(fn), np.log1p(-fn)])
+
+    @cached_property
+    def _sum_log_rates(self) -> np.ndarray:
+        """log_rates with log(0) as the finite :data:`_IMPOSSIBLE`, for sums of counted terms."""
+        return np.maximum(self.log_rates, _IMPOSSIBLE)
+
+    @staticmethod
+    def _impossible_to_inf(ll: np.ndarray) -> np.ndarray:
+        """Sums over ``_sum_log_rates`` that include an impossible term -> -inf."""
+        return np.where(ll < 0.5 * _IMPOSSIBLE, -np.inf, ll)
 
     def best_log_likelihood(self, z: np.ndarray) -> float:
         """log p(z | c = z): the likelihood of a state that explains the reading exactly."""
@@ -120,17 +137,17 @@ class ContactObservationModel:
         n = int(np.count_nonzero(z))
         return float(n * log_tp + (len(z) - n) * log_tn)
 
+    def log_likelihood_of_counts(self, n_tp, n_fn, n_fp, n_tn) -> np.ndarray:
+        """log p(z | c) from the counts of the four (reading, truth) combinations (arrays)."""
+        log_fp, log_tn, log_fn, log_tp = self._sum_log_rates
+        return self._impossible_to_inf(n_tp * log_tp + n_fn * log_fn + n_fp * log_fp + n_tn * log_tn)
+
     def log_likelihood_of_contacts(self, z: np.ndarray, contacts: np.ndarray) -> np.ndarray:
         """log p(z | c) for readings z (S,) and noise-free contact patterns c (M, S)."""
         z = np.asarray(z, dtype=bool)
         c = np.asarray(contacts, dtype=bool)
-        log_fp, log_tn, log_fn, log_tp = self.log_rates
-        # Count the four (reading, truth) combinations per pattern.
-        n_tp = (c & z).sum(-1)
-        n_fn = (c & ~z).sum(-1)
-        n_fp = (~c & z).sum(-1)
-        n_tn = (~c & ~z).sum(-1)
-        return n_tp * log_tp + n_fn * log_fn + n_fp * log_fp + n_tn * log_tn
+        return self.log_likelihood_of_counts((c & z).sum(-1), (c & ~z).sum(-1), (~c & z).sum(-1),
+                                             (~c & ~z).sum(-1))
 
     def log_likelihood(self, z: np.ndarray, X_HO: np.ndarray) -> np.ndarray:
         """log p(z | X_HO) (N,), -inf where the object penetrates the hand."""
@@ -162,9 +179,10 @@ class ContactObservationModel:
             outline, pieces, _, _, levels = self._arrays
             # A rectangular object (a box) has its own kernel: see kernels.contact_ll_rect_kernel.
             name = "contact_ll_rect_kernel" if outline[-1][6] != 0.0 else "contact_ll_kernel"
-            return k[name](np.ascontiguousarray(X), np.asarray(X_WH, dtype=float), *outline,
-                                          *pieces, *levels, self.contact_distance, self.contact_distance,
-                                          self.penetration_tol, z, self.log_rates)
+            ll = k[name](np.ascontiguousarray(X), np.asarray(X_WH, dtype=float), *outline, *pieces,
+                         *levels, self.contact_distance, self.contact_distance, self.penetration_tol, z,
+                         self._sum_log_rates)
+            return self._impossible_to_inf(ll)
         if X_WH is not _IDENTITY:
             X = se2.relative(X_WH, X)
         d = self.patch_distances(X)

@@ -117,7 +117,8 @@ class TrialResult:
     truth: np.ndarray  # (T, 3) X_WO
     hand: np.ndarray  # (T, 3) X_WH
     readings: np.ndarray  # (T, S) bool
-    rmse: dict[str, np.ndarray]  # filter -> (T,) m
+    error: dict[str, np.ndarray]  # filter -> (T,) m, position error of the mean estimate
+    rmse: dict[str, np.ndarray]  # filter -> (T,) m, particles' RMS position error (Belief.rmse)
     rmse_theta: dict[str, np.ndarray]  # filter -> (T,) rad
     update_s: dict[str, np.ndarray]  # filter -> (T,) wall time of each update
     update_cpu_s: dict[str, np.ndarray]  # filter -> (T,) CPU time of this process in each update
@@ -165,22 +166,24 @@ def run_trial(models: EstimationModels, trial: TrialConfig, seed: int,
         X_HM = se2.relative(hand[0], prior_mean)
         if models.observation.hand_distance(X_HM[None])[0] >= -models.observation.penetration_tol:
             break
-    out = TrialResult(times, truth, hand, readings, {}, {}, {}, {}, {}, {} if keep_beliefs else None)
+    out = TrialResult(times, truth, hand, readings, {}, {}, {}, {}, {}, {}, {} if keep_beliefs else None)
     for name in filters:
         f = models.filter(name, trial.n_particles)
         frng = np.random.default_rng([seed, len(name), 7])
         belief = f.initial_belief(prior_mean, sigma, hand[0], frng)
-        rmse, rmse_th, secs, cpu, starved, kept = [], [], [], [], [], []
+        error, rmse, rmse_th, secs, cpu, starved, kept = [], [], [], [], [], [], []
         for k in range(T + 1):
             c0 = time.process_time()
             belief, info = f.update(belief, hand[max(k - 1, 0)], hand[k], readings[k], frng)
             cpu.append(time.process_time() - c0)
+            error.append(belief.error(truth[k]))
             rmse.append(belief.rmse(truth[k]))
             rmse_th.append(belief.rmse_theta(truth[k], max(models.symmetry, 1)))
             secs.append(info.seconds)
             starved.append(info.starved)
             if keep_beliefs:
                 kept.append(belief)
+        out.error[name] = np.array(error)
         out.rmse[name] = np.array(rmse)
         out.rmse_theta[name] = np.array(rmse_th)
         out.update_s[name] = np.array(secs)
