@@ -150,7 +150,8 @@ def silverman_bandwidth(X: np.ndarray, weights: np.ndarray) -> np.ndarray:
 
     Per coordinate the weighted std (angles about their circular mean) times
     (4 / ((d + 2) n))^(1 / (d + 4)), for d = 3 and n the effective sample size 1 / sum(w^2)
-    (resampled duplicates count once, with their summed weight).
+    of the normalised weights (the filter passes distinct particles with their summed
+    weights, so resampled duplicates count once).
     """
     w = np.asarray(weights, dtype=float)
     w = w / w.sum()
