@@ -46,6 +46,7 @@ from __future__ import annotations
 import argparse
 import dataclasses as dc
 import math
+from pathlib import Path
 
 import numpy as np
 
@@ -231,6 +232,8 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="m within which a patch reads contact (default 0.0005)")
     parser.add_argument("--sensor-error", type=float, default=None,
                         help="false-positive and false-negative rate per patch and reading (default 0)")
+    parser.add_argument("-o", "--plot", default=None, metavar="PNG",
+                        help="write a figure like thesis Fig. 6.7 (time, resolution, rate) here")
     parser.add_argument("--prior-level", type=int, default=None, choices=(2, 3, 4),
                         help="thesis uncertainty level of the belief at t = 0 (default 3: 2 cm, 0.175 rad)")
     add_seed(parser)
@@ -257,8 +260,54 @@ def _run(args: argparse.Namespace) -> int:
         cfg = dc.replace(cfg, sensor_error=args.sensor_error)
     if args.prior_level is not None:
         cfg = dc.replace(cfg, prior_level=args.prior_level)
-    emit(run_benchmark(cfg, args.workers, args.dask), args.json, _table)
+    out = run_benchmark(cfg, args.workers, args.dask)
+    if args.plot:
+        plot(out, args.plot)
+        out["plot"] = str(args.plot)
+    emit(out, args.json, _table)
     return 0
+
+
+def plot(out: dict, path: str | Path) -> None:
+    """Thesis Fig. 6.7 as one PNG: RMSE over time, against sensor resolution and against the
+    update rate, PF and MPF, with 95% intervals."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    style = {"pf": ("tab:orange", "o", "particle filter"),
+             "mpf": ("tab:blue", "s", "manifold particle filter")}
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
+    t = np.asarray(out["rmse_vs_time"]["t"])
+    for f, (colour, marker, label) in style.items():
+        m = 1e3 * np.asarray(out["rmse_vs_time"][f"{f}_rmse"])
+        ci = 1e3 * np.asarray(out["rmse_vs_time"][f"{f}_ci95"])
+        axes[0].plot(t, m, color=colour, label=label)
+        axes[0].fill_between(t, m - ci, m + ci, color=colour, alpha=0.2)
+        for ax, key, col in ((axes[1], "rmse_vs_resolution", "patches"), (axes[2], "rmse_vs_rate", "hz")):
+            rows = out[key]
+            ax.errorbar([r[col] for r in rows], [1e3 * r[f"{f}_rmse"] for r in rows],
+                        yerr=[1e3 * r[f"{f}_ci95"] for r in rows], color=colour, marker=marker, capsize=3,
+                        label=label)
+    cfg = out["config"]
+    axes[0].set(xlabel="t (s)", ylabel="RMSE (mm)",
+                title=f"over time ({cfg['default_patches']} patches, {cfg['default_rate']:g} Hz)")
+    axes[1].set(xlabel="patches per sensor region", ylabel="RMSE (mm)", xscale="log",
+                title=f"against sensor resolution ({cfg['default_rate']:g} Hz)")
+    axes[1].set_xticks(cfg["patches"], [str(k) for k in cfg["patches"]])
+    axes[2].set(xlabel="update rate (Hz)", ylabel="RMSE (mm)", xscale="log",
+                title=f"against update rate ({cfg['default_patches']} patches)")
+    axes[2].set_xticks(cfg["rates"], [f"{hz:g}" for hz in cfg["rates"]])
+    for ax in axes:
+        ax.set_ylim(bottom=0)
+        ax.grid(alpha=0.3)
+        ax.legend()
+    fig.suptitle(f"{cfg['runs']} runs per set-up, {cfg['particles']} particles; mean and 95% CI")
+    fig.tight_layout()
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
 
 
 def _table(out: dict) -> str:

@@ -10,10 +10,14 @@ from drake_push.bench.mpf import BenchConfig, run_benchmark
 from drake_push.cli import main
 
 
-def test_benchmark_json_shape():
+def test_benchmark_json_shape(tmp_path):
+    from drake_push.bench.mpf import plot
+
     cfg = BenchConfig(runs=2, particles=30, patches=(2, 4), rates=(10.0, 25.0), default_patches=4,
                       distance=0.01)
     out = run_benchmark(cfg)
+    plot(out, tmp_path / "fig" / "mpf.png")
+    assert (tmp_path / "fig" / "mpf.png").stat().st_size > 10_000
     assert set(out) >= {"rmse_vs_time", "rmse_vs_resolution", "rmse_vs_rate", "max_update_hz", "goals"}
     assert [r["patches"] for r in out["rmse_vs_resolution"]] == [2, 4]
     assert [r["hz"] for r in out["rmse_vs_rate"]] == [10.0, 25.0]
