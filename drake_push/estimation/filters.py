@@ -255,9 +255,13 @@ class ManifoldParticleFilter(ParticleFilter):
     manifold: precomputed contact poses for the observation model's object and hand.
     dual_fraction: the least share of particles drawn from the dual proposal on a contact
     manifold. The rest come from the conventional proposal, as in mixture Monte Carlo
-    localisation: both weighted sets estimate the same posterior, so any mix is valid, and
-    the filter takes more dual particles the less of the propagated belief explains the
-    reading (all of them when it is starved).
+    localisation: both weighted sets estimate the same posterior, so any mix is valid. The
+    filter draws as many dual particles as the share of the propagated belief that does not
+    explain the reading (all of them when it is starved); by default no more, because a
+    dual particle lies on the manifold's orientation grid and is smoothed by the kernel,
+    which where the conventional particles explain the reading only blurs them (measured:
+    a floor of 0.5 put the MPF 0.3 mm behind the PF at 100 Hz with the thesis' sigma2
+    prior; without it the two tie).
     min_bandwidth: smallest kernel std (x, y, theta) of the density estimate; at
     least the manifold's sampling resolution so that the estimate is smooth there.
     The kernel is the process noise widened to ``min_bandwidth``, and at least Silverman's
@@ -269,10 +273,10 @@ class ManifoldParticleFilter(ParticleFilter):
     def __init__(self, motion: QuasiStaticMotionModel, observation: ContactObservationModel,
                  manifold: ContactManifold, n_particles: int = 500,
                  min_bandwidth: tuple[float, float, float] | None = None,
-                 dual_fraction: float = 0.5) -> None:
+                 dual_fraction: float = 0.0) -> None:
         super().__init__(motion, observation, n_particles)
-        if not 0.0 < dual_fraction <= 1.0:
-            raise InputError(f"dual fraction must be in (0, 1], got {dual_fraction}")
+        if not 0.0 <= dual_fraction <= 1.0:
+            raise InputError(f"dual fraction must be in [0, 1], got {dual_fraction}")
         self.dual_fraction = float(dual_fraction)
         self.manifold = manifold
         if min_bandwidth is None:
