@@ -6,7 +6,7 @@ it from t = 0; the true box has its own limit surface c and friction mu_c,
 drawn from the object's ranges, and the filters (500 particles) know only
 the ranges. Many runs, each with a fresh true pose, parameters and prior:
 
-(a) particle RMSE over time, PF vs MPF, at the default resolution and rate;
+(a) RMSE over time, PF vs MPF, at the default resolution and rate;
 (b) mean RMSE against the sensor resolution (patches per sensor region);
 (c) mean RMSE against the update rate, and the highest update rate each
     filter sustains.
@@ -29,9 +29,10 @@ mean over runs, with 95% t-intervals over runs. Both filters track the same
 runs, so ``mpf_minus_pf`` (the mean per-run difference) has a paired
 interval, tighter than the two separate ones. ``rmse_vs_time`` is the RMSE
 over runs at each update. ``*_particle_rms`` is the other figure one could
-quote, the particles' RMS position error (Belief.rmse), for comparison: it
-adds the cloud's spread to the error, so a starved filter whose cloud has
-collapsed onto a few wrong particles scores better on it than its estimate is.
+quote, the particles' RMS position error (Belief.rmse, root mean square over
+a run's updates like the RMSE), for comparison: it adds the cloud's spread to
+the estimate's error, so a filter whose cloud has collapsed onto a few wrong
+particles loses less on it than one whose cloud is as wide as its error.
 
 The sustained rate (``max_update_hz``) is 1 / mean wall time of an update
 after t = 0, timed in this process, one filter at a time, after the runs
@@ -103,7 +104,8 @@ def _trial_config(cfg: BenchConfig, rate: float):
 
 
 def run_case(case: Case) -> dict:
-    """One push trial; per filter the RMSE series, its mean, update times and starvation."""
+    """One push trial; per filter the estimate's error series and its RMS, the particles' RMS
+    error, update times and starvation."""
     from drake_push.estimation.trial import build_models, run_trial
 
     cfg = case.config
@@ -114,7 +116,7 @@ def run_case(case: Case) -> dict:
     return {"patches": case.patches, "hz": case.rate, "run": case.run, "times": r.times.tolist(),
             **{f"{f}_series": r.error[f].tolist() for f in FILTERS},
             **{f"{f}_rmse": float(np.sqrt(np.mean(r.error[f] ** 2))) for f in FILTERS},
-            **{f"{f}_particle_rms": float(r.rmse[f].mean()) for f in FILTERS},
+            **{f"{f}_particle_rms": float(np.sqrt(np.mean(r.rmse[f] ** 2))) for f in FILTERS},
             **{f"{f}_update_s": r.update_s[f].tolist() for f in FILTERS},
             **{f"{f}_starved": float(r.starved[f].mean()) for f in FILTERS}}
 
@@ -168,8 +170,8 @@ def summarise(results: list[dict], cfg: BenchConfig, timing: dict | None = None)
         "mpf_below_pf_every_resolution": all(r["mpf_rmse"] < r["pf_rmse"] for r in vs_res),
         "mpf_below_pf_every_rate": all(r["mpf_rmse"] < r["pf_rmse"] for r in vs_rate),
         # Coarse sensors tell both filters little, so the PF's error first falls; what the
-        # thesis shows is starvation taking over: from its best resolution to the finest it
-        # grows, by more than the paired 95% interval of the difference.
+        # thesis shows is starvation taking over: from the default resolution to the finest
+        # it grows, by more than the paired 95% interval of the difference.
         "pf_rmse_grows_with_resolution": bool(growth["pf_growth"] - growth["pf_growth_ci95"] > 0),
         "mpf_rmse_falls_with_resolution": bool(mpf_res[-1] < mpf_res[0]),
         "mpf_at_least_1000_hz": bool(max_hz["mpf"] >= 1000.0 and cfg.particles >= 500),  # the goal: 500
@@ -182,16 +184,18 @@ def summarise(results: list[dict], cfg: BenchConfig, timing: dict | None = None)
 
 
 def _pf_growth(results: list[dict], cfg: BenchConfig) -> dict:
-    """The PF's RMSE at the finest resolution minus at its best one, with a paired 95% interval
-    (every resolution runs the same seeds: the same true pushes and priors)."""
+    """The PF's RMSE at the finest resolution minus at the default one, with a paired 95%
+    interval (every resolution runs the same seeds: the same true pushes and priors). The
+    reference is fixed in advance, not the PF's best resolution in these runs, which would
+    bias the difference upwards; that one is reported beside it."""
     by = {k: {r["run"]: r["pf_rmse"] for r in results if r["patches"] == k and r["hz"] == cfg.default_rate}
           for k in cfg.patches}
+    ref, finest = cfg.default_patches, cfg.patches[-1]
+    runs = sorted(set(by[ref]) & set(by[finest]))
+    d = np.array([by[finest][i] - by[ref][i] for i in runs])
     best = min(cfg.patches, key=lambda k: float(np.mean(list(by[k].values()))))
-    finest = cfg.patches[-1]
-    runs = sorted(set(by[best]) & set(by[finest]))
-    d = np.array([by[finest][i] - by[best][i] for i in runs])
-    return {"best_patches": best, "finest_patches": finest, "pf_growth": float(d.mean()),
-            "pf_growth_ci95": _ci95(d)}
+    return {"from_patches": ref, "finest_patches": finest, "pf_growth": float(d.mean()),
+            "pf_growth_ci95": _ci95(d), "pf_best_patches": best}
 
 
 def run_benchmark(cfg: BenchConfig, workers: int = 1, dask_address: str | None = None) -> dict:
@@ -324,7 +328,7 @@ def _table(out: dict) -> str:
     hz, cpu = out["max_update_hz"], out["max_update_hz_cpu"]
     goals = "  ".join(f"{k}={'yes' if v else 'NO'}" for k, v in out["goals"].items())
     g = out["pf_growth"]
-    growth = (f"pf rmse from its best resolution ({g['best_patches']} patches) to the finest "
+    growth = (f"pf rmse from the default resolution ({g['from_patches']} patches) to the finest "
               f"({g['finest_patches']}): {1e3 * g['pf_growth']:+.2f} +- "
               f"{1e3 * g['pf_growth_ci95']:.2f} mm (paired 95%)")
     return "\n\n".join([format_table(time_rows), format_table(rows("rmse_vs_resolution", "patches")),

@@ -21,8 +21,8 @@ states. Then it resamples.
 The kernel of the density estimate is the motion model's process noise
 (Gaussian), widened to at least the manifold sampling resolution: with that
 kernel the estimate is exactly the density of noise-perturbed propagated
-particles. In an update without motion (contact at t = 0) there is no
-transition noise, and the kernel of the manifold's sampling resolution is
+particles. In an update without motion (contact at t = 0, or a hand at rest)
+there is no transition noise, and the kernel of the manifold's sampling resolution is
 far narrower than the spacing of particles drawn from a broad prior: each
 particle would light up only the manifold samples next to it. There the
 kernel is at least Silverman's rule-of-thumb bandwidth of the particles
@@ -65,13 +65,14 @@ class Belief:
 
     def error(self, X_WO_true: np.ndarray) -> float:
         """Position error of the weighted mean pose (m): the estimate's error."""
-        w, X = self.weights, self.particles
-        return float(np.hypot(w @ X[:, 0] - X_WO_true[0], w @ X[:, 1] - X_WO_true[1]))
+        m = self.mean()
+        return float(np.hypot(m[0] - X_WO_true[0], m[1] - X_WO_true[1]))
 
     def rmse(self, X_WO_true: np.ndarray) -> float:
-        """Root of the weighted mean squared position error of the particles (m). It is the
-        estimate's error and the cloud's spread together, so a collapsed cloud (an
-        impoverished, overconfident filter) scores a smaller value than its error."""
+        """Root of the weighted mean squared position error of the particles (m): the
+        estimate's error and the cloud's spread together (never below :meth:`error`), so a
+        collapsed cloud (an impoverished, overconfident filter) scores closer to its error
+        than a well-spread one."""
         d = self.particles[:, :2] - np.asarray(X_WO_true, dtype=float)[:2]
         return float(np.sqrt(self.weights @ np.sum(d * d, axis=1)))
 
@@ -259,8 +260,8 @@ class ManifoldParticleFilter(ParticleFilter):
     filter draws as many dual particles as the share of the propagated belief that does not
     explain the reading (all of them when it is starved); by default no more, because a
     dual particle lies on the manifold's orientation grid and is smoothed by the kernel,
-    which where the conventional particles explain the reading only blurs them (measured,
-    200 runs at 100 Hz from the thesis' sigma2 prior: a floor of 0.5 put the MPF
+    which where the conventional particles explain the reading only blurs them (measured
+    with ``bench mpf --prior-level 2``, 200 runs at 100 Hz: a floor of 0.5 put the MPF
     0.34 +- 0.24 mm behind the PF, no floor 0.23 +- 0.23 mm).
     min_bandwidth: smallest kernel std (x, y, theta) of the density estimate; at
     least the manifold's sampling resolution so that the estimate is smooth there.
@@ -300,6 +301,9 @@ class ManifoldParticleFilter(ParticleFilter):
         conv, ll, simulated = c.belief, c.log_likelihood, c.simulated
         travel = float(np.hypot(X_WH1[0] - X_WH0[0], X_WH1[1] - X_WH0[1]))
         n_dual = min(max(round(self.n * (1.0 - c.explained)), math.ceil(self.dual_fraction * self.n)), self.n)
+        if n_dual == 0:  # the propagated belief explains the reading: the conventional update
+            b = self._resample(conv, rng)
+            return b, UpdateInfo(True, False, c.ess, c.starved, time.perf_counter() - start, simulated)
         prior_H = _relative(X_WH1, c.pushed)
         h = np.hypot(self.motion.noise.std(travel), self.min_bandwidth)
         if travel == 0.0:  # no motion, no transition noise to smooth with
@@ -307,10 +311,11 @@ class ManifoldParticleFilter(ParticleFilter):
         X = self._dual(z, n_dual, prior_H, c.pushed_weights, h, rng)
         if X is None:
             # No contact state near the propagated belief: the contact manifold carries no
-            # posterior mass (a false positive in free space, say). The conventional update
-            # is the posterior (with a sensor error); only if every propagated particle is
-            # infeasible do we trust the reading, and where no contact explains it either
-            # (perfect sensors, an impossible reading) we keep the propagated belief.
+            # posterior mass there (a false positive in free space, say). If any propagated
+            # particle has a finite likelihood the conventional update is the posterior (with
+            # a sensor error). Otherwise none explains the reading (infeasible, or perfect
+            # sensors that rule them all out): we trust the reading and draw from the whole
+            # manifold, and where no contact explains it either we keep the propagated belief.
             X = None if np.isfinite(ll).any() else self.manifold.sample(z, self.n, self.observation, rng)
             if X is None:
                 b = self._resample(conv, rng)

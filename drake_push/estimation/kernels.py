@@ -386,6 +386,8 @@ def contact_ll_kernel(
 ):
     """log p(z | X) (N,) for object poses X in the world with the hand at X_WH (3,) (the
     identity for poses in h): -inf where the object penetrates deeper than penetration_tol.
+    log_rates must be finite (the caller passes a large negative stand-in for log 0 and maps
+    the sums that contain it to -inf: -inf + inf would be NaN here).
 
     Culled in three levels: regions (patches region_starts[r]:region_starts[r + 1], within
     Rr[r] of Rc[r]), patches (pieces patch_starts[s]:patch_starts[s + 1], within Sr[s] of

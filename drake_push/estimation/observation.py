@@ -31,8 +31,8 @@ from drake_push.estimation.sensors import SensorLayout
 _IDENTITY = np.zeros(3)
 
 #: Stands for log(0) inside sums: finite, so that 0 * log(0) stays 0 and a sum
-#: with an impossible term stays far below any sum of possible ones (at most a
-#: few hundred patches, each at least log(1e-300) = -691), then becomes -inf.
+#: with an impossible term stays far below any sum of possible ones (a few
+#: hundred patches, each at least log(5e-324) = -745), then becomes -inf.
 _IMPOSSIBLE = -1e9
 
 
@@ -137,7 +137,8 @@ class ContactObservationModel:
         n = int(np.count_nonzero(z))
         return float(n * log_tp + (len(z) - n) * log_tn)
 
-    def log_likelihood_of_counts(self, n_tp, n_fn, n_fp, n_tn) -> np.ndarray:
+    def log_likelihood_of_counts(self, n_tp: np.ndarray, n_fn: np.ndarray, n_fp: np.ndarray | float,
+                                 n_tn: np.ndarray) -> np.ndarray:
         """log p(z | c) from the counts of the four (reading, truth) combinations (arrays)."""
         log_fp, log_tn, log_fn, log_tp = self._sum_log_rates
         return self._impossible_to_inf(n_tp * log_tp + n_fn * log_fn + n_fp * log_fp + n_tn * log_tn)

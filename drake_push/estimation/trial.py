@@ -155,9 +155,6 @@ def run_trial(models: EstimationModels, trial: TrialConfig, seed: int,
                         max_step=1e-3)
     truth = sim.poses[0]
     truth[:, 2] = se2.wrap(truth[:, 2])
-    noise = models.config.sensor_noise
-    readings = np.array([models.observation.read(se2.relative(hand[k], truth[k]), rng, noise)
-                         for k in range(T + 1)])
     sigma = np.asarray(trial.prior_sigma)
     # The truth is a draw from the prior: its mean is the truth plus noise, redrawn while the
     # mean itself would penetrate the hand (a prior centred inside the hand is not a belief).
@@ -166,6 +163,12 @@ def run_trial(models: EstimationModels, trial: TrialConfig, seed: int,
         X_HM = se2.relative(hand[0], prior_mean)
         if models.observation.hand_distance(X_HM[None])[0] >= -models.observation.penetration_tol:
             break
+    # The sensors' errors have their own stream: how many patches there are then changes
+    # nothing else, so runs with one seed are paired across resolutions and rates.
+    sensor_rng = np.random.default_rng([seed, 1])
+    noise = models.config.sensor_noise
+    readings = np.array([models.observation.read(se2.relative(hand[k], truth[k]), sensor_rng, noise)
+                         for k in range(T + 1)])
     out = TrialResult(times, truth, hand, readings, {}, {}, {}, {}, {}, {}, {} if keep_beliefs else None)
     for name in filters:
         f = models.filter(name, trial.n_particles)

@@ -53,11 +53,11 @@ def test_mpf_demo_tracks_the_pushed_box(tmp_path):
 def test_pf_growth_is_paired_over_runs():
     from drake_push.bench.mpf import _pf_growth
 
-    cfg = BenchConfig(runs=3, patches=(2, 4, 8))
+    cfg = BenchConfig(runs=3, patches=(2, 4, 8), default_patches=4)
     rmse = {2: [0.010, 0.012, 0.011], 4: [0.005, 0.006, 0.004], 8: [0.010, 0.011, 0.009]}
     rows = [{"patches": k, "hz": cfg.default_rate, "run": i, "pf_rmse": v}
             for k, vs in rmse.items() for i, v in enumerate(vs)]
     g = _pf_growth(rows, cfg)
-    assert g["best_patches"] == 4 and g["finest_patches"] == 8
+    assert g["from_patches"] == 4 and g["finest_patches"] == 8 and g["pf_best_patches"] == 4
     assert g["pf_growth"] == pytest.approx(0.005)
     assert g["pf_growth_ci95"] == pytest.approx(0.0, abs=1e-12)  # the same +5 mm in every run

@@ -1,12 +1,11 @@
 """Perfect sensors (zero error rates): a deterministic likelihood, and the filters on it."""
 
-import dataclasses as dc
-
 import numpy as np
 import pytest
 
 from drake_push.estimation import kernels
 from drake_push.estimation.filters import Belief, ParticleFilter, silverman_bandwidth
+from drake_push.estimation.geometry import ObjectOutline
 from drake_push.estimation.observation import ContactObservationModel, SensorNoise
 from drake_push.estimation.trial import touching_pose
 
@@ -23,19 +22,33 @@ def _poses(models, rng, n=300):
     return near + rng.normal(size=near.shape) * [3e-4, 3e-4, 0.01]
 
 
+@pytest.mark.parametrize("outline", ["box", "disk"])  # the rectangle kernel and the generic one
 @pytest.mark.parametrize("compiled", [True, False])
-def test_a_state_explains_a_reading_or_has_probability_zero(models, perfect, monkeypatch, compiled):
+def test_a_state_explains_a_reading_or_has_probability_zero(models, perfect, monkeypatch, compiled, outline):
     if compiled and not kernels.HAVE_NUMBA:
         pytest.skip("numba is not installed")
     monkeypatch.setattr(kernels, "ENABLED", compiled)
     rng = np.random.default_rng(0)
-    X = _poses(models, rng)
+    if outline == "box":
+        X = _poses(models, rng)
+    else:
+        o = perfect
+        perfect = ContactObservationModel(o.layout, ObjectOutline(radius=0.03), o.hand, o.contact_distance,
+                                          o.noise, o.penetration_tol)
+        # Scans along x_h at a few offsets: some poses touch, some penetrate, most are clear.
+        xs = np.arange(0.0, 0.1, 1e-4)
+        X = np.vstack([np.column_stack([xs, np.full_like(xs, y), np.full_like(xs, 0.3)])
+                       for y in (-0.03, 0.0, 0.02, 0.05)])
+    c = perfect.contacts(X)
+    feasible = perfect.patch_distances(X).min(axis=1) >= -perfect.penetration_tol
+    touching = np.flatnonzero(c.any(axis=1) & feasible)
+    X = np.vstack([X[touching[:1]], X])
     c = perfect.contacts(X)
     z = c[0]
     ll = perfect.log_likelihood(z, X)
     assert not np.isnan(ll).any()
     explains = (c == z).all(axis=1)
-    feasible = perfect.hand_distance(X) >= -perfect.penetration_tol
+    feasible = perfect.patch_distances(X).min(axis=1) >= -perfect.penetration_tol
     # A feasible state that explains z has likelihood 1; every other one 0.
     assert np.array_equal(np.isfinite(ll), explains & feasible)
     assert np.allclose(ll[explains & feasible], 0.0, atol=1e-9)
@@ -59,7 +72,7 @@ def test_manifold_patterns_agree_with_the_contact_form(models, perfect):
 def test_starved_pf_keeps_its_propagated_belief(models, perfect):
     """No particle explains the reading: with perfect sensors the conventional filter has nothing
     to weight by, so it keeps the propagated particles (this is particle starvation)."""
-    pf = ParticleFilter(dc.replace(models.motion), perfect, 200)
+    pf = ParticleFilter(models.motion, perfect, 200)
     rng = np.random.default_rng(1)
     X_WH = np.zeros(3)
     X0 = touching_pose(models, 0.0, 0.0, 0.0)
@@ -70,7 +83,10 @@ def test_starved_pf_keeps_its_propagated_belief(models, perfect):
     assert z.any()
     out, info = pf.update(belief, X_WH, X_WH, z, rng)
     assert info.starved and info.ess == pytest.approx(200, rel=1e-9)
-    assert np.allclose(np.sort(out.particles[:, 1]), np.sort(belief.particles[:, 1]), atol=0.02)
+    # No motion, no noise: resampling the unchanged weights returns each particle once (up to
+    # the angle wrap's rounding).
+    assert np.allclose(np.unique(out.particles, axis=0), np.unique(belief.particles, axis=0),
+                       rtol=0, atol=1e-12)
 
 
 def test_mpf_recovers_where_the_pf_starves(models, perfect):
