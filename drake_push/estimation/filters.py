@@ -261,8 +261,8 @@ class ManifoldParticleFilter(ParticleFilter):
     explain the reading (all of them when it is starved); by default no more, because a
     dual particle lies on the manifold's orientation grid and is smoothed by the kernel,
     which where the conventional particles explain the reading only blurs them (measured
-    with ``bench mpf --prior-level 2``, 200 runs at 100 Hz: a floor of 0.5 put the MPF
-    0.34 +- 0.24 mm behind the PF, no floor 0.23 +- 0.23 mm).
+    with ``bench mpf --prior-level 2`` at 100 Hz, on the same 200 runs: a floor of 0.5 put
+    the MPF 0.34 mm behind the PF, no floor 0.23 mm).
     min_bandwidth: smallest kernel std (x, y, theta) of the density estimate; at
     least the manifold's sampling resolution so that the estimate is smooth there.
     The kernel is the process noise widened to ``min_bandwidth``, and at least Silverman's
