@@ -14,7 +14,7 @@ from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any
 
-from drake_push.errors import InputError
+from drake_push.core.errors import InputError
 
 
 def progress[T](iterable: Iterable[T], total: int | None = None, desc: str = "", disable: bool | None = None):

@@ -11,7 +11,7 @@ SHARED = Path(__file__).resolve().parents[2] / "shared"
 def demo_replay(tmp_path_factory) -> tuple[Path, object]:
     """Runs the foundation's straight-push demo once; returns (html path, DemoResult)."""
     from drake_push import DIAGRAMS_DIR
-    from drake_push.demo import run_demo
+    from drake_push.demos.straight_push import run_demo
 
     html = tmp_path_factory.mktemp("replay") / "demo.html"
     result = run_demo(DIAGRAMS_DIR / "table_push.yaml", html)

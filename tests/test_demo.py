@@ -46,7 +46,7 @@ def test_demo_cli_prints_one_json_object(tmp_path):
 
 def test_physics_demo_pushes_the_target(tmp_path):
     from drake_push import DIAGRAMS_DIR
-    from drake_push.demo import run_demo
+    from drake_push.demos.straight_push import run_demo
 
     result = run_demo(DIAGRAMS_DIR / "table_push_physics.yaml", tmp_path / "physics.html")
     assert result.mode == "physics"
@@ -60,8 +60,8 @@ def test_physics_demo_pushes_the_target(tmp_path):
 def test_unreachable_push_is_an_input_error(tmp_path):
     import pytest
 
-    from drake_push.demo import run_demo
-    from drake_push.errors import InputError
+    from drake_push.core.errors import InputError
+    from drake_push.demos.straight_push import run_demo
 
     far = tmp_path / "far.yaml"
     far.write_text("furniture:\n  - {name: table, type: table, pose: {x: 0.85, y: 0}}\n"
@@ -75,8 +75,8 @@ def test_scenarios_pick_their_demo(tmp_path):
     import pytest
 
     from drake_push import DIAGRAMS_DIR
-    from drake_push.demo import DEFAULT_SCENARIO, DEMOS, demo_for
-    from drake_push.errors import InputError
+    from drake_push.core.errors import InputError
+    from drake_push.demos import DEFAULT_SCENARIO, DEMOS, demo_for
 
     assert demo_for(DIAGRAMS_DIR / "table_push.yaml") == "straight_push"
     assert demo_for(DEFAULT_SCENARIO) == "push_grasp"  # issue 7: the default `make demo`

@@ -8,21 +8,12 @@ import shapely
 from pydrake.math import RigidTransform
 
 from drake_push import DIAGRAMS_DIR
-from drake_push.errors import InputError
-from drake_push.robot import (
-    OPEN_HAND,
-    PUSH_PRESHAPE,
-    Preshape,
-    RobotPlanningModel,
-    aperture,
-    fingertip_positions_H,
-    hand_footprint,
-    preshape_for_aperture,
-    push_hand_pose,
-    robot_trajectory,
-)
-from drake_push.robot_model import BH_PALM_RADIUS
-from drake_push.world import load_world
+from drake_push.core.errors import InputError
+from drake_push.core.robot_facts import BH_PALM_RADIUS, OPEN_HAND, PUSH_PRESHAPE, Preshape
+from drake_push.plant.hand import aperture, fingertip_positions_H, hand_footprint, preshape_for_aperture
+from drake_push.plant.kinematics import RobotPlanningModel, push_hand_pose
+from drake_push.plant.trajectory import robot_trajectory
+from drake_push.scenario.resolve import load_world
 
 
 @pytest.fixture(scope="module")

@@ -23,8 +23,9 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_push import MODELS_DIR
-from drake_push import robot_model as rm
-from drake_push.errors import InputError
+from drake_push.core import robot_facts as rm
+from drake_push.core.errors import InputError
+from drake_push.plant import robot as rp
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -98,7 +99,7 @@ def dh_flange_pose(q: np.ndarray) -> np.ndarray:
 def build(time_step: float = 1e-3, X_WB: RigidTransform | None = None, prefix: str = ""):
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step)
-    robot = rm.add_wam_bh280(plant, X_WB, prefix)
+    robot = rp.add_wam_bh280(plant, X_WB, prefix)
     plant.Finalize()
     diagram = builder.Build()
     return diagram, plant, scene_graph, robot
@@ -129,7 +130,7 @@ def test_models_match_generator() -> None:
 
 def test_package_and_parser() -> None:
     plant = MultibodyPlant(0.0)
-    parser = rm.make_parser(plant)
+    parser = rp.make_parser(plant)
     parser.SetStrictParsing()  # any parser warning (unknown tag, ignored element) fails
     assert parser.package_map().GetPath("drake_push") == str(MODELS_DIR)
     (arm,) = parser.AddModels(url="package://drake_push/wam7/wam7.sdf")
@@ -277,7 +278,7 @@ def test_hand_frame_and_open_fingertips(system) -> None:
     context = plant.CreateDefaultContext()
     rng = np.random.default_rng(3)
     plant.SetPositions(context, robot.arm, rng.uniform(PUBLISHED_LOWER, PUBLISHED_UPPER))
-    rm.set_hand(plant, context, robot, spread=0.0, proximal=0.0)
+    rp.set_hand(plant, context, robot, spread=0.0, proximal=0.0)
     p_H = tips_in_hand_frame(plant, context, robot)
     radial = np.hypot(p_H[:, 0], p_H[:, 1])
     np.testing.assert_allclose(radial, 0.158, atol=0.003)
@@ -312,7 +313,7 @@ def test_hand_frame_and_open_fingertips(system) -> None:
 def test_finger_span_when_flexed(system, proximal: float, span: float) -> None:
     _, plant, _, robot = system
     context = plant.CreateDefaultContext()
-    rm.set_hand(plant, context, robot, 0.0, proximal)
+    rp.set_hand(plant, context, robot, 0.0, proximal)
     p_H = tips_in_hand_frame(plant, context, robot)
     assert p_H[0, 0] - p_H[2, 0] == pytest.approx(span, abs=0.01)
 
@@ -322,14 +323,14 @@ def test_spread_is_mirrored(system) -> None:
     context = plant.CreateDefaultContext()
     rng = np.random.default_rng(5)
     for spread, flex in zip(rng.uniform(0, np.pi, 10), rng.uniform(0, 2.4, 10), strict=True):
-        rm.set_hand(plant, context, robot, spread, flex)
+        rp.set_hand(plant, context, robot, spread, flex)
         p1, p2, _ = tips_in_hand_frame(plant, context, robot)
         np.testing.assert_allclose(p2, p1 * [1, -1, 1], atol=1e-12)
     # At pi/2 (T shape) fingers 1/2 point along -y/+y; at pi they sit beside finger 3.
-    rm.set_hand(plant, context, robot, np.pi / 2, 0.0)
+    rp.set_hand(plant, context, robot, np.pi / 2, 0.0)
     p1, p2, _ = tips_in_hand_frame(plant, context, robot)
     assert p2[1] > 0.15 and p1[1] < -0.15
-    rm.set_hand(plant, context, robot, np.pi, 0.0)
+    rp.set_hand(plant, context, robot, np.pi, 0.0)
     p1, p2, p3 = tips_in_hand_frame(plant, context, robot)
     assert p1[0] < -0.15 and p2[0] < -0.15 and p3[0] < -0.15
 
@@ -345,7 +346,7 @@ def test_hand_positions_and_set_hand(system) -> None:
     assert positions["bh_finger_3_distal_joint"] <= 0.838
     assert rm.hand_positions(0.0, 1.2)["bh_finger_2_distal_joint"] == pytest.approx(0.4)
     context = plant.CreateDefaultContext()
-    rm.set_hand(plant, context, robot, 0.7, [0.3, 0.6, 2.443])
+    rp.set_hand(plant, context, robot, 0.7, [0.3, 0.6, 2.443])
     for name, value in positions.items():
         assert plant.GetJointByName(name, robot.hand).get_angle(context) == value
     for spread, proximal in [
@@ -381,7 +382,7 @@ def test_coupler_drives_distal_and_mirrored_spread() -> None:
     """Simulated briefly, the couplers move the unactuated joints."""
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlantSceneGraph(builder, 1e-3)
-    parser = rm.make_parser(plant)
+    parser = rp.make_parser(plant)
     (hand,) = parser.AddModels(url=rm.BH_URL)
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(rm.PALM_BODY_NAME, hand))
     plant.mutable_gravity_field().set_gravity_vector([0, 0, 0])
@@ -476,7 +477,7 @@ def test_no_self_collision_at_home(system) -> None:
     context = diagram.CreateDefaultContext()
     plant_context = plant.GetMyMutableContextFromRoot(context)
     for spread in (0.0, np.pi / 2):
-        rm.set_hand(plant, plant_context, robot, spread, 0.0)
+        rp.set_hand(plant, plant_context, robot, spread, 0.0)
         query = scene_graph.get_query_output_port().Eval(scene_graph.GetMyContextFromRoot(context))
         assert query.ComputePointPairPenetration() == []
 
@@ -486,8 +487,8 @@ def test_two_prefixed_robots() -> None:
     X_WR = RigidTransform([0.0, -0.2, 0.0])
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlantSceneGraph(builder, 1e-3)
-    left = rm.add_wam_bh280(plant, X_WL, "left")
-    right = rm.add_wam_bh280(plant, X_WR, "right")
+    left = rp.add_wam_bh280(plant, X_WL, "left")
+    right = rp.add_wam_bh280(plant, X_WR, "right")
     plant.Finalize()
     assert plant.GetModelInstanceName(left.arm) == "left::wam7"
     assert plant.GetModelInstanceName(right.hand) == "right::bh280"

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from drake_push.errors import InputError
+from drake_push.core.errors import InputError
 from drake_push.runner import run_cases
 
 

@@ -8,9 +8,9 @@ import textwrap
 import pytest
 
 from drake_push import DIAGRAMS_DIR
-from drake_push.errors import InputError
-from drake_push.scenario import loads_scenario
-from drake_push.world import build_world
+from drake_push.core.errors import InputError
+from drake_push.scenario.resolve import build_world
+from drake_push.scenario.schema import loads_scenario
 
 TABLE = "furniture:\n  - {name: table, type: table, pose: {x: 0.75, y: 0.0, theta_deg: 0}}\n"
 

@@ -7,11 +7,11 @@ import pytest
 from pydrake.systems.analysis import Simulator
 
 from drake_push import DIAGRAMS_DIR
-from drake_push.robot import WAM_HOME
-from drake_push.scenario import loads_scenario
+from drake_push.core.robot_facts import WAM_HOME
+from drake_push.scenario.resolve import build_world, load_world
+from drake_push.scenario.schema import loads_scenario
 from drake_push.station import make_station
 from drake_push.systems.plant_positions import PlantPositionsAssembler
-from drake_push.world import build_world, load_world
 
 
 @pytest.fixture(scope="module")

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from drake_push.errors import InputError
-from drake_push.uncertainty import (
+from drake_push.core.errors import InputError
+from drake_push.core.uncertainty import (
     SIGMA_LEVELS,
     Gaussian,
     Mixture,
@@ -77,7 +77,7 @@ def test_bad_input_is_input_error(bad):
 
 def test_object_samples_from_world():
     from drake_push import DIAGRAMS_DIR
-    from drake_push.world import load_world
+    from drake_push.scenario.resolve import load_world
 
     world = load_world(DIAGRAMS_DIR / "table_push.yaml")
     target = world.object("target")

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_push import robot_model as rm
+from drake_push.core import robot_facts as rm
 
 REPO = Path(__file__).resolve().parent.parent
 WAM_PATH = Path("models/wam7/wam7.sdf")

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from drake_push.errors import InputError
+from drake_push.core.errors import InputError
 from drake_push.runner import run_cases
 
 N_SCENES = 100
@@ -42,8 +42,8 @@ THESIS = {"clutter": (0.14, 0.62), "push": (0.08, 2.43), "static": (0.03, 2.44)}
 
 def scene_dict(index: int, seed: int = 0, n_objects: int = N_OBJECTS) -> dict:
     """Scenario (a YAML-ready dict) of benchmark scene ``index``."""
-    from drake_push.objects import object_type
-    from drake_push.world import OVERLAP_AREA_TOL, place
+    from drake_push.core.objects import object_type
+    from drake_push.core.world import OVERLAP_AREA_TOL, place
 
     rng = np.random.default_rng([seed, index])
     x0, x1, y0, y1 = REGION
@@ -93,7 +93,7 @@ class Case:
 def run_scene(case: Case) -> dict:
     """Every candidate under the three planners on one scene, the arm checks, and the timings."""
     from drake_push.planning.clutter_grasp import PLANNERS, ClutterScene
-    from drake_push.world import load_world
+    from drake_push.scenario.resolve import load_world
 
     world = load_world(case.path)
     t = time.perf_counter()

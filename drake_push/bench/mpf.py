@@ -44,15 +44,12 @@ which other work on a shared machine does not inflate, and
 
 from __future__ import annotations
 
-import argparse
 import dataclasses as dc
 import math
 from pathlib import Path
 
 import numpy as np
 
-from drake_push.cli import Command, add_json_flag, add_runner_options, add_seed, emit, format_table
-from drake_push.errors import InputError
 from drake_push.runner import run_cases
 
 FILTERS = ("pf", "mpf")
@@ -95,8 +92,8 @@ def _estimation_config(cfg: BenchConfig, patches: int):
 
 
 def _trial_config(cfg: BenchConfig, rate: float):
+    from drake_push.core.uncertainty import sigma_level
     from drake_push.estimation.trial import TrialConfig
-    from drake_push.uncertainty import sigma_level
 
     level = sigma_level(cfg.prior_level)
     return TrialConfig(rate_hz=rate, speed=cfg.speed, distance=cfg.distance, n_particles=cfg.particles,
@@ -227,51 +224,6 @@ def time_updates(cfg: BenchConfig, trials: int = 3) -> dict:
     return out
 
 
-def _add_arguments(parser: argparse.ArgumentParser) -> None:
-    add_json_flag(parser)
-    parser.add_argument("--quick", action="store_true", help="2 runs, 100 particles, 2 resolutions and rates")
-    parser.add_argument("--runs", type=int, default=None, help="runs per set-up (default 200)")
-    parser.add_argument("--particles", type=int, default=None, help="particles per filter (default 500)")
-    parser.add_argument("--contact-distance", type=float, default=None,
-                        help="m within which a patch reads contact (default 0.0005)")
-    parser.add_argument("--sensor-error", type=float, default=None,
-                        help="false-positive and false-negative rate per patch and reading (default 0)")
-    parser.add_argument("-o", "--plot", default=None, metavar="PNG",
-                        help="write a figure like thesis Fig. 6.7 (time, resolution, rate) here")
-    parser.add_argument("--prior-level", type=int, default=None, choices=(2, 3, 4),
-                        help="thesis uncertainty level of the belief at t = 0 (default 3: 2 cm, 0.175 rad)")
-    add_seed(parser)
-    add_runner_options(parser)
-
-
-def _run(args: argparse.Namespace) -> int:
-    cfg = BenchConfig.quick(args.seed) if args.quick else BenchConfig(seed=args.seed)
-    if args.runs is not None:
-        if args.runs < 2:
-            raise InputError(f"--runs must be >= 2 (for confidence intervals), got {args.runs}")
-        cfg = dc.replace(cfg, runs=args.runs)
-    if args.particles is not None:
-        if args.particles < 10:
-            raise InputError(f"--particles must be >= 10, got {args.particles}")
-        cfg = dc.replace(cfg, particles=args.particles)
-    if args.contact_distance is not None:
-        if not (math.isfinite(args.contact_distance) and args.contact_distance > 0):
-            raise InputError(f"--contact-distance must be > 0 m, got {args.contact_distance}")
-        cfg = dc.replace(cfg, contact_distance=args.contact_distance)
-    if args.sensor_error is not None:
-        if not (0 <= args.sensor_error < 0.5):
-            raise InputError(f"--sensor-error must be in [0, 0.5), got {args.sensor_error}")
-        cfg = dc.replace(cfg, sensor_error=args.sensor_error)
-    if args.prior_level is not None:
-        cfg = dc.replace(cfg, prior_level=args.prior_level)
-    out = run_benchmark(cfg, args.workers, args.dask)
-    if args.plot:
-        plot(out, args.plot)
-        out["plot"] = str(args.plot)
-    emit(out, args.json, _table)
-    return 0
-
-
 def plot(out: dict, path: str | Path) -> None:
     """Thesis Fig. 6.7 as one PNG: RMSE over time, against sensor resolution and against the
     update rate, PF and MPF, with 95% intervals."""
@@ -312,33 +264,3 @@ def plot(out: dict, path: str | Path) -> None:
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
     plt.close(fig)
-
-
-def _table(out: dict) -> str:
-    def rows(key, col):
-        return [{col: r[col], "pf_rmse_mm": 1e3 * r["pf_rmse"], "pf_ci95_mm": 1e3 * r["pf_ci95"],
-                 "mpf_rmse_mm": 1e3 * r["mpf_rmse"], "mpf_ci95_mm": 1e3 * r["mpf_ci95"],
-                 "mpf_minus_pf_mm": 1e3 * r["mpf_minus_pf"], "paired_ci95_mm": 1e3 * r["mpf_minus_pf_ci95"],
-                 "pf_starved": r["pf_starved"]} for r in out[key]]
-
-    t = out["rmse_vs_time"]
-    stride = max(1, len(t["t"]) // 8)
-    time_rows = [{"t_s": t["t"][i], "pf_rmse_mm": 1e3 * t["pf_rmse"][i],
-                  "mpf_rmse_mm": 1e3 * t["mpf_rmse"][i]} for i in range(0, len(t["t"]), stride)]
-    hz, cpu = out["max_update_hz"], out["max_update_hz_cpu"]
-    goals = "  ".join(f"{k}={'yes' if v else 'NO'}" for k, v in out["goals"].items())
-    g = out["pf_growth"]
-    growth = (f"pf rmse from the default resolution ({g['from_patches']} patches) to the finest "
-              f"({g['finest_patches']}): {1e3 * g['pf_growth']:+.2f} +- "
-              f"{1e3 * g['pf_growth_ci95']:.2f} mm (paired 95%)")
-    return "\n\n".join([format_table(time_rows), format_table(rows("rmse_vs_resolution", "patches")),
-                        format_table(rows("rmse_vs_rate", "hz")),
-                        f"max update rate: pf {hz['pf']:.1f} Hz, mpf {hz['mpf']:.1f} Hz "
-                        f"({out['config']['particles']} particles; CPU time: pf "
-                        f"{cpu['pf']:.1f} Hz, mpf {cpu['mpf']:.1f} Hz; "
-                        f"load average {out['timing_load_average']['mpf']:.2f})", growth, goals])
-
-
-COMMANDS = [Command(name="mpf", group="bench",
-                    help="manifold vs conventional particle filter (thesis Fig. 6.7)",
-                    add_arguments=_add_arguments, run=_run)]

@@ -27,7 +27,6 @@ range) and pressure kind; success = grasped at the end and no obstacle hit.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses as dc
 import math
 import time
@@ -36,25 +35,44 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from drake_push.cli import Command, add_json_flag, add_runner_options, add_seed, emit, format_table
-from drake_push.errors import InputError
+from drake_push.core.errors import InputError
 from drake_push.runner import run_cases
 
 CLUTTER = ("none", "medium", "high")
+
+
 SIGMAS = (1, 2, 3, 4)
+
+
 SCENES_PER_CATEGORY = 10
+
+
 TARGET_TYPES = ("juice_bottle", "soda_can")
+
+
 OBSTACLE_TYPES = ("juice_bottle", "soda_can", "poptart_box", "salt_shaker", "battery_pack")
+
+
 #: (number of obstacles, outline distance to the target (m), min distance between obstacles (m))
 CLUTTER_RULES = {
     "none": ((0, 0), (0.0, 0.0), 0.0),
     "medium": ((2, 3), (0.10, 0.20), 0.05),
     "high": ((4, 4), (0.0175, 0.0475), 0.02),
 }
+
+
 TABLE_X = 0.85
+
+
 TABLE_MARGIN = 0.05
+
+
 EXEC_SAMPLES = 20
+
+
 EXEC_TRUNCATE = 2.0
+
+
 #: Thesis Table 2.1: (TSR plans, PG plans, TSR mean s, PG mean s) per (clutter, sigma).
 THESIS = {
     ("none", 1): (10, 10, 0.01, 0.02), ("medium", 1): (10, 10, 0.01, 0.04), ("high", 1): (5, 8, 0.54, 1.98),
@@ -68,8 +86,8 @@ def scene_dict(clutter: str, index: int, seed: int = 0) -> dict:
     """The scenario (as a YAML-ready dict) of scene ``index`` of a clutter category."""
     import shapely
 
-    from drake_push.objects import furniture_type, object_type
-    from drake_push.world import place
+    from drake_push.core.objects import furniture_type, object_type
+    from drake_push.core.world import place
 
     if clutter not in CLUTTER_RULES:
         raise InputError(f"clutter must be one of {', '.join(CLUTTER)}, got {clutter!r}")
@@ -169,10 +187,10 @@ class Case:
 
 def run_scene(case: Case) -> list[dict]:
     """Both planners at every uncertainty level on one scene, and the executions."""
+    from drake_push.core.uncertainty import sigma_level
     from drake_push.planning.push_grasp import GraspPlanner, execute_plans, make_scene, plan_push_grasp
     from drake_push.planning.static_grasp import plan_static_grasp
-    from drake_push.uncertainty import sigma_level
-    from drake_push.world import load_world
+    from drake_push.scenario.resolve import load_world
 
     world = load_world(case.path)
     planner = GraspPlanner(world, "target", n_directions=case.n_directions, offsets=case.offsets)
@@ -264,49 +282,3 @@ def run_bench(scenes: int = SCENES_PER_CATEGORY, seed: int = 0,
               "proximals": list(push_grasp.PRESHAPE_PROXIMALS)}
     return {"cells": cells, "checks": checks(cells), "scenes_dir": str(directory), "seed": seed,
             "search": search, "wall_s": time.perf_counter() - start, "rows": rows}
-
-
-def _add_arguments(parser: argparse.ArgumentParser) -> None:
-    add_json_flag(parser)
-    add_seed(parser)
-    add_runner_options(parser)
-    parser.add_argument("--scenes", type=int, default=SCENES_PER_CATEGORY,
-                        help="scenes per clutter category (default %(default)s)")
-    parser.add_argument("--scenes-dir", default="out/push_grasp_scenes",
-                        help="where the generated scenario YAML files go (default %(default)s)")
-    parser.add_argument("--clutter", nargs="+", choices=CLUTTER, default=list(CLUTTER))
-    parser.add_argument("--rows", action="store_true", help="include the per-scene rows in the JSON")
-    parser.add_argument("--directions", type=int, default=None,
-                        help="pushing directions searched by both planners (default: the planner's)")
-    parser.add_argument("--offsets", type=float, nargs=2, metavar=("MAX", "STEP"), default=None,
-                        help="lateral offsets searched by both planners: 0, +-STEP, ... +-MAX (m)")
-
-
-def _table(out: dict) -> str:
-    cols = ["clutter", "sigma", "planner", "scenes", "planned", "thesis_planned", "mean_plan_s",
-            "mean_plan_cpu_s", "thesis_mean_s", "max_plan_s", "executed_success_rate"]
-    lines = [format_table(out["cells"], cols), ""]
-    lines += [f"{k}: {v}" for k, v in out["checks"].items()]
-    search = out["search"]
-    lines.append(f"search: {search['directions']} directions, offsets {search['offsets']} m, "
-                 f"proximal flex {search['proximals']} rad")
-    lines.append(f"scenes in {out['scenes_dir']}; wall {out['wall_s']:.1f} s")
-    return "\n".join(lines)
-
-
-def _run(args: argparse.Namespace) -> int:
-    if args.scenes < 1:
-        raise InputError(f"--scenes must be >= 1, got {args.scenes}")
-    if args.directions is not None and not 1 <= args.directions <= 360:
-        raise InputError(f"--directions must be in [1, 360], got {args.directions}")
-    offsets = search_offsets(*args.offsets) if args.offsets else None
-    out = run_bench(args.scenes, args.seed, args.scenes_dir, args.workers, args.dask, tuple(args.clutter),
-                    args.directions, offsets)
-    if not args.rows:
-        out.pop("rows")
-    emit(out, args.json, _table)
-    return 0
-
-
-COMMANDS = [Command(name="push-grasp", group="bench", help="thesis Table 2.1: push-grasp vs uncertainty TSR",
-                    add_arguments=_add_arguments, run=_run)]

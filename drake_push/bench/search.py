@@ -20,7 +20,6 @@ scales (goal: under 1 s).
 
 from __future__ import annotations
 
-import argparse
 import dataclasses as dc
 import math
 import time
@@ -28,19 +27,33 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_push.cli import Command, add_json_flag, add_runner_options, add_seed, emit, format_table
-from drake_push.errors import InputError
-from drake_push.runner import run_cases
+from drake_push.core.errors import InputError
 
 SIZES = (4, 6, 8, 10, 12)
+
+
 SCENES = 400
+
+
 QUICK_SCENES = 12
+
+
 TABLE_Z = 0.73  # top of the library's table
+
+
 #: Camera on the robot's side of the table (the robot reaches along +x), looking down.
 CAMERA_P = (-1.3, 0.0, TABLE_Z + 0.8)
+
+
 CAMERA_LOOK = (0.0, 0.0, TABLE_Z)
+
+
 TARGET_TYPE = "salt_shaker"
+
+
 ALGOS = ("random", "greedy", "astar", "cc")
+
+
 REL_TOL = 1e-9
 
 
@@ -59,9 +72,9 @@ def random_table_scenario(n: int, rng: np.random.Generator, tries: int = 500,
     that jams is started again from scratch, so the placement stays uniform)."""
     import shapely
 
-    from drake_push.objects import furniture_type, object_type
-    from drake_push.scenario import FurnitureConfig, ObjectConfig, PlanarPose, Scenario
-    from drake_push.world import place
+    from drake_push.core.objects import furniture_type, object_type
+    from drake_push.core.world import place
+    from drake_push.scenario.schema import FurnitureConfig, ObjectConfig, PlanarPose, Scenario
 
     region = furniture_type("table").support("top").polygon()
     x0, y0, x1, y1 = region.bounds
@@ -114,10 +127,10 @@ def random_table_scenario(n: int, rng: np.random.Generator, tries: int = 500,
 
 def run_scene(case: Case) -> dict:
     """Build one random scene (redrawing cyclic ones) and run every planner on it."""
-    from drake_push.objects import object_type
-    from drake_push.planning.search import solve
+    from drake_push.core.objects import object_type
     from drake_push.planning.search.geometry import CandidateGrid, look_at_camera, search_problem
-    from drake_push.world import build_world
+    from drake_push.planning.search.planners import solve
+    from drake_push.scenario.resolve import build_world
 
     rng = np.random.default_rng([case.seed, case.n, case.index])
     camera = look_at_camera(CAMERA_P, CAMERA_LOOK)
@@ -182,11 +195,12 @@ def summarise(results: list[dict]) -> list[dict]:
 
 def shelf_scene(n_objects: int = 40, seed: int = 0, resolution: float = 0.02) -> dict:
     """A scene of ``n_objects`` over the six shelves of two bookshelves; CC's time on it."""
-    from drake_push.objects import furniture_type, object_type
-    from drake_push.planning.search import solve
+    from drake_push.core.objects import furniture_type, object_type
+    from drake_push.core.world import place
     from drake_push.planning.search.geometry import CandidateGrid, look_at_camera, search_problem
-    from drake_push.scenario import FurnitureConfig, ObjectConfig, PlanarPose, Scenario
-    from drake_push.world import build_world, place
+    from drake_push.planning.search.planners import solve
+    from drake_push.scenario.resolve import build_world
+    from drake_push.scenario.schema import FurnitureConfig, ObjectConfig, PlanarPose, Scenario
 
     rng = np.random.default_rng(seed)
     shelf = furniture_type("bookshelf")
@@ -236,55 +250,6 @@ def shelf_scene(n_objects: int = 40, seed: int = 0, resolution: float = 0.02) ->
     }
 
 
-def _add_arguments(parser: argparse.ArgumentParser) -> None:
-    add_json_flag(parser)
-    parser.add_argument("--quick", action="store_true",
-                        help=f"{QUICK_SCENES} scenes per n and a 3 cm grid (a smoke run)")
-    parser.add_argument("--scenes", type=int, default=None,
-                        help=f"scenes per n (default {SCENES}, --quick {QUICK_SCENES})")
-    parser.add_argument("--resolution", type=float, default=None,
-                        help="target C-space grid step in m (default 0.02, --quick 0.03)")
-    parser.add_argument("-o", "--plot", default=None, metavar="PNG",
-                        help="write a figure like thesis Fig. 5.7 (and Fig. 5.9) here")
-    add_seed(parser)
-    add_runner_options(parser)
-
-
-def _run(args: argparse.Namespace) -> int:
-    scenes = args.scenes if args.scenes is not None else (QUICK_SCENES if args.quick else SCENES)
-    resolution = args.resolution if args.resolution is not None else (0.03 if args.quick else 0.02)
-    if scenes < 2:
-        raise InputError(f"--scenes must be >= 2, got {scenes}")
-    if not 0.005 <= resolution <= 0.2:
-        raise InputError(f"--resolution must be in [0.005, 0.2] m, got {resolution}")
-    cases = [Case(n, i, args.seed, resolution) for n in SIZES for i in range(scenes)]
-    results = run_cases(run_scene, cases, workers=args.workers, dask_address=args.dask,
-                        desc="search scenes")
-    out = {"per_n": summarise(results), "shelf40": shelf_scene(40, args.seed, resolution)}
-    if args.plot:
-        plot(out, args.plot)
-        out["plot"] = str(args.plot)
-    emit(out, args.json, _table)
-    return 0
-
-
-def _table(out: dict) -> str:
-    rows = []
-    for r in out["per_n"]:
-        for a, s in r["algorithms"].items():
-            rows.append({"n": r["n"], "algorithm": a, "E_mean": s["expected_time_mean"],
-                         "E_ci95": s["expected_time_ci95"], "plan_s_mean": s["plan_s_mean"],
-                         "plan_s_median": s["plan_s_median"]})
-    summary = [{"n": r["n"], "scenes": r["scenes"], "greedy_optimal": r["greedy_optimal_fraction"],
-                "greedy_worst_ratio": r["greedy_worst_ratio"], "cc_optimal": r["cc_optimal_fraction"],
-                "largest_component_mean": r["largest_component_mean"]} for r in out["per_n"]]
-    s = out["shelf40"]
-    shelf = (f"shelves: {s['objects']} objects, CC {s['cc_plan_s'] * 1e3:.1f} ms, "
-             f"largest component {max(s['component_sizes'])}, E(cc) {s['cc_expected_time']:.2f} s"
-             f" vs E(greedy) {s['greedy_expected_time']:.2f} s")
-    return "\n\n".join([format_table(rows), format_table(summary), shelf])
-
-
 def plot(out: dict, path: str | Path) -> None:
     """Expected time and planning time against n per planner (Fig. 5.7-like), and
     the histogram of the largest component (Fig. 5.9-like), as one PNG."""
@@ -323,8 +288,3 @@ def plot(out: dict, path: str | Path) -> None:
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
     plt.close(fig)
-
-
-COMMANDS = [Command(name="search", group="bench",
-                    help="object search: greedy / A* / CC / random on random table scenes",
-                    add_arguments=_add_arguments, run=_run)]

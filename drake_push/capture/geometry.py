@@ -15,7 +15,7 @@ import math
 import numpy as np
 from scipy.spatial import ConvexHull
 
-from drake_push.objects import ObjectType
+from drake_push.core.objects import ObjectType
 
 
 def object_convex_parts(otype: ObjectType, z: tuple[float, float] | None = None) -> list[np.ndarray]:

@@ -39,20 +39,29 @@ import numpy as np
 from drake_push.capture import cache
 from drake_push.capture.geometry import object_convex_parts, x_contact
 from drake_push.capture.grasp import GRASP_MARGIN, GraspZone, apply_planar
-from drake_push.errors import InputError
-from drake_push.objects import ObjectType
+from drake_push.core.errors import InputError
+from drake_push.core.objects import ObjectType
 
 #: Outcome codes per grid cell (for figures and diagnostics).
 OUTCOMES = ("captured", "slid_off", "jammed", "stuck", "missed", "unsettled")
+
+
 CAPTURED, SLID_OFF, JAMMED, STUCK, MISSED, UNSETTLED = range(6)
 
+
 D_MAX = 1.0
+
+
 #: Free gap (m) between hand and object at the start of each simulated push.
 START_GAP = 1e-3
+
+
 #: Extra push (m) added to every minimum push distance: the quasi-static model and
 #: Drake's contact simulation disagree by a few mm at the region's edges (measured
 #: by ``drake-push validate capture``); pushing 1 cm further keeps predictions conservative.
 PUSH_MARGIN = 0.01
+
+
 #: Where a sample is grasped without being touched, the hand still comes this much
 #: closer than the bare minimum, so that poses a little beyond the samples are grasped too.
 STATIC_MARGIN = 0.01
@@ -118,7 +127,7 @@ class CaptureRegion:
         object once the hand has come that close (push regions only)."""
         if getattr(self, "_x_zone", None) is None:
             from drake_push.capture.geometry import max_x_on_lines
-            from drake_push.objects import object_type
+            from drake_push.core.objects import object_type
 
             com = object_type(self.spec.object_name).center_of_mass[:2]
             zone = GraspZone.from_hand(_hand(self.spec), self.spec.margin)
@@ -140,7 +149,7 @@ class CaptureRegion:
             return None
         if getattr(self, "_exact", None) is None:
             from drake_push.capture.geometry import minkowski_hull
-            from drake_push.objects import object_type
+            from drake_push.core.objects import object_type
 
             otype = object_type(self.spec.object_name)
             hulls = [minkowski_hull(np.asarray(P, dtype=float), -np.asarray(Q, dtype=float))
@@ -264,8 +273,6 @@ def signed_area(P: np.ndarray) -> float:
     return 0.5 * float(np.sum(P[:, 0] * np.roll(P[:, 1], -1) - np.roll(P[:, 0], -1) * P[:, 1]))
 
 
-# --- building ------------------------------------------------------------------------------------
-
 def theta_period(otype: ObjectType) -> float:
     """0 for a single centred cylinder, pi for a single centred box, else 2 pi."""
     if len(otype.parts) == 1 and otype.parts[0].xy == [0.0, 0.0]:
@@ -286,7 +293,8 @@ def parameter_cases(otype: ObjectType, params: str | tuple) -> list[tuple[str, f
 
 
 def _hand(spec: RegionSpec):
-    from drake_push.robot import Preshape, hand_footprint
+    from drake_push.core.robot_facts import Preshape
+    from drake_push.plant.hand import hand_footprint
 
     polys = hand_footprint(Preshape(spec.spread, spec.proximal), spec.band).polygons
     if spec.kind == "sweep":  # frame s: x_s = y_h (sweep direction), y_s = -x_h
@@ -314,7 +322,7 @@ _REGION_CODE_VERSION = 2
 
 def capture_region(spec: RegionSpec, use_cache: bool = True) -> CaptureRegion:
     """The capture region of ``spec``, from the on-disk cache or built (and cached)."""
-    from drake_push.objects import object_type
+    from drake_push.core.objects import object_type
 
     otype = object_type(spec.object_name)
     hand = _hand(spec)
@@ -326,7 +334,7 @@ def capture_region(spec: RegionSpec, use_cache: bool = True) -> CaptureRegion:
 
 def build_capture_region(spec: RegionSpec) -> CaptureRegion:
     """Build without the cache."""
-    from drake_push.objects import object_type
+    from drake_push.core.objects import object_type
 
     otype = object_type(spec.object_name)
     return _build(spec, otype, _hand(spec))
@@ -467,3 +475,35 @@ def simulate_captures(footprint, pusher, X0: np.ndarray, mu: np.ndarray, pressur
     s_star[active[end_ok]] = since[active[end_ok]]
     outcome[active[end_ok]] = CAPTURED
     return s_star, outcome, env
+
+
+PUSH_HEIGHT = 0.06
+
+
+DEFAULT_PROXIMAL = 0.5
+
+
+def region_for(object_name: str, proximal: float = DEFAULT_PROXIMAL, d_max: float = 1.0,
+               push_height: float = PUSH_HEIGHT, box_dtheta_deg: float = 10.0):
+    """The capture region the planners use for an object (appendix A for cylinders)."""
+    from drake_push.core.objects import object_type
+
+    otype = object_type(object_name)
+    band = (-push_height, otype.height - push_height)
+    round_ = theta_period(otype) == 0.0
+    spec = RegionSpec(object_name, 0.0, proximal, band, d_max=d_max,
+                      dy=0.005 if round_ else 0.01, dtheta=math.radians(box_dtheta_deg),
+                      params="appendix_a" if round_ else "grid")
+    return capture_region(spec)
+
+
+def region_outline(region, distance: float, theta_index: int = 0):
+    """(y, x_lo, x_hi) columns of the region's slice at theta for a push of ``distance``."""
+
+    xc = region.x_contact[:, theta_index]
+    ss = region.s_star[:, theta_index]
+    hi = xc + START_GAP - PUSH_MARGIN + distance - ss
+    # where the criterion holds from first contact on, coming close enough grasps too
+    hi = np.where(ss == 0, np.maximum(hi, region.x_zone[:, theta_index] - STATIC_MARGIN + distance), hi)
+    ok = np.isfinite(xc) & (hi >= xc)
+    return region.y[ok], xc[ok], hi[ok]

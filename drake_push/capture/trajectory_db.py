@@ -36,8 +36,8 @@ import numpy as np
 from drake_push.capture import cache
 from drake_push.capture.geometry import max_x_on_lines, minkowski_hull, object_convex_parts, x_contact
 from drake_push.capture.grasp import GRASP_MARGIN, GraspZone
-from drake_push.errors import InputError
-from drake_push.objects import ObjectType
+from drake_push.core.errors import InputError
+from drake_push.core.objects import ObjectType
 
 #: Free gap (m) between hand and object at the start of each tabulated push.
 START_GAP = 1e-3
@@ -69,7 +69,7 @@ class TrajectorySpec:
     @property
     def band(self) -> tuple[float, float]:
         """Heights relative to the palm centre that can touch the object (set from its type)."""
-        from drake_push.objects import object_type
+        from drake_push.core.objects import object_type
 
         return (-self.push_height, object_type(self.object_name).height - self.push_height)
 
@@ -223,7 +223,8 @@ def theta_period(otype: ObjectType) -> float:
 
 
 def hand_polygons(spec: TrajectorySpec):
-    from drake_push.robot import Preshape, hand_footprint
+    from drake_push.core.robot_facts import Preshape
+    from drake_push.plant.hand import hand_footprint
 
     return hand_footprint(Preshape(spec.spread, spec.proximal), spec.band).polygons
 
@@ -258,7 +259,7 @@ def cache_key(spec: TrajectorySpec, otype: ObjectType, hand) -> dict:
 
 def trajectory_db(spec: TrajectorySpec, use_cache: bool = True) -> TrajectoryDB:
     """The database of ``spec``, from the on-disk cache or built (and cached)."""
-    from drake_push.objects import object_type
+    from drake_push.core.objects import object_type
 
     otype = object_type(spec.object_name)
     hand = hand_polygons(spec)
@@ -272,7 +273,7 @@ def trajectory_db(spec: TrajectorySpec, use_cache: bool = True) -> TrajectoryDB:
 
 def build_trajectory_db(spec: TrajectorySpec) -> TrajectoryDB:
     """Build without the cache."""
-    from drake_push.objects import object_type
+    from drake_push.core.objects import object_type
 
     otype = object_type(spec.object_name)
     return _build(spec, otype, hand_polygons(spec))

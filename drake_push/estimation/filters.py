@@ -43,8 +43,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from drake_push.errors import InputError
-from drake_push.estimation import kernels, se2
+from drake_push.core import se2
+from drake_push.core.errors import InputError
+from drake_push.estimation import kernels
 from drake_push.estimation.manifold import ContactManifold
 from drake_push.estimation.motion import QuasiStaticMotionModel
 from drake_push.estimation.observation import ContactObservationModel

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from drake_push.errors import InputError
+from drake_push.core.errors import InputError
 
 _TINY = 1e-12
 

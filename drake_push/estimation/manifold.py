@@ -18,7 +18,7 @@ from functools import cached_property
 import numpy as np
 import shapely
 
-from drake_push.errors import InputError
+from drake_push.core.errors import InputError
 from drake_push.estimation.observation import ContactObservationModel
 
 

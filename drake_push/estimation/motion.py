@@ -18,8 +18,8 @@ from functools import cached_property
 
 import numpy as np
 
-from drake_push.errors import InputError
-from drake_push.estimation import se2
+from drake_push.core import se2
+from drake_push.core.errors import InputError
 from drake_push.estimation.geometry import ObjectOutline
 
 

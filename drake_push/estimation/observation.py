@@ -23,8 +23,9 @@ from functools import cached_property
 
 import numpy as np
 
-from drake_push.errors import InputError
-from drake_push.estimation import kernels, se2
+from drake_push.core import se2
+from drake_push.core.errors import InputError
+from drake_push.estimation import kernels
 from drake_push.estimation.geometry import ObjectOutline, PolygonSet, signed_distances
 from drake_push.estimation.sensors import SensorLayout
 

@@ -21,9 +21,9 @@ from functools import cached_property
 import numpy as np
 import shapely
 
-from drake_push.errors import InputError
+from drake_push.core.errors import InputError
+from drake_push.core.robot_facts import hand_collision_part
 from drake_push.estimation.geometry import PolygonSet
-from drake_push.robot_model import hand_collision_part
 
 #: Sensor regions in layout order.
 REGIONS: tuple[str, ...] = ("palm", "proximal_1", "distal_1", "proximal_2", "distal_2",

@@ -16,8 +16,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from drake_push.errors import InputError
-from drake_push.estimation import se2
+from drake_push.core import se2
+from drake_push.core.errors import InputError
 from drake_push.estimation.filters import Belief, ManifoldParticleFilter, ParticleFilter
 from drake_push.estimation.geometry import ObjectOutline, PolygonSet
 from drake_push.estimation.manifold import ContactManifold, build_contact_manifold
@@ -72,9 +72,10 @@ class EstimationModels:
 @lru_cache(maxsize=32)
 def build_models(config: EstimationConfig = EstimationConfig()) -> EstimationModels:
     """Sensor layout, observation, motion model and contact manifold of ``config`` (cached)."""
+    from drake_push.core.objects import object_type
+    from drake_push.core.robot_facts import Preshape
     from drake_push.mechanics.limit_surface import limit_surface
-    from drake_push.objects import object_type
-    from drake_push.robot import Preshape, hand_footprint
+    from drake_push.plant.hand import hand_footprint
 
     otype = object_type(config.object_type)
     band = (-config.palm_height, otype.height - config.palm_height)

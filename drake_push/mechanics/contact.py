@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from drake_push.errors import InputError
+from drake_push.core.errors import InputError
 
 #: Contact modes returned by :func:`push_twist`.
 SEPARATE, STICK, SLIDE_LEFT, SLIDE_RIGHT = 0, 1, 2, 3

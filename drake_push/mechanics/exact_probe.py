@@ -32,7 +32,7 @@ import math
 
 import numpy as np
 
-from drake_push.errors import InputError
+from drake_push.core.errors import InputError
 from drake_push.mechanics import kernels
 from drake_push.mechanics.collision import ObjectShape
 from drake_push.mechanics.footprint import Footprint

@@ -24,7 +24,7 @@ from shapely.geometry import MultiPolygon
 from shapely.geometry import Polygon as ShapelyPolygon
 from shapely.geometry.base import BaseGeometry
 
-from drake_push.errors import InputError
+from drake_push.core.errors import InputError
 
 #: Vertices used when a curved outline must be represented as a polygon.
 CURVE_VERTICES = 128

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drake_push.errors import InputError
+from drake_push.core.errors import InputError
 from drake_push.mechanics.footprint import Footprint
 
 #: Named pressure distributions accepted by :func:`limit_surface`.

@@ -16,7 +16,8 @@ from shapely.geometry import Point
 from shapely.geometry import Polygon as ShapelyPolygon
 from shapely.geometry.base import BaseGeometry
 
-from drake_push.errors import InputError
+from drake_push.core.errors import InputError
+from drake_push.core.robot_facts import PUSH_PRESHAPE
 
 
 def _convex_ccw(vertices: np.ndarray, name: str) -> np.ndarray:
@@ -122,12 +123,12 @@ class Pusher:
     @classmethod
     def barrett_hand(cls, preshape=None, band: tuple[float, float] | None = None) -> Pusher:
         """The BarrettHand footprint at ``preshape`` (default: the pushing preshape)
-        from ``drake_push.robot.hand_footprint``, derived from the hand model's
+        from :func:`drake_push.plant.hand.hand_footprint`, derived from the hand model's
         collision geometry, so that planner and plant share one hand description."""
-        from drake_push import robot
+        from drake_push.plant.hand import hand_footprint  # loads Drake, which the rest of mechanics needs not
 
-        shape = robot.PUSH_PRESHAPE if preshape is None else preshape
-        parts = robot.hand_footprint(shape, band).polygons
+        shape = PUSH_PRESHAPE if preshape is None else preshape
+        parts = hand_footprint(shape, band).polygons
         return cls(polygons=tuple(np.asarray(p, dtype=float) for p in parts), name="barrett_hand")
 
     @property

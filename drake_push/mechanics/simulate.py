@@ -15,7 +15,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from drake_push.errors import InputError
+from drake_push.core.errors import InputError
 from drake_push.mechanics import hand_kernel, kernels
 from drake_push.mechanics.collision import ObjectShape, PusherShape, find_contacts
 from drake_push.mechanics.footprint import Footprint

@@ -52,11 +52,12 @@ import shapely
 
 from drake_push.capture.grasp import GraspZone
 from drake_push.capture.trajectory_db import START_GAP, TrajectoryDB, TrajectorySpec, trajectory_db
-from drake_push.errors import InputError
+from drake_push.core.errors import InputError
+from drake_push.core.robot_facts import Preshape
+from drake_push.core.uncertainty import Gaussian
+from drake_push.core.world import WorldModel
 from drake_push.planning.push_grasp import to_frame
-from drake_push.robot import Preshape, hand_footprint
-from drake_push.uncertainty import Gaussian
-from drake_push.world import WorldModel
+from drake_push.plant.hand import hand_footprint
 
 PLANNERS = ("clutter", "push", "static")
 #: Default pose uncertainty of every object (thesis ch. 3: 1 cm, 0.1 rad) and samples per object.
@@ -708,7 +709,7 @@ class ClutterScene:
     @property
     def arm(self):
         if self._arm is None:
-            from drake_push.robot import RobotPlanningModel
+            from drake_push.plant.kinematics import RobotPlanningModel
 
             self._arm = RobotPlanningModel(self.world, self.preshape)
             plant = self._arm.plant
@@ -721,7 +722,7 @@ class ClutterScene:
         and arm collision checks in Drake at the waypoints and between them: (ok, stage, reason,
         X_WH waypoints, q). The objects the hand moves (and the target) are left out of the
         collision check: the hand is meant to touch them."""
-        from drake_push.robot import push_hand_pose
+        from drake_push.plant.kinematics import push_hand_pose
 
         z = self.objects[0].z + self.push_height
         u = np.array([math.cos(ev.X_Wh_start[2]), math.sin(ev.X_Wh_start[2])])

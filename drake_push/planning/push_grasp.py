@@ -45,10 +45,12 @@ import shapely
 from shapely.geometry.base import BaseGeometry
 
 from drake_push.capture.region import CaptureRegion, RegionSpec, capture_region, signed_area
-from drake_push.errors import InputError
-from drake_push.robot import Preshape, RobotPlanningModel, hand_footprint, push_hand_pose
-from drake_push.uncertainty import object_samples
-from drake_push.world import WorldModel, place
+from drake_push.core.errors import InputError
+from drake_push.core.robot_facts import Preshape
+from drake_push.core.uncertainty import object_samples
+from drake_push.core.world import WorldModel, place
+from drake_push.plant.hand import hand_footprint
+from drake_push.plant.kinematics import RobotPlanningModel, push_hand_pose
 
 #: Palm-centre height above the support while pushing (m).
 PUSH_HEIGHT = 0.06
@@ -412,7 +414,7 @@ class GraspPlanner:
         self.object_polygons = {p: hand_footprint(p, band).polygons for p in self.preshapes}
         self.full_polygons = {p: hand_footprint(p, (-push_height, 0.3)).polygons for p in self.preshapes}
         self.swept = {p: SweptHand(polys) for p, polys in self.full_polygons.items()}
-        from drake_push.robot import aperture
+        from drake_push.plant.hand import aperture
 
         self.apertures = {p: aperture(p) for p in self.preshapes}
         self.models: dict[Preshape, RobotPlanningModel] = {}
@@ -460,7 +462,7 @@ class GraspPlanner:
         """IK seeds: the shoulder turned toward the hand's start with the elbow above the
         table (what a push over a table top needs), the home pose, then the upper arm
         rolled with the elbow bent high (pushes close to the table's edge)."""
-        from drake_push.robot import WAM_HOME
+        from drake_push.core.robot_facts import WAM_HOME
 
         base = np.asarray(self.world.scenario.robot.base.xyz[:2], dtype=float)
         yaw = math.atan2(X_Wh0[1] - base[1], X_Wh0[0] - base[0])

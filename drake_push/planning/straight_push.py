@@ -14,9 +14,10 @@ import time
 import numpy as np
 from pydrake.math import RigidTransform
 
-from drake_push.robot import PUSH_PRESHAPE, WAM_HOME, Preshape, RobotPlanningModel, push_hand_pose
-from drake_push.scenario import PushTask
-from drake_push.world import WorldModel
+from drake_push.core.robot_facts import PUSH_PRESHAPE, WAM_HOME, Preshape
+from drake_push.core.world import WorldModel
+from drake_push.plant.kinematics import RobotPlanningModel, push_hand_pose
+from drake_push.scenario.schema import PushTask
 
 
 @dc.dataclass

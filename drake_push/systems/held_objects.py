@@ -24,7 +24,7 @@ from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
-from drake_push.errors import InputError
+from drake_push.core.errors import InputError
 
 #: Value of the ``grasped`` input when the hand holds nothing.
 NOTHING = -1

@@ -6,8 +6,8 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_push.errors import InputError
-from drake_push.robot_model import hand_positions
+from drake_push.core.errors import InputError
+from drake_push.core.robot_facts import hand_positions
 
 
 class GraspPlanSource(LeafSystem):

@@ -10,7 +10,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
-from drake_push.errors import InputError
+from drake_push.core.errors import InputError
 from drake_push.mechanics.footprint import Footprint
 from drake_push.mechanics.limit_surface import Pressure, limit_surface
 from drake_push.mechanics.pusher import Pusher

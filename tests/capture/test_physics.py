@@ -2,7 +2,7 @@
 
 import pytest
 
-from drake_push.capture.physics import Trial, hand_friction_for, run_trial
+from drake_push.validation.capture import Trial, hand_friction_for, run_trial
 
 
 def test_friction_combination_gives_mu_c():

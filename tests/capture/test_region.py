@@ -15,9 +15,10 @@ from drake_push.capture.region import (
     RegionSpec,
     build_capture_region,
 )
-from drake_push.objects import object_type
-from drake_push.robot import Preshape, hand_footprint
-from drake_push.world import place
+from drake_push.core.objects import object_type
+from drake_push.core.robot_facts import Preshape
+from drake_push.core.world import place
+from drake_push.plant.hand import hand_footprint
 
 BAND = (-0.06, 0.06)
 HAND = hand_footprint(Preshape(0.0, 0.5), BAND)

@@ -13,10 +13,10 @@ from drake_push.capture.trajectory_db import (
     hand_polygons,
     trajectory_db,
 )
-from drake_push.errors import InputError
+from drake_push.core.errors import InputError
+from drake_push.core.objects import object_type
 from drake_push.mechanics.pusher import Pusher
 from drake_push.mechanics.simulate import simulate_push, straight_path
-from drake_push.objects import object_type
 
 CAN = TrajectorySpec("soda_can", length=0.2, dy=0.01, chunk=0.05)
 BOX = TrajectorySpec("battery_pack", length=0.15, dy=0.02, dtheta=math.radians(30), chunk=0.05,

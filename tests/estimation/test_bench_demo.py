@@ -38,7 +38,7 @@ def test_bad_options_are_input_errors(argv, capsys):
 
 
 def test_mpf_demo_tracks_the_pushed_box(tmp_path):
-    from drake_push.estimation.demo import run_mpf_demo
+    from drake_push.demos.mpf import run_mpf_demo
 
     html = tmp_path / "mpf.html"
     r = run_mpf_demo(DIAGRAMS_DIR / "mpf_push.yaml", html, n_particles=100)

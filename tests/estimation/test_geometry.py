@@ -5,8 +5,8 @@ import pytest
 import shapely
 from shapely import affinity
 
-from drake_push.errors import InputError
-from drake_push.estimation import se2
+from drake_push.core import se2
+from drake_push.core.errors import InputError
 from drake_push.estimation.geometry import ObjectOutline, PolygonSet, signed_distances
 
 POLYGONS = [np.array([[0.0, 0.0], [0.04, 0.0], [0.04, 0.02], [0.0, 0.02]]),

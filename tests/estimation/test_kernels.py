@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from drake_push.estimation import kernels, se2
+from drake_push.core import se2
+from drake_push.estimation import kernels
 from drake_push.estimation.filters import ManifoldParticleFilter
 from drake_push.estimation.geometry import ObjectOutline
 from drake_push.estimation.observation import ContactObservationModel

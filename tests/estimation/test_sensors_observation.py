@@ -4,11 +4,12 @@ import numpy as np
 import pytest
 import shapely
 
-from drake_push.errors import InputError
+from drake_push.core.errors import InputError
+from drake_push.core.robot_facts import PUSH_PRESHAPE
 from drake_push.estimation.observation import SensorNoise
 from drake_push.estimation.sensors import REGIONS, make_sensor_layout, region_of
 from drake_push.estimation.trial import touching_pose
-from drake_push.robot import PUSH_PRESHAPE, hand_footprint
+from drake_push.plant.hand import hand_footprint
 
 
 def test_layout_tiles_each_region():

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from drake_push.errors import InputError
+from drake_push.core.errors import InputError
 from drake_push.mechanics.contact import (
     SEPARATE,
     SLIDE_LEFT,

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drake_push import robot
+from drake_push.core import robot_facts as robot
 from drake_push.mechanics import kernels
 from drake_push.mechanics.footprint import Circle, Ellipse, Polygon, Rectangle
 from drake_push.mechanics.pusher import Pusher

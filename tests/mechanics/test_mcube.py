@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 
 from drake_push.cli import main
-from drake_push.errors import InputError
+from drake_push.core.errors import InputError
 from drake_push.mechanics import kernels
 from drake_push.mechanics.footprint import Ellipse
-from drake_push.mechanics.mcube import STEP, validate, wrap
 from drake_push.mechanics.pusher import Pusher
 from drake_push.mechanics.simulate import line_path, simulate_push
+from drake_push.validation.mcube import STEP, validate, wrap
 
 SHARED = Path(os.environ.get("DRAKE_PUSH_SHARED", Path(__file__).resolve().parents[3] / "shared"))
 MCUBE = SHARED / "data" / "mcube_push"

@@ -5,8 +5,8 @@ import pytest
 
 from drake_push.cli import main
 from drake_push.mechanics.footprint import Circle
-from drake_push.mechanics.physics_check import Case, _start_poses, cases, run_case
 from drake_push.mechanics.pusher import Pusher
+from drake_push.validation.physics import Case, _start_poses, cases, run_case
 
 
 def test_start_pose_is_three_millimetres_clear():

@@ -5,7 +5,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from drake_push.errors import InputError
+from drake_push.core.errors import InputError
 from drake_push.mechanics.footprint import Circle, Ellipse, Polygon, Rectangle
 from drake_push.mechanics.limit_surface import limit_surface
 from drake_push.mechanics.pusher import Pusher

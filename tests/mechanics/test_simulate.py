@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from drake_push.errors import InputError
+from drake_push.core.errors import InputError
 from drake_push.mechanics.contact import push_twist
 from drake_push.mechanics.footprint import Circle, Ellipse, Polygon, Rectangle
 from drake_push.mechanics.limit_surface import limit_surface

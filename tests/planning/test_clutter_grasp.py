@@ -9,6 +9,7 @@ import pytest
 import shapely
 
 from drake_push.capture.trajectory_db import TrajectorySpec, build_trajectory_db
+from drake_push.core.world import place
 from drake_push.planning.clutter_grasp import (
     PLANNERS,
     PRESHAPE,
@@ -19,8 +20,8 @@ from drake_push.planning.clutter_grasp import (
     overlap,
     plan,
 )
-from drake_push.scenario import loads_scenario
-from drake_push.world import build_world, place
+from drake_push.scenario.resolve import build_world
+from drake_push.scenario.schema import loads_scenario
 
 TYPES = ("juice_bottle", "soda_can")
 
@@ -213,7 +214,7 @@ def test_benchmark_scenes_and_summary_keys():
     import yaml
 
     from drake_push.bench.clutter import REGION, scene_dict, summarise
-    from drake_push.scenario import loads_scenario as loads
+    from drake_push.scenario.schema import loads_scenario as loads
 
     d = scene_dict(3, seed=0)
     world = build_world(loads(yaml.safe_dump(d)))  # valid: no interpenetration, on the table
@@ -242,7 +243,7 @@ def test_benchmark_scenes_and_summary_keys():
 
 
 def test_execution_in_drake_physics(dbs):
-    from drake_push.planning.clutter_commands import execution_of, simulate_execution
+    from drake_push.validation.clutter import execution_of, simulate_execution
 
     scene = scene_of(world_of(["{name: target, type: juice_bottle, pose: {x: 0.90, y: 0.0}}",
                                "{name: can, type: soda_can, pose: {x: 0.80, y: 0.13}}"]), dbs, reach=REACH)

@@ -6,6 +6,7 @@ import math
 import numpy as np
 import pytest
 
+from drake_push.core.uncertainty import sigma_level
 from drake_push.planning.push_grasp import (
     GraspPlanner,
     execute_plans,
@@ -14,9 +15,8 @@ from drake_push.planning.push_grasp import (
     swept_hand,
     to_frame,
 )
-from drake_push.scenario import loads_scenario
-from drake_push.uncertainty import sigma_level
-from drake_push.world import build_world
+from drake_push.scenario.resolve import build_world
+from drake_push.scenario.schema import loads_scenario
 
 SCENE = """
 robot: {base: {xyz: [0.0, 0.0, 0.6]}}
@@ -137,7 +137,7 @@ def test_hand_sweep_covers_start_and_end():
 def test_plan_source_outputs_arm_and_closing_hand(open_table):
     from pydrake.trajectories import PiecewisePolynomial
 
-    from drake_push.robot import WAM_HOME, Preshape
+    from drake_push.core.robot_facts import WAM_HOME, Preshape
     from drake_push.station import make_station
     from drake_push.systems.plan_source import GraspPlanSource, PlanarPoseSource
 
@@ -167,8 +167,8 @@ def test_scene_generator_follows_its_rules(clutter):
     import shapely
 
     from drake_push.bench.push_grasp import CLUTTER_RULES, OBSTACLE_TYPES, scene_dict
-    from drake_push.scenario import Scenario
-    from drake_push.world import place
+    from drake_push.core.world import place
+    from drake_push.scenario.schema import Scenario
 
     (n_lo, n_hi), (d_lo, d_hi), spacing = CLUTTER_RULES[clutter]
     for index in range(3):
@@ -243,7 +243,7 @@ def test_swept_hand_patterns_and_overlap_tests_match_geos(open_table):
 
 def test_wrist_reach_is_necessary_for_ik(open_table):
     """Poses the wrist-sphere test rejects are unreachable by IK; a plan's poses pass it."""
-    from drake_push.robot import push_hand_pose
+    from drake_push.plant.kinematics import push_hand_pose
 
     world, planner = open_table
     wrist = planner.wrist

@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 
 from drake_push.capture.grasp import GraspZone
+from drake_push.core.uncertainty import sigma_level
 from drake_push.planning.push_grasp import GraspPlanner, make_scene, plan_push_grasp, to_frame
 from drake_push.planning.static_grasp import plan_static_grasp
-from drake_push.scenario import loads_scenario
-from drake_push.uncertainty import sigma_level
-from drake_push.world import build_world
+from drake_push.scenario.resolve import build_world
+from drake_push.scenario.schema import loads_scenario
 
 SCENE = """
 robot: {base: {xyz: [0.0, 0.0, 0.6]}}

@@ -2,7 +2,7 @@
 
 from hypothesis import strategies as st
 
-from drake_push.planning.search import SearchProblem
+from drake_push.planning.search.problem import SearchProblem
 
 
 @st.composite

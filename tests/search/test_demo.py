@@ -11,8 +11,9 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
 
 from drake_push import DIAGRAMS_DIR
-from drake_push.errors import InputError
-from drake_push.planning.search.demo import (
+from drake_push.core.errors import InputError
+from drake_push.core.robot_facts import WAM_HOME
+from drake_push.demos.search import (
     LOOK_Q,
     VISIBLE_FRACTION,
     placement_support,
@@ -20,10 +21,9 @@ from drake_push.planning.search.demo import (
     target_silhouette,
 )
 from drake_push.planning.search.execution import run_search
-from drake_push.robot import WAM_HOME
-from drake_push.station import add_plant_contents, planar_to_transform
+from drake_push.plant.contents import add_plant_contents, planar_to_transform
+from drake_push.scenario.resolve import load_world
 from drake_push.systems.held_objects import HeldObjects, ObjectPositionsOverride
-from drake_push.world import load_world
 
 FRIDGE = DIAGRAMS_DIR / "search_fridge.yaml"
 
@@ -138,8 +138,9 @@ def test_fridge_search_finds_the_target_after_a_replan(fridge_run, world):
     assert result.arm_contacts == []  # no waypoint puts the arm or hand into furniture
     # The diagram carries out exactly the pure plan (same removals, same order).
     others = dc.replace(world, objects={k: v for k, v in world.objects.items() if k != "shaker"})
-    from drake_push.planning.search.demo import placement_surface
-    from drake_push.robot import PUSH_PRESHAPE, RobotPlanningModel
+    from drake_push.core.robot_facts import PUSH_PRESHAPE
+    from drake_push.demos.search import placement_surface
+    from drake_push.plant.kinematics import RobotPlanningModel
 
     model = RobotPlanningModel(world, PUSH_PRESHAPE, include_objects=False)
     surface = placement_surface(placement_support(world, world.objects["shaker"]), model)
@@ -192,7 +193,7 @@ def test_silhouette_needs_an_unblocked_view(world, plant_and_robot):
     alone = target_silhouette(world, "shaker", q)
     assert 100 < alone.sum() < 5000
     # the arm reaching into the fridge covers part of where the shaker would be seen
-    from drake_push.robot import RobotPlanningModel, push_hand_pose
+    from drake_push.plant.kinematics import RobotPlanningModel, push_hand_pose
 
     model = RobotPlanningModel(world, include_objects=False)
     reach = model.solve_ik(push_hand_pose([0.85, 0.0, 0.89], 0.0), WAM_HOME)

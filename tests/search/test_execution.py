@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import shapely
 
-from drake_push.objects import object_type
+from drake_push.core.objects import object_type
 from drake_push.planning.search.execution import (
     PlacementSurface,
     explored_placement,
@@ -24,8 +24,8 @@ from drake_push.planning.search.geometry import (
     search_problem,
     segment_hits,
 )
-from drake_push.scenario import FurnitureConfig, ObjectConfig, PlanarPose, Scenario
-from drake_push.world import build_world
+from drake_push.scenario.resolve import build_world
+from drake_push.scenario.schema import FurnitureConfig, ObjectConfig, PlanarPose, Scenario
 
 Z = 0.73
 TARGET = object_type("salt_shaker")

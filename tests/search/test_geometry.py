@@ -4,9 +4,8 @@ import numpy as np
 import pytest
 import trimesh
 
-from drake_push.errors import InputError
-from drake_push.objects import object_type
-from drake_push.planning.search import solve
+from drake_push.core.errors import InputError
+from drake_push.core.objects import object_type
 from drake_push.planning.search.geometry import (
     CandidateGrid,
     ReachModel,
@@ -16,8 +15,9 @@ from drake_push.planning.search.geometry import (
     search_problem,
     segment_hits,
 )
-from drake_push.scenario import FurnitureConfig, ObjectConfig, PlanarPose, Scenario
-from drake_push.world import build_world
+from drake_push.planning.search.planners import solve
+from drake_push.scenario.resolve import build_world
+from drake_push.scenario.schema import FurnitureConfig, ObjectConfig, PlanarPose, Scenario
 
 TABLE_Z = 0.73
 TARGET = object_type("salt_shaker")

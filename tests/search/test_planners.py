@@ -8,11 +8,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 
 from drake_push import DIAGRAMS_DIR
-from drake_push.planning.search import ALGORITHMS, AStarLimits, SearchProblem, solve
-from drake_push.planning.search.astar import astar
+from drake_push.planning.search.astar import AStarLimits, astar
 from drake_push.planning.search.bruteforce import brute_force
 from drake_push.planning.search.components import merge_by_utility
-from drake_push.planning.search.problem import expected_time
+from drake_push.planning.search.planners import ALGORITHMS, solve
+from drake_push.planning.search.problem import SearchProblem, expected_time
 
 from .strategies import problems
 

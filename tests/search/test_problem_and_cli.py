@@ -8,8 +8,8 @@ import pytest
 
 from drake_push import DIAGRAMS_DIR
 from drake_push.cli import main
-from drake_push.errors import InputError
-from drake_push.planning.search import SearchProblem, expected_time, expected_times
+from drake_push.core.errors import InputError
+from drake_push.planning.search.problem import SearchProblem, expected_time, expected_times
 
 FIG5_4 = DIAGRAMS_DIR / "search" / "fig5_4_accessibility.json"
 

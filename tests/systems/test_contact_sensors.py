@@ -7,13 +7,15 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_push import DIAGRAMS_DIR
-from drake_push.estimation import se2
+from drake_push.core import se2
+from drake_push.core.robot_facts import PUSH_PRESHAPE
 from drake_push.estimation.observation import SensorNoise
 from drake_push.estimation.trial import EstimationConfig, build_models, touching_pose
-from drake_push.robot import PUSH_PRESHAPE, RobotPlanningModel, push_hand_pose, robot_trajectory
+from drake_push.plant.kinematics import RobotPlanningModel, push_hand_pose
+from drake_push.plant.trajectory import robot_trajectory
+from drake_push.scenario.resolve import load_world
 from drake_push.station import add_station
 from drake_push.systems.contact_sensors import ContactSensors
-from drake_push.world import load_world
 
 
 def _build(world, models, noise=None, seed=0):

@@ -5,7 +5,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_push.errors import InputError
+from drake_push.core.errors import InputError
 from drake_push.mechanics.footprint import Circle, Rectangle
 from drake_push.mechanics.pusher import Pusher
 from drake_push.mechanics.simulate import simulate_push, straight_path

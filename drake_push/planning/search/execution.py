@@ -29,8 +29,9 @@ from collections.abc import Iterable
 import numpy as np
 import shapely
 
-from drake_push.errors import InputError
-from drake_push.objects import ObjectType
+from drake_push.core.errors import InputError
+from drake_push.core.objects import ObjectType
+from drake_push.core.world import WorldModel, WorldObject
 from drake_push.planning.search.geometry import (
     CandidateGrid,
     ReachModel,
@@ -46,8 +47,7 @@ from drake_push.planning.search.geometry import (
     segment_hits,
 )
 from drake_push.planning.search.planners import solve
-from drake_push.scenario import CameraConfig
-from drake_push.world import WorldModel, WorldObject
+from drake_push.scenario.schema import CameraConfig
 
 
 @dc.dataclass(frozen=True)

@@ -48,11 +48,11 @@ import numpy as np
 import shapely
 import trimesh
 
-from drake_push.errors import InputError
-from drake_push.objects import ObjectType
+from drake_push.core.errors import InputError
+from drake_push.core.objects import ObjectType
+from drake_push.core.world import Box, WorldModel
 from drake_push.planning.search.problem import SearchProblem
-from drake_push.scenario import CameraConfig, Pose3
-from drake_push.world import Box, WorldModel
+from drake_push.scenario.schema import CameraConfig, Pose3
 
 #: Gap between the support and the lowest sampled target points (m): points on
 #: the support itself would graze the support's own board.

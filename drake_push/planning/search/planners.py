@@ -6,7 +6,7 @@ import time
 
 import numpy as np
 
-from drake_push.errors import InputError
+from drake_push.core.errors import InputError
 from drake_push.planning.search.astar import DEFAULT_LIMITS, AStarLimits, astar
 from drake_push.planning.search.components import components_plan
 from drake_push.planning.search.greedy import greedy_order, random_order

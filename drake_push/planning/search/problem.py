@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from drake_push.errors import InputError
+from drake_push.core.errors import InputError
 
 #: Relative tolerance under which remaining probability counts as zero.
 PROB_EPS = 1e-12

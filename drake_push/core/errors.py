@@ -1,6 +1,7 @@
 """Errors that the CLI reports as one line with exit code 2."""
 
 
+
 class InputError(ValueError):
     """Bad user input: a malformed scenario, an unknown name, NaN, ...
 

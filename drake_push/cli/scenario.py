@@ -2,7 +2,8 @@
 
 import argparse
 
-from drake_push.cli import Command, add_json_flag, emit, format_table
+from drake_push.cli.common import Command, add_json_flag, emit
+from drake_push.viz.tables import format_table
 
 
 def _add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -11,7 +12,7 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from drake_push.world import load_world
+    from drake_push.scenario.resolve import load_world
 
     world = load_world(args.scenario)
     rows = [

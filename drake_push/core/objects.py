@@ -9,7 +9,6 @@ and inertias, and the planning parameters (pressure-distribution kinds,
 hand-object friction range, graspable / liftable flags).
 """
 
-
 import dataclasses as dc
 import math
 from functools import cache
@@ -21,9 +20,11 @@ from shapely.geometry import Polygon as ShapelyPolygon
 from shapely.geometry.base import BaseGeometry
 
 from drake_push import MODELS_DIR
-from drake_push.errors import InputError
+from drake_push.core.errors import InputError
 
 PRESSURE_KINDS = ("uniform", "rim", "centre")
+
+
 #: Polygon resolution of cylinders in planar footprints (vertices per circle).
 CIRCLE_VERTICES = 64
 
@@ -271,8 +272,6 @@ def _validate_object_type(t: ObjectType, where: str) -> None:
     if not (math.isfinite(t.mu_support) and t.mu_support >= 0):
         raise InputError(f"{where}.mu_support: must be >= 0, got {t.mu_support}")
 
-
-# --- SDFormat for the plant -------------------------------------------------------------------
 
 def _rgba(rgba) -> str:
     return " ".join(f"{v:g}" for v in rgba)

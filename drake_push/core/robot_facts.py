@@ -1,12 +1,11 @@
-"""Barrett WAM 7-DOF + BarrettHand BH-280 models: published numbers and loading.
+"""Barrett WAM 7-DOF + BarrettHand BH-280: the published numbers, as data.
 
-This module is the one Python entry point for the robot models in
-``models/wam7/wam7.sdf`` and ``models/bh280/bh280.sdf`` (generated from the
-constants below by ``tools/gen_robot_models.py``). It holds the published
-numbers as data (DH table, limits, masses, hand dimensions), a parser factory
-with the ``drake_push`` package registered, :func:`add_wam_bh280` that puts
-the arm and hand into a MultibodyPlant, and helpers for the hand's coupled
-joints.
+The robot models ``models/wam7/wam7.sdf`` and ``models/bh280/bh280.sdf`` are
+generated from these constants by ``tools/gen_robot_models.py``. Here: the DH
+table, limits, masses, hand dimensions, the names of bodies, joints and
+frames, the hand's coupled joint positions for a preshape, and the arm's
+forward kinematics in numpy. Putting the models into a MultibodyPlant is
+:mod:`drake_push.plant.robot`.
 
 Frames (all right-handed; monogram names as used in the code):
 
@@ -42,21 +41,16 @@ joint positions stay in ``q`` (IK should hold them fixed).
 
 from __future__ import annotations
 
+import dataclasses as dc
 import math
 import re
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
-from pydrake.multibody.parsing import Parser
-from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import Frame, ModelInstanceIndex
-from pydrake.systems.framework import Context
 
-from drake_push import MODELS_DIR
-from drake_push.errors import InputError
+from drake_push.core.errors import InputError
 
 __all__ = [
     "BH_A1",
@@ -88,13 +82,15 @@ __all__ = [
     "HAND_PROXIMAL_JOINT_NAMES",
     "HAND_SPREAD_JOINT_NAMES",
     "HAND_TIP_FRAME_NAMES",
-    "MODELS_DIR",
+    "OPEN_HAND",
     "PACKAGE_NAME",
     "PALM_BODY_NAME",
+    "PUSH_PRESHAPE",
     "WAM_BASE_MASS",
     "WAM_DH",
     "WAM_DH0_FRAME_NAME",
     "WAM_FLANGE_FRAME_NAME",
+    "WAM_HOME",
     "WAM_JOINT_NAMES",
     "WAM_LINK_COMS",
     "WAM_LINK_INERTIAS",
@@ -108,17 +104,19 @@ __all__ = [
     "X_FLANGE_HANDBASE",
     "X_HANDBASE_H",
     "DHParams",
-    "WamBh280",
-    "add_wam_bh280",
+    "Preshape",
     "hand_collision_part",
     "hand_positions",
-    "make_parser",
-    "set_hand",
     "wam_forward_kinematics",
 ]
 
+
 PACKAGE_NAME = "drake_push"
+
+
 WAM_URL = f"package://{PACKAGE_NAME}/wam7/wam7.sdf"
+
+
 BH_URL = f"package://{PACKAGE_NAME}/bh280/bh280.sdf"
 
 
@@ -126,10 +124,6 @@ def _readonly(values: Sequence[float]) -> np.ndarray:
     array = np.array(values, dtype=float)
     array.flags.writeable = False
     return array
-
-
-# --------------------------------------------------------------------------
-# WAM 7-DOF (Barrett WAM manual D1001 tables 5/6; libbarrett wam7w.conf).
 
 
 class DHParams(NamedTuple):
@@ -150,24 +144,45 @@ WAM_DH: tuple[DHParams, ...] = (
     DHParams(0.0, math.pi / 2, 0.0),
     DHParams(0.0, 0.0, 0.060),
 )
+
+
 #: Height of the J1/J2 intersection (DH frame 0) above the base mounting face [m].
 WAM_SHOULDER_HEIGHT = 0.346
+
+
 #: HERB's wrist force/torque sensor between flange and hand [m].
 FT_SENSOR_THICKNESS = 0.012
 
+
 WAM_LINK_NAMES: tuple[str, ...] = ("wam_base", *(f"wam_link_{i}" for i in range(1, 8)))
+
+
 WAM_JOINT_NAMES: tuple[str, ...] = tuple(f"wam_joint_{i}" for i in range(1, 8))
+
+
 WAM_FLANGE_FRAME_NAME = "wam_flange"
+
+
 WAM_DH0_FRAME_NAME = "wam_dh_frame_0"
 
+
 WAM_POSITION_LOWER = _readonly([-2.6, -2.0, -2.8, -0.9, -4.76, -1.6, -3.0])  #: [rad]
+
+
 WAM_POSITION_UPPER = _readonly([2.6, 2.0, 2.8, 3.1, 1.24, 1.6, 3.0])  #: [rad]
+
+
 #: Joint speed limits used on HERB [rad/s] (symmetric).
 WAM_VELOCITY_LIMITS = _readonly([0.75, 0.75, 2.0, 2.0, 2.5, 2.5, 2.5])
 
+
 WAM_BASE_MASS = 9.9706  #: [kg]
+
+
 #: Masses of links 1..7 [kg].
 WAM_LINK_MASSES = _readonly([10.7677, 3.8749, 1.8023, 2.4002, 0.1238, 0.4180, 0.0686])
+
+
 #: Centres of mass of links 1..7 in their DH frames [m].
 WAM_LINK_COMS = _readonly(
     [
@@ -180,6 +195,8 @@ WAM_LINK_COMS = _readonly(
         [0.00015, 0.00007, -0.00335],
     ]
 )
+
+
 #: Principal moments of inertia about the COM, axes parallel to the DH frame
 #: (Ixx, Iyy, Izz) [kg m^2], links 1..7.
 WAM_LINK_INERTIAS = _readonly(
@@ -194,55 +211,102 @@ WAM_LINK_INERTIAS = _readonly(
     ]
 )
 
-# --------------------------------------------------------------------------
-# BarrettHand BH-280 (Barrett support wiki: kinematics, joint ranges, masses).
 
 BH_AW = 0.025  #: spread pivots of fingers 1/2 from the palm axis [m]
+
+
 BH_A1 = 0.050  #: spread pivot (palm axis for finger 3) to proximal flex joint [m]
+
+
 BH_A2 = 0.070  #: proximal link, flex joint to distal joint [m]
+
+
 BH_A3 = 0.050  #: distal link, distal joint to fingertip [m]
+
+
 #: Fingertip offset normal to the distal link, towards the grasp side [m]
 #: (Barrett's D3); the distal link is modelled 2*D3 thick, so the fingertip
 #: pad lies D3 from the link's axis.
 BH_D3 = 0.0095
+
+
 #: Fixed bend of the distal link relative to the proximal at zero flex (Barrett's
 #: phi3 = 42 deg); it puts the open fingertips 0.158 m from the palm axis and
 #: reproduces the published finger spans at 0.5 and 1.0 rad of flex.
 BH_DISTAL_OFFSET = math.radians(42.0)
+
+
 BH_KNUCKLE_HEIGHT = 0.076  #: knuckle plane (palm face) above the mount face [m]
+
+
 BH_PALM_RADIUS = 0.0445  #: [m]
+
+
 #: Palm height including the knuckle housings that stand above the palm face [m].
 BH_PALM_HEIGHT = 0.090
 
+
 BH_SPREAD_LIMITS = (0.0, math.pi)  #: [rad], fingers 1 and 2 (mirrored)
+
+
 BH_PROXIMAL_LIMITS = (0.0, 2.443)  #: [rad] (140 deg)
+
+
 BH_DISTAL_LIMITS = (0.0, 0.838)  #: [rad] (48 deg)
+
+
 #: Distal flex = DISTAL_COUPLING_RATIO * proximal flex (TorqueSwitch engaged).
 DISTAL_COUPLING_RATIO = 1.0 / 3.0
 
+
 BH_PALM_MASS = 0.61  #: [kg], includes finger 3's fixed knuckle
+
+
 BH_SPREAD_LINK_MASS = 0.14  #: [kg], fingers 1 and 2 each
+
+
 BH_PROXIMAL_MASS = 0.062  #: [kg], each finger
+
+
 BH_DISTAL_MASS = 0.042  #: [kg], each finger
+
+
 BH_TOTAL_MASS = BH_PALM_MASS + 2 * BH_SPREAD_LINK_MASS + 3 * (BH_PROXIMAL_MASS + BH_DISTAL_MASS)
 
+
 PALM_BODY_NAME = "bh_palm"
+
+
 HAND_FRAME_NAME = "bh_hand_frame"
+
+
 FINGERS = (1, 2, 3)
+
+
 HAND_SPREAD_JOINT_NAMES: tuple[str, ...] = (
     "bh_finger_1_spread_joint",
     "bh_finger_2_spread_joint",
 )
+
+
 HAND_PROXIMAL_JOINT_NAMES: tuple[str, ...] = tuple(f"bh_finger_{k}_proximal_joint" for k in FINGERS)
+
+
 HAND_DISTAL_JOINT_NAMES: tuple[str, ...] = tuple(f"bh_finger_{k}_distal_joint" for k in FINGERS)
+
+
 HAND_JOINT_NAMES: tuple[str, ...] = (
     HAND_SPREAD_JOINT_NAMES + HAND_PROXIMAL_JOINT_NAMES + HAND_DISTAL_JOINT_NAMES
 )
+
+
 #: The hand's independent degrees of freedom (the others are couplers).
 HAND_ACTUATED_JOINT_NAMES: tuple[str, ...] = (
     HAND_SPREAD_JOINT_NAMES[0],
     *HAND_PROXIMAL_JOINT_NAMES,
 )
+
+
 #: Bodies of each finger, from the palm outwards (finger 3's knuckle is part
 #: of the palm).
 HAND_FINGER_BODY_NAMES: tuple[tuple[str, ...], ...] = (
@@ -250,20 +314,28 @@ HAND_FINGER_BODY_NAMES: tuple[tuple[str, ...], ...] = (
     ("bh_finger_2_knuckle", "bh_finger_2_proximal", "bh_finger_2_distal"),
     ("bh_finger_3_proximal", "bh_finger_3_distal"),
 )
+
+
 HAND_BODY_NAMES: tuple[str, ...] = (
     PALM_BODY_NAME,
     *(name for finger in HAND_FINGER_BODY_NAMES for name in finger),
 )
+
+
 #: Frames at the end of each distal link, on its axis (the outermost point
 #: of the fingertip when the finger is open).
 HAND_TIP_FRAME_NAMES: tuple[str, ...] = tuple(f"bh_finger_{k}_tip" for k in FINGERS)
 
+
 #: Pose of the hand's mount face in the flange frame: F/T sensor, +90 deg about z.
 X_FLANGE_HANDBASE = RigidTransform(RotationMatrix.MakeZRotation(math.pi / 2), [0, 0, 0.012])
+
+
 #: Pose of the planning hand frame H in the hand's mount-face frame.
 X_HANDBASE_H = RigidTransform(
     RotationMatrix.MakeZRotation(-math.pi / 2), [0.0, 0.0, BH_KNUCKLE_HEIGHT]
 )
+
 
 # Collision geometries of the hand are named ``bh_<part>_collision`` with
 # <part> one of ``palm`` or ``finger_<k>_<link>``, link in {knuckle, proximal,
@@ -287,87 +359,6 @@ def hand_collision_part(geometry_name: str) -> tuple[int, str] | None:
     if match.group(1):
         return 0, "palm"
     return int(match.group(2)), match.group(3)
-
-
-def make_parser(plant: MultibodyPlant, model_name_prefix: str = "") -> Parser:
-    """Returns a Parser for ``plant`` that resolves ``package://drake_push/...``.
-
-    Further packages can be added through ``parser.package_map()``.
-    ``model_name_prefix`` scopes the names of the models it adds.
-    """
-    parser = Parser(plant, model_name_prefix)
-    parser.package_map().AddPackageXml(str(MODELS_DIR / "package.xml"))
-    return parser
-
-
-@dataclass(frozen=True, eq=False)
-class WamBh280:
-    """The WAM and hand added by :func:`add_wam_bh280`.
-
-    ``base_frame``: arm base mounting face; ``flange_frame``: DH frame 7;
-    ``hand_base_frame``: the hand's mount face (``bh_palm`` body frame);
-    ``hand_frame``: the planning frame H (see the module docstring);
-    ``tip_frames``: fingertips of fingers 1, 2, 3.
-    """
-
-    arm: ModelInstanceIndex
-    hand: ModelInstanceIndex
-    base_frame: Frame
-    flange_frame: Frame
-    hand_base_frame: Frame
-    hand_frame: Frame
-    tip_frames: tuple[Frame, Frame, Frame]
-    palm_body_name: str = PALM_BODY_NAME
-    finger_body_names: tuple[tuple[str, ...], ...] = HAND_FINGER_BODY_NAMES
-    hand_body_names: tuple[str, ...] = HAND_BODY_NAMES
-    arm_joint_names: tuple[str, ...] = WAM_JOINT_NAMES
-    hand_joint_names: tuple[str, ...] = HAND_JOINT_NAMES
-
-    def arm_position_indices(self, plant: MultibodyPlant) -> np.ndarray:
-        """Indices of joints 1..7 in the plant's full ``q`` (e.g. IK variables)."""
-        return np.array(
-            [plant.GetJointByName(n, self.arm).position_start() for n in WAM_JOINT_NAMES]
-        )
-
-    def hand_position_indices(self, plant: MultibodyPlant) -> np.ndarray:
-        """Indices of the hand joints, in :data:`HAND_JOINT_NAMES` order, in ``q``."""
-        return np.array(
-            [plant.GetJointByName(n, self.hand).position_start() for n in HAND_JOINT_NAMES]
-        )
-
-
-def add_wam_bh280(
-    plant: MultibodyPlant, X_WB: RigidTransform | None = None, prefix: str = ""
-) -> WamBh280:
-    """Adds a WAM with a BH-280 on its flange to an unfinalized ``plant``.
-
-    The arm's mounting face is welded to the world at ``X_WB`` (identity by
-    default) and the hand to the flange at :data:`X_FLANGE_HANDBASE`. The
-    model instances are named ``wam7`` and ``bh280``, scoped as
-    ``<prefix>::wam7`` when ``prefix`` is given (e.g. two arms). Body, joint
-    and frame names are those of the module constants, unique per instance.
-    The hand's couplers are only enforced in a discrete plant.
-    """
-    parser = make_parser(plant, prefix)
-    (arm,) = parser.AddModels(url=WAM_URL)
-    (hand,) = parser.AddModels(url=BH_URL)
-    base_frame = plant.GetFrameByName(WAM_LINK_NAMES[0], arm)
-    plant.WeldFrames(
-        plant.world_frame(), base_frame, X_WB if X_WB is not None else RigidTransform()
-    )
-    flange_frame = plant.GetFrameByName(WAM_FLANGE_FRAME_NAME, arm)
-    hand_base_frame = plant.GetFrameByName(PALM_BODY_NAME, hand)
-    plant.WeldFrames(flange_frame, hand_base_frame, X_FLANGE_HANDBASE)
-    tips = tuple(plant.GetFrameByName(name, hand) for name in HAND_TIP_FRAME_NAMES)
-    return WamBh280(
-        arm=arm,
-        hand=hand,
-        base_frame=base_frame,
-        flange_frame=flange_frame,
-        hand_base_frame=hand_base_frame,
-        hand_frame=plant.GetFrameByName(HAND_FRAME_NAME, hand),
-        tip_frames=tips,  # type: ignore[arg-type]
-    )
 
 
 def _check_range(name: str, value: float, limits: tuple[float, float]) -> float:
@@ -401,18 +392,6 @@ def hand_positions(spread: float, proximal: float | Sequence[float]) -> dict[str
     return positions
 
 
-def set_hand(
-    plant: MultibodyPlant,
-    context: Context,
-    robot: WamBh280,
-    spread: float,
-    proximal: float | Sequence[float],
-) -> None:
-    """Sets all hand joints in ``context`` to the preshape of :func:`hand_positions`."""
-    for name, q in hand_positions(spread, proximal).items():
-        plant.GetJointByName(name, robot.hand).set_angle(context, q)
-
-
 def _dh_transforms(a: float, alpha: float, d: float, theta: np.ndarray) -> np.ndarray:
     c, s = np.cos(theta), np.sin(theta)
     ca, sa = math.cos(alpha), math.sin(alpha)
@@ -439,3 +418,25 @@ def wam_forward_kinematics(q: np.ndarray | Sequence[float]) -> np.ndarray:
     for i, row in enumerate(WAM_DH):
         X = X @ _dh_transforms(row.a, row.alpha, row.d, q[..., i])
     return X
+
+
+#: A comfortable arm configuration in front of the robot (elbow up, wrist bent).
+WAM_HOME = np.array([0.0, -0.6, 0.0, 2.2, 0.0, 0.2, 0.0])
+
+
+@dc.dataclass(frozen=True)
+class Preshape:
+    """BarrettHand preshape: spread (rad, fingers 1/2) and one proximal flex (rad) for all fingers."""
+
+    spread: float = 0.0
+    proximal: float = 0.0
+
+    def joint_positions(self) -> dict[str, float]:
+        return hand_positions(self.spread, self.proximal)
+
+
+#: The hand fully open, and the preshape the demos push with (aperture about 0.24 m).
+OPEN_HAND = Preshape(0.0, 0.0)
+
+
+PUSH_PRESHAPE = Preshape(0.0, 0.5)

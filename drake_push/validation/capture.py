@@ -17,11 +17,17 @@ from __future__ import annotations
 
 import dataclasses as dc
 import math
+import time
 
 import numpy as np
 
+from drake_push.capture.region import DEFAULT_PROXIMAL, PUSH_HEIGHT, region_for
+from drake_push.viz.capture_plot import plot_validation
+
 #: Push speed (m/s): slow enough to be quasi-static for these masses and frictions.
 PUSH_SPEED = 0.1
+
+
 #: Simulated time after the push (s), for the object to come to rest.
 SETTLE_S = 0.2
 
@@ -45,7 +51,8 @@ def hand_shapes(spread: float, proximal: float):
     from pydrake.geometry import SceneGraph
     from pydrake.multibody.plant import MultibodyPlant
 
-    from drake_push.robot_model import BH_URL, HAND_FRAME_NAME, hand_positions, make_parser
+    from drake_push.core.robot_facts import BH_URL, HAND_FRAME_NAME, hand_positions
+    from drake_push.plant.robot import make_parser
 
     plant = MultibodyPlant(0.0)
     scene_graph = SceneGraph()
@@ -88,8 +95,10 @@ def run_trial(trial: Trial) -> dict:
     from pydrake.trajectories import PiecewisePolynomial
 
     from drake_push.capture.grasp import GraspZone
-    from drake_push.objects import object_sdf, object_type
-    from drake_push.robot import Preshape, hand_footprint, push_hand_pose
+    from drake_push.core.objects import object_sdf, object_type
+    from drake_push.core.robot_facts import Preshape
+    from drake_push.plant.hand import hand_footprint
+    from drake_push.plant.kinematics import push_hand_pose
 
     otype = object_type(trial.object_name)
     builder = DiagramBuilder()
@@ -147,3 +156,43 @@ def _fixed_frame(plant, X_WF):
     from pydrake.multibody.tree import FixedOffsetFrame
 
     return FixedOffsetFrame("push_start", plant.world_frame(), X_WF)
+
+
+def validation_trials(object_name: str, distance: float, proximal: float, seed: int,
+                      xs: np.ndarray, ys: np.ndarray, push_height: float = PUSH_HEIGHT):
+    from drake_push.core.objects import object_type
+
+    otype = object_type(object_name)
+    rng = np.random.default_rng(seed)
+    trials = []
+    for x in xs:
+        for y in ys:
+            trials.append(Trial(object_name, 0.0, proximal, push_height, float(x), float(y), 0.0, distance,
+                                float(rng.uniform(*otype.mu_c))))
+    return trials
+
+
+def validate_capture(object_name: str = "juice_bottle", distance: float = 0.1,
+                     proximal: float = DEFAULT_PROXIMAL, seed: int = 0, workers: int = 1,
+                     dask: str | None = None, x_range=(0.12, 0.17), y_half: float = 0.15,
+                     plot: str | None = None) -> dict:
+    from drake_push.core.objects import object_type
+    from drake_push.runner import run_cases
+
+    t0 = time.perf_counter()
+    region = region_for(object_name, proximal)
+    xs = np.round(np.arange(x_range[0], x_range[1] + 1e-9, 0.01), 4)
+    ys = np.round(np.arange(-y_half, y_half + 1e-9, 0.01), 4)
+    trials = validation_trials(object_name, distance, proximal, seed, xs, ys)
+    pred = region.contains(np.array([[t.x, t.y, t.theta] for t in trials]), distance)
+    results = run_cases(run_trial, trials, workers=workers, dask_address=dask, desc="Drake pushes")
+    ok = np.array([r["grasped"] for r in results])
+    out = {"trials": len(trials), "inside": int(pred.sum()), "inside_failed": int((pred & ~ok).sum()),
+           "outside": int((~pred).sum()), "outside_succeeded": int((~pred & ok).sum()),
+           "object": object_name, "push_distance": distance, "aperture_proximal": proximal,
+           "mu_c_range": object_type(object_name).mu_c, "wall_s": time.perf_counter() - t0}
+    out["failed_inside_at"] = [[t.x, t.y, t.mu_c]
+                               for t, p, g in zip(trials, pred, ok, strict=True) if p and not g]
+    if plot:
+        out["figure"] = plot_validation(region, trials, pred, ok, distance, plot)
+    return out

@@ -46,8 +46,14 @@ from drake_push.mechanics.simulate import simulate_push, straight_path
 
 #: Pusher-object and object-table friction of every case.
 MU_C, MU_S = 0.5, 0.4
+
+
 HEIGHT = 0.05  # object height, m
+
+
 SPEED = 0.02  # pusher speed, m/s (quasi-static: inertial forces ~1e-4 of friction)
+
+
 PUSH = 0.1  # push length, m
 
 
@@ -235,7 +241,7 @@ def run_physics_check(quick: bool = False) -> dict:
 
 
 def format_result(result: dict) -> str:
-    from drake_push.cli import format_table
+    from drake_push.viz.tables import format_table
 
     cols = ["case", "drake_disp_mm", "drake_rot_deg", "ours_rot_deg", "pos_diff_mm",
             "ori_diff_deg", "pos_diff_centre_mm", "ori_diff_centre_deg", "drake_s", "ours_s"]

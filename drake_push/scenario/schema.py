@@ -18,7 +18,7 @@ from pathlib import Path
 
 import yaml
 
-from drake_push.errors import InputError
+from drake_push.core.errors import InputError
 
 
 @dc.dataclass

@@ -20,7 +20,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from drake_push.errors import InputError
+from drake_push.core.errors import InputError
 
 
 def _rng(seed: int | np.random.Generator | None) -> np.random.Generator:

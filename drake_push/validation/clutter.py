@@ -1,17 +1,7 @@
-"""CLI and drivers of grasping through clutter: ``drake-push bench clutter``, ``drake-push validate
-clutter``, ``drake-push bench trajectory-db``, and :func:`run_clutter_demo` for ``drake-push demo``.
-
-Execution of an accepted grasp (shared by the demo and the validation): the WAM moves its hand along
-the grasp's line from ``ARM_APPROACH`` behind the start pose through the push (IK along the straight
-path), at ``SPEED``, then closes the fingers. In kinematic mode the objects follow their predicted
-motions from the trajectory databases; in physics mode (the validation) every object is a free body
-of Drake's MultibodyPlant with contact between all bodies, and the arm's PD-controlled joints track
-the plan.
-"""
+"""Clutter-grasps executed in Drake's contact simulation with every object free (``validate clutter``)."""
 
 from __future__ import annotations
 
-import argparse
 import dataclasses as dc
 import math
 import time
@@ -19,18 +9,27 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_push.cli import Command, add_json_flag, add_runner_options, add_seed, emit, format_table
-from drake_push.errors import InputError
+from drake_push.core.errors import InputError
 
 #: Hand speed along the push (m/s): slow, so that Drake's dynamics stay near quasi-static.
 SPEED = 0.08
+
+
 #: Seconds to let the PD-tracked arm settle at the end of the push, to close the fingers, and to
 #: hold still afterwards.
 SETTLE_S = 0.4
+
+
 CLOSE_S = 0.6
+
+
 HOLD_S = 0.3
+
+
 #: Proximal flex of the closed hand (rad).
 CLOSED_PROXIMAL = 1.35
+
+
 N_VALIDATION = 10
 
 
@@ -50,8 +49,8 @@ class Execution:
 def execution_of(scene, grasp, speed: float = SPEED) -> Execution:
     """The timed motion of an accepted :class:`~drake_push.planning.clutter_grasp.ClutterGrasp`:
     from ``ARM_APPROACH`` behind the start pose through the push, along its IK waypoints."""
+    from drake_push.core.robot_facts import Preshape
     from drake_push.planning.clutter_grasp import ARM_APPROACH
-    from drake_push.robot import Preshape
 
     ev = grasp.evaluation
     q, back = grasp.q_arm, ARM_APPROACH  # the planner's checked path: the approach, then the push
@@ -113,8 +112,8 @@ def simulate_execution(scene, execution: Execution, meshcat=None, html: str | Pa
     from pydrake.trajectories import PiecewisePolynomial
 
     from drake_push.planning.push_grasp import to_frame
-    from drake_push.robot import robot_trajectory
-    from drake_push.robot_model import set_hand
+    from drake_push.plant.robot import set_hand
+    from drake_push.plant.trajectory import robot_trajectory
     from drake_push.station import add_station, connect_robot_trajectory
 
     world = scene.world
@@ -169,8 +168,6 @@ def simulate_execution(scene, execution: Execution, meshcat=None, html: str | Pa
     return out
 
 
-# --- validation in Drake physics ------------------------------------------------------------------
-
 @dc.dataclass(frozen=True)
 class _ValidationCase:
     index: int
@@ -181,7 +178,7 @@ class _ValidationCase:
 
 def _validate_scene(case: _ValidationCase) -> dict | None:
     from drake_push.planning.clutter_grasp import ClutterScene, plan
-    from drake_push.world import load_world
+    from drake_push.scenario.resolve import load_world
 
     world = load_world(case.path)
     scene = ClutterScene(world, "target", seed=case.seed)
@@ -228,134 +225,3 @@ def validate_clutter(n: int = N_VALIDATION, seed: int = 0, scenes_dir: str | Pat
             "obstacle_err_mm_mean": float(np.mean(errs)) if errs else None,
             "obstacle_err_mm_max": float(np.max(errs)) if errs else None,
             "_moved_err_mm_mean": float(np.mean(moved)) if moved else None, "_rows": rows}
-
-
-# --- demo -------------------------------------------------------------------------------------------
-
-def run_clutter_demo(scenario: str | Path, html: str | Path, meshcat=None) -> dict:
-    """Plan a clutter-grasp for the scenario's ``task.grasp_target`` and replay it in Meshcat
-    (objects as predicted in kinematic mode, or in Drake's physics with ``object_mode: physics``)."""
-    from drake_push.planning.clutter_grasp import ClutterScene, plan
-    from drake_push.viz.meshcat_replay import get_meshcat
-    from drake_push.world import load_world
-
-    start = time.perf_counter()
-    world = load_world(scenario)
-    target = world.scenario.task.grasp_target
-    if target is None:
-        raise InputError(f"{Path(scenario).name}: task.grasp_target: this scenario names no object to grasp")
-    scene = ClutterScene(world, target)
-    grasp = plan(scene, "clutter")
-    if not grasp.success:
-        raise InputError(f"{Path(scenario).name}: no clutter-grasp: {grasp.reason}")
-    meshcat = meshcat or get_meshcat()
-    meshcat.Delete()
-    mode = world.scenario.simulation.object_mode
-    ex = execution_of(scene, grasp)
-    res = simulate_execution(scene, ex, meshcat, html, mode=mode)
-    ev = grasp.evaluation
-    return {"scenario": str(scenario), "html": res.get("html"), "mode": mode,
-            "approach_deg": math.degrees(ev.direction), "offset_m": ev.offset,
-            "push_distance_m": ev.push_distance, "moved": list(ev.moved),
-            "planning_s": grasp.planning_s, "evaluations": grasp.evaluations,
-            "target_grasped": res.get("target_grasped"), "wall_s": time.perf_counter() - start}
-
-
-# --- commands --------------------------------------------------------------------------------------------
-
-def _bench_args(p: argparse.ArgumentParser) -> None:
-    from drake_push.bench.clutter import N_SCENES
-
-    add_json_flag(p)
-    add_seed(p)
-    add_runner_options(p)
-    p.add_argument("--scenes", type=int, default=N_SCENES, help="number of scenes (default %(default)s)")
-    p.add_argument("--scenes-dir", default="out/clutter_scenes", help="where the scene YAML files go")
-    p.add_argument("--figure", default="out/clutter_bench.png", help="PNG like thesis Fig. 3.6 / 3.7")
-    p.add_argument("--no-arm", action="store_true", help="planar checks only (no IK / arm collision)")
-    p.add_argument("--rows", action="store_true", help="add per-scene rows and diagnostics to the JSON")
-
-
-def _bench_table(out: dict) -> str:
-    from drake_push.bench.clutter import THESIS
-
-    rows = []
-    for p, s in out["planners"].items():
-        rows.append({"planner": p, **s, "thesis_eval_ms": 1e3 * THESIS[p][0],
-                     "thesis_first_ms": 1e3 * THESIS[p][1]})
-    lines = [f"{out['scenes']} scenes", format_table(rows)]
-    if "extras" in out:
-        for p, e in out["extras"].items():
-            lines.append(f"{p}: {e}")
-    return "\n".join(lines)
-
-
-def _bench_run(args: argparse.Namespace) -> int:
-    from drake_push.bench.clutter import extras, run_bench
-
-    summary, rows = run_bench(args.scenes, args.seed, args.scenes_dir, args.workers, args.dask,
-                              not args.no_arm, args.figure)
-    out = dict(summary)
-    if args.rows or not args.json:
-        out["extras"] = extras(rows)
-    if args.rows:
-        out["rows"] = rows
-    emit(out, args.json, _bench_table)
-    return 0
-
-
-def _validate_args(p: argparse.ArgumentParser) -> None:
-    add_json_flag(p)
-    add_seed(p)
-    add_runner_options(p)
-    p.add_argument("--scenes", type=int, default=N_VALIDATION,
-                   help="scenes to execute (default %(default)s)")
-    p.add_argument("--scenes-dir", default="out/clutter_scenes")
-    p.add_argument("--any", action="store_true",
-                   help="also scenes whose grasp pushes no obstacle (default: only those that shove one)")
-    p.add_argument("--rows", action="store_true", help="add per-scene rows to the JSON")
-
-
-def _validate_table(out: dict) -> str:
-    rows = [{"scene": r["scene"], "target_grasped": r["target_grasped"], "moved": ",".join(r["moved"]),
-             "max_err_mm": max(r["obstacle_err_mm"].values(), default=0.0)} for r in out["_rows"]]
-    return "\n".join([format_table(rows), f"target grasped in {out['target_grasped']} of {out['scenes']}",
-                      f"obstacle error mean {out['obstacle_err_mm_mean']} mm, "
-                      f"max {out['obstacle_err_mm_max']} mm",
-                      f"(pushed obstacles only: mean {out['_moved_err_mm_mean']} mm)"])
-
-
-def _validate_run(args: argparse.Namespace) -> int:
-    out = validate_clutter(args.scenes, args.seed, args.scenes_dir, args.workers, args.dask,
-                           pushing_only=not args.any)
-    if args.json:
-        keep = {k: v for k, v in out.items() if not k.startswith("_")}
-        if args.rows:
-            keep["rows"] = out["_rows"]
-            keep["pushed_obstacle_err_mm_mean"] = out["_moved_err_mm_mean"]
-        emit(keep, True)
-    else:
-        emit(out, False, _validate_table)
-    return 0
-
-
-def _db_args(p: argparse.ArgumentParser) -> None:
-    add_json_flag(p)
-
-
-def _db_run(args: argparse.Namespace) -> int:
-    from drake_push.bench.clutter import database_report
-
-    rows = database_report()
-    emit({"objects": rows}, args.json, lambda r: format_table(r["objects"]))
-    return 0
-
-
-COMMANDS = [
-    Command("clutter", "thesis ch. 3: clutter-grasp vs push-grasp vs static grasp on random scenes",
-            _bench_args, _bench_run, group="bench"),
-    Command("clutter", "execute clutter-grasps in Drake physics with every object free",
-            _validate_args, _validate_run, group="validate"),
-    Command("trajectory-db", "build (or load) the per-object trajectory databases; build time and size",
-            _db_args, _db_run, group="bench"),
-]

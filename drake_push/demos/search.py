@@ -49,51 +49,72 @@ from pathlib import Path
 import numpy as np
 from pydrake.math import RigidTransform
 
-from drake_push.errors import InputError
+from drake_push.core.errors import InputError
+from drake_push.core.robot_facts import PUSH_PRESHAPE, WAM_HOME, Preshape
+from drake_push.core.world import Support, WorldModel, WorldObject
 from drake_push.planning.search.execution import PlacementSurface, SearchRun, run_search
 from drake_push.planning.search.geometry import CandidateGrid, ReachModel
-from drake_push.robot import (
-    PUSH_PRESHAPE,
-    WAM_HOME,
-    Preshape,
-    RobotPlanningModel,
-    preshape_for_aperture,
-    push_hand_pose,
-)
-from drake_push.world import Support, WorldModel, WorldObject
+from drake_push.plant.hand import preshape_for_aperture
+from drake_push.plant.kinematics import RobotPlanningModel, push_hand_pose
 
 #: A target whose label pixels cover at least this fraction of its unoccluded
 #: silhouette counts as fully visible (a few boundary pixels may go to an
 #: object whose edge touches the silhouette's edge).
 VISIBLE_FRACTION = 0.99
+
+
 #: Arm configuration for looking (unless the scenario gives ``robot.initial_arm_q``): the
 #: arm swung to the robot's left and folded, out of the camera's view of the furniture.
 LOOK_Q = np.array([1.9, -0.8, 0.0, 2.9, 0.0, 0.0, 0.0])
+
+
 #: Via configurations for transits that would hit furniture in a straight joint-space line:
 #: home, and the arm folded up over the base facing the front and the right.
 VIA_Q = (WAM_HOME, np.array([0.0, -1.2, 0.0, 2.9, 0.0, 0.6, 0.0]),
          np.array([-1.0, -1.2, 0.0, 2.9, 0.0, 0.6, 0.0]))
+
+
 #: Palm-centre height above the support while grasping (m), capped by the object.
 GRASP_HEIGHT = 0.07
+
+
 #: Gap between palm and object at the grasp (m).
 PALM_GAP = 0.01
+
+
 #: Palm x before a reach: this far in front of the support's front edge (m), so
 #: that the fingertips (8 cm ahead of the palm at the open preshape) stay outside.
 FRONT_CLEARANCE = 0.10
+
+
 #: Free height above a support (m) from which on it counts as open from above.
 OPEN_TOP = 1.0
+
+
 #: Lift before backing out with the object (m).
 LIFT = 0.03
+
+
 #: Height above the grasp at which the hand comes to and leaves the front of a
 #: support, so that transits pass over furniture rather than through it (m).
 RAISE = 0.25
+
+
 #: Height from which the hand descends onto the placement surface (m).
 DROP_HEIGHT = 0.10
+
+
 #: Joint-space speed of transit moves (rad/s, largest joint), seconds to close or open the hand.
 TRANSIT_SPEED = 1.0
+
+
 CLOSE_S, OPEN_S, HOLD_S, LOOK_S = 1.0, 0.5, 0.2, 0.5
+
+
 #: Waypoint spacing along straight hand motions (m).
 PATH_STEP = 0.02
+
+
 #: The hand opens this much wider than the object it reaches for (m).
 OPEN_MARGIN = 0.07
 
@@ -229,7 +250,7 @@ class _Motion:
 
 def _full_q(model: RobotPlanningModel, q_arm: np.ndarray, pre: Preshape) -> np.ndarray:
     """The planning model's q: arm ``q_arm`` and the hand at ``pre``."""
-    from drake_push.robot_model import set_hand
+    from drake_push.plant.robot import set_hand
 
     plant, robot = model.plant, model.robot
     context = plant.CreateDefaultContext()
@@ -258,7 +279,7 @@ def _via(model: RobotPlanningModel, q0: np.ndarray, q1: np.ndarray, pre: Preshap
     """A configuration joining ``q0`` and ``q1`` by two collision-free joint-space
     lines: one of :data:`VIA_Q`, else one sampled around the midpoint (seeded,
     so runs repeat); None if none is found."""
-    from drake_push.robot_model import WAM_POSITION_LOWER, WAM_POSITION_UPPER
+    from drake_push.core.robot_facts import WAM_POSITION_LOWER, WAM_POSITION_UPPER
 
     rng = np.random.default_rng(5)
     mid = 0.5 * (q0 + q1)
@@ -453,7 +474,7 @@ def target_silhouette(world: WorldModel, target_name: str, q_robot: np.ndarray) 
 
 
 def _robot_q(plant, robot, q_arm: np.ndarray, pre: Preshape) -> np.ndarray:
-    from drake_push.robot_model import set_hand
+    from drake_push.plant.robot import set_hand
 
     context = plant.CreateDefaultContext()
     set_hand(plant, context, robot, pre.spread, pre.proximal)
@@ -484,11 +505,12 @@ def run_search_demo(scenario: str | Path, html: str | Path, meshcat=None, *, alg
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.trajectories import PiecewisePolynomial
 
-    from drake_push.robot import robot_trajectory
-    from drake_push.station import add_station, connect_robot_trajectory, planar_to_transform
+    from drake_push.plant.contents import planar_to_transform
+    from drake_push.plant.trajectory import robot_trajectory
+    from drake_push.scenario.resolve import load_world
+    from drake_push.station import add_station, connect_robot_trajectory
     from drake_push.systems.held_objects import HeldObjects, ObjectPositionsOverride
     from drake_push.viz.meshcat_replay import get_meshcat, write_replay
-    from drake_push.world import load_world
 
     start = time.perf_counter()
     world = load_world(scenario)

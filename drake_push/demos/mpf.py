@@ -20,9 +20,11 @@ from pydrake.common.value import AbstractValue
 from pydrake.geometry import QueryObject
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from drake_push.errors import InputError
+from drake_push.core.errors import InputError
 
 APPROACH_S = 2.0  # s, home to the start of the push
+
+
 HOLD_S = 0.5  # s, still at the end
 
 
@@ -69,16 +71,16 @@ def run_mpf_demo(scenario: str | Path, html: str | Path, meshcat=None, filter_na
     from pydrake.systems.primitives import TrajectorySource, VectorLogSink
     from pydrake.trajectories import PiecewisePolynomial
 
-    from drake_push.estimation import se2
+    from drake_push.core import se2
     from drake_push.estimation.filters import Belief
     from drake_push.estimation.trial import EstimationConfig, build_models
     from drake_push.planning.straight_push import plan_straight_push
-    from drake_push.robot import robot_trajectory
+    from drake_push.plant.trajectory import robot_trajectory
+    from drake_push.scenario.resolve import load_world
     from drake_push.station import add_station, connect_robot_trajectory
     from drake_push.systems.contact_sensors import ContactSensors
     from drake_push.systems.estimator import ContactPoseEstimator, ParticleCloudVisualizer
     from drake_push.viz.meshcat_replay import get_meshcat, write_replay
-    from drake_push.world import load_world
 
     start = time.perf_counter()
     name = Path(scenario).name
@@ -157,7 +159,7 @@ def run_mpf_demo(scenario: str | Path, html: str | Path, meshcat=None, filter_na
 
     simulator = Simulator(diagram)
     if mode == "physics":
-        from drake_push.robot import WAM_HOME
+        from drake_push.core.robot_facts import WAM_HOME
 
         plant_context = station.plant.GetMyMutableContextFromRoot(simulator.get_mutable_context())
         station.plant.SetPositions(plant_context, station.robot.arm, WAM_HOME)

@@ -1,205 +1,27 @@
-"""Robot utilities on the WAM + BarrettHand: preshapes, the hand's planar
-footprint, IK for hand poses and straight hand paths, arm collision checks,
-and joint trajectories that drive the arm in a diagram.
-
-Planar hand frame h (what the mechanics push with): origin at the palm-face
-centre, +x_h the push direction (the palm normal, H's +z), +y_h to the left
-(H's +x, towards fingers 1 and 2). Pushing keeps the palm vertical with H's
-+y pointing up, so the fingers open and close in the horizontal plane.
-"""
+"""The robot in its scene for planning: IK for hand poses and straight hand paths (Drake
+``InverseKinematics`` + SNOPT) and arm collision checks (``SceneGraphCollisionChecker``)."""
 
 import dataclasses as dc
 import math
 from collections.abc import Sequence
-from functools import lru_cache
 
 import numpy as np
-import trimesh
-from pydrake.geometry import Box, Capsule, Cylinder, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.planning import RobotDiagram, RobotDiagramBuilder, SceneGraphCollisionChecker
 from pydrake.solvers import SnoptSolver, Solve
-from pydrake.trajectories import PiecewisePolynomial
 
-from drake_push.errors import InputError
-from drake_push.robot_model import (
-    BH_PROXIMAL_LIMITS,
-    BH_URL,
-    HAND_FRAME_NAME,
-    HAND_TIP_FRAME_NAMES,
+from drake_push.core.errors import InputError
+from drake_push.core.robot_facts import (
+    OPEN_HAND,
+    WAM_HOME,
     WAM_POSITION_LOWER,
     WAM_POSITION_UPPER,
-    WamBh280,
-    hand_positions,
-    make_parser,
-    set_hand,
+    Preshape,
 )
+from drake_push.plant.robot import WamBh280, set_hand
 
-#: A comfortable arm configuration in front of the robot (elbow up, wrist bent).
-WAM_HOME = np.array([0.0, -0.6, 0.0, 2.2, 0.0, 0.2, 0.0])
-
-
-# --- preshapes ----------------------------------------------------------------------------------
-
-@dc.dataclass(frozen=True)
-class Preshape:
-    """BarrettHand preshape: spread (rad, fingers 1/2) and one proximal flex (rad) for all fingers."""
-
-    spread: float = 0.0
-    proximal: float = 0.0
-
-    def joint_positions(self) -> dict[str, float]:
-        return hand_positions(self.spread, self.proximal)
-
-
-#: The hand fully open, and the preshape the demos push with (aperture about 0.24 m).
-OPEN_HAND = Preshape(0.0, 0.0)
-PUSH_PRESHAPE = Preshape(0.0, 0.5)
-
-
-@lru_cache(maxsize=1)
-def _hand_plant() -> tuple[MultibodyPlant, object]:
-    """A plant holding just the hand, its mount face welded at the world origin."""
-    plant = MultibodyPlant(0.0)
-    from pydrake.geometry import SceneGraph
-
-    scene_graph = SceneGraph()
-    plant.RegisterAsSourceForSceneGraph(scene_graph)
-    (hand,) = make_parser(plant).AddModels(url=BH_URL)
-    palm = plant.GetBodyByName("bh_palm", hand)
-    plant.WeldFrames(plant.world_frame(), palm.body_frame())
-    plant.Finalize()
-    return plant, scene_graph, hand
-
-
-def _set_hand_only(plant: MultibodyPlant, context, hand, preshape: Preshape) -> None:
-    for name, q in preshape.joint_positions().items():
-        plant.GetJointByName(name, hand).set_angle(context, q)
-
-
-def fingertip_positions_H(preshape: Preshape) -> np.ndarray:
-    """p_HTip of fingers 1, 2, 3 (3x3, rows) at a preshape."""
-    plant, _, hand = _hand_plant()
-    context = plant.CreateDefaultContext()
-    _set_hand_only(plant, context, hand, preshape)
-    H = plant.GetFrameByName(HAND_FRAME_NAME, hand)
-    return np.array([plant.GetFrameByName(n, hand).CalcPose(context, H).translation()
-                     for n in HAND_TIP_FRAME_NAMES])
-
-
-def aperture(preshape: Preshape) -> float:
-    """Opening of the hand across H's x axis: finger 3's tip to the fingers 1/2 tips (m)."""
-    tips = fingertip_positions_H(preshape)
-    return float(0.5 * (tips[0, 0] + tips[1, 0]) - tips[2, 0])
-
-
-def preshape_for_aperture(width: float, spread: float = 0.0) -> Preshape:
-    """The preshape whose :func:`aperture` is ``width`` (bisection on the proximal flex).
-
-    Raises InputError when the hand cannot open (or close) that far.
-    """
-    lo, hi = BH_PROXIMAL_LIMITS[0], 1.6  # beyond ~1.6 rad the fingers cross: aperture not monotone
-    a_open, a_closed = aperture(Preshape(spread, lo)), aperture(Preshape(spread, hi))
-    if not (math.isfinite(width) and a_closed <= width <= a_open):
-        raise InputError(f"aperture {width} m is outside the hand's range [{a_closed:.3f}, {a_open:.3f}] m")
-    for _ in range(40):
-        mid = 0.5 * (lo + hi)
-        if aperture(Preshape(spread, mid)) > width:
-            lo = mid
-        else:
-            hi = mid
-    return Preshape(spread, 0.5 * (lo + hi))
-
-
-# --- planar footprint ----------------------------------------------------------------------------
-
-@dc.dataclass(frozen=True)
-class HandFootprint:
-    """The hand's outline in the pushing plane, as convex polygons in frame h.
-
-    ``polygons[i]`` is a (k, 2) counter-clockwise array: the projection onto
-    the support plane of the part of collision geometry ``names[i]`` (palm,
-    knuckles, proximal and distal links) that lies in the height band.
-    """
-
-    polygons: tuple[np.ndarray, ...]
-    names: tuple[str, ...]
-
-
-def _shape_mesh(shape) -> trimesh.Trimesh:
-    if isinstance(shape, Box):
-        return trimesh.creation.box(extents=[shape.width(), shape.depth(), shape.height()])
-    if isinstance(shape, Cylinder):
-        return trimesh.creation.cylinder(radius=shape.radius(), height=shape.length(), sections=48)
-    if isinstance(shape, Capsule):
-        return trimesh.creation.capsule(radius=shape.radius(), height=shape.length(), count=[24, 24])
-    if isinstance(shape, Sphere):
-        return trimesh.creation.icosphere(subdivisions=3, radius=shape.radius())
-    raise InputError(f"hand footprint: unsupported collision shape {type(shape).__name__}")
-
-
-@lru_cache(maxsize=256)
-def _footprint_cached(spread: float, proximal: float, lo: float, hi: float) -> HandFootprint:
-    from trimesh.intersections import slice_mesh_plane
-
-    plant, scene_graph, hand = _hand_plant()
-    context = plant.CreateDefaultContext()
-    _set_hand_only(plant, context, hand, Preshape(spread, proximal))
-    inspector = scene_graph.model_inspector()
-    X_WH = plant.GetFrameByName(HAND_FRAME_NAME, hand).CalcPoseInWorld(context)
-    polygons, names = [], []
-    for body_index in plant.GetBodyIndices(hand):
-        body = plant.get_body(body_index)
-        X_HB = X_WH.inverse() @ body.EvalPoseInWorld(context)
-        for geometry_id in plant.GetCollisionGeometriesForBody(body):
-            mesh = _shape_mesh(inspector.GetShape(geometry_id))
-            mesh.apply_transform((X_HB @ inspector.GetPoseInFrame(geometry_id)).GetAsMatrix4())
-            # Keep the part with lo <= y_H <= hi (y_H is up while pushing).
-            if mesh.bounds[1, 1] <= lo or mesh.bounds[0, 1] >= hi:
-                continue
-            if mesh.bounds[0, 1] < lo:
-                mesh = slice_mesh_plane(mesh, [0, 1, 0], [0, lo, 0])
-            if len(mesh.vertices) and mesh.bounds[1, 1] > hi:
-                mesh = slice_mesh_plane(mesh, [0, -1, 0], [0, hi, 0])
-            if len(mesh.vertices) < 3:
-                continue
-            hull = _convex_hull(mesh.vertices[:, [2, 0]])  # (z_H, x_H) = (x_h, y_h)
-            if hull is not None:
-                polygons.append(hull)
-                names.append(inspector.GetName(geometry_id))
-    return HandFootprint(tuple(polygons), tuple(names))
-
-
-def _convex_hull(points: np.ndarray) -> np.ndarray | None:
-    from scipy.spatial import ConvexHull, QhullError
-
-    try:
-        hull = ConvexHull(points)
-    except QhullError:
-        return None  # a sliver: the band only grazes the geometry
-    return points[hull.vertices]  # counter-clockwise for 2-D input
-
-
-def hand_footprint(preshape: Preshape, band: tuple[float, float] | None = None) -> HandFootprint:
-    """The hand's planar footprint in frame h while pushing with the palm vertical.
-
-    ``band = (lo, hi)``: heights (m) relative to the palm centre of the slab of
-    space that can touch objects (e.g. from the support up to the object's top);
-    None takes the whole hand. Derived from the hand model's collision geometry,
-    so that the plant and the planners share one description of the hand.
-    Cached per preshape and band.
-    """
-    lo, hi = band if band is not None else (-np.inf, np.inf)
-    if not all(math.isfinite(v) for v in (preshape.spread, preshape.proximal)) or math.isnan(lo) \
-            or math.isnan(hi) or not lo < hi:
-        raise InputError(f"hand footprint: need a finite preshape and a band lo < hi, got {band}")
-    hand_positions(preshape.spread, preshape.proximal)  # range checks, one-line errors
-    return _footprint_cached(round(preshape.spread, 9), round(preshape.proximal, 9), lo, hi)
-
-
-# --- planning model: IK and collision checks ------------------------------------------------------
 
 def push_hand_pose(p_WH: Sequence[float], direction: float) -> RigidTransform:
     """X_WH for pushing along world angle ``direction`` (rad) with the palm centre at p_WH.
@@ -238,7 +60,7 @@ class RobotPlanningModel:
     """
 
     def __init__(self, world, preshape: Preshape = OPEN_HAND, include_objects: bool = True) -> None:
-        from drake_push.station import add_plant_contents
+        from drake_push.plant.contents import add_plant_contents
 
         builder = RobotDiagramBuilder(time_step=0.0)
         self.robot: WamBh280 = add_plant_contents(builder.plant(), world, weld_objects=True,
@@ -406,31 +228,3 @@ class RobotPlanningModel:
 #: Fixed restart seeds for IK (a seeded generator: reproducible across runs).
 _RESTART_SEEDS = list(np.random.default_rng(20130501).uniform(WAM_POSITION_LOWER, WAM_POSITION_UPPER,
                                                               size=(24, 7)))
-
-
-# --- joint trajectories ------------------------------------------------------------------------------
-
-def robot_trajectory(
-    plant: MultibodyPlant,
-    robot: WamBh280,
-    times: Sequence[float],
-    q_arm: np.ndarray,
-    preshapes: Sequence[Preshape],
-) -> PiecewisePolynomial:
-    """A first-order-hold trajectory of the robot's positions ``[arm, hand]`` (plant order),
-    e.g. for a :class:`pydrake.systems.primitives.TrajectorySource` feeding the
-    station's ``robot_positions`` input. Hand closing is a change of preshape."""
-    times = np.asarray(times, dtype=float)
-    q_arm = np.asarray(q_arm, dtype=float)
-    if len(times) != len(q_arm) or len(times) != len(preshapes):
-        raise InputError("robot_trajectory: times, q_arm and preshapes need the same length")
-    if np.any(np.diff(times) <= 0):
-        raise InputError("robot_trajectory: times must increase")
-    context = plant.CreateDefaultContext()
-    columns = []
-    for q, pre in zip(q_arm, preshapes, strict=True):
-        set_hand(plant, context, robot, pre.spread, pre.proximal)
-        columns.append(np.concatenate([q, plant.GetPositions(context, robot.hand)]))
-    if len(times) == 1:
-        return PiecewisePolynomial(np.array(columns[0]).reshape(-1, 1))
-    return PiecewisePolynomial.FirstOrderHold(times, np.array(columns).T)

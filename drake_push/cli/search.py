@@ -19,40 +19,12 @@ import argparse
 import json
 from pathlib import Path
 
-from drake_push.cli import Command, add_json_flag, add_seed, emit, format_table
-from drake_push.errors import InputError
+from drake_push.cli.common import Command, add_json_flag, add_seed, emit
+from drake_push.core.errors import InputError
 from drake_push.planning.search.astar import AStarLimits
 from drake_push.planning.search.planners import ALGORITHMS, solve
-from drake_push.planning.search.problem import SearchProblem
-
-
-def load_problem(path: str | Path) -> SearchProblem:
-    """Read and validate a problem file; every defect is one InputError line."""
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file") from None
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read: {exc.strerror or exc}") from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InputError(f"{path}: invalid JSON at line {exc.lineno} column {exc.colno}: {exc.msg}") \
-            from None
-    return SearchProblem.from_dict(data, source=str(path))
-
-
-def _positive(kind: type, what: str):
-    def parse(text: str):
-        try:
-            value = kind(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{what} must be a number, got {text!r}") from None
-        if not value > 0:
-            raise argparse.ArgumentTypeError(f"{what} must be > 0, got {text}")
-        return value
-    return parse
+from drake_push.planning.search.problem_file import _positive, load_problem
+from drake_push.viz.tables import format_table
 
 
 def _add_solve_arguments(parser: argparse.ArgumentParser) -> None:
@@ -79,11 +51,11 @@ def _run_solve(args: argparse.Namespace) -> int:
     limits = AStarLimits(args.max_objects, args.max_states, args.max_seconds)
     result = {"algorithms": {name: solve(problem, name, args.seed, limits).to_json()
                              for name in names}}
-    emit(result, args.json, _table)
+    emit(result, args.json, _solve_table)
     return 0
 
 
-def _table(result: dict) -> str:
+def _solve_table(result: dict) -> str:
     lines = []
     if "candidates" in result:
         lines.append(f"target {result['target']}: candidate poses {result['candidates']}")
@@ -142,7 +114,7 @@ def _run_scene(args: argparse.Namespace) -> int:
 
     from drake_push.planning.search.execution import run_search
     from drake_push.planning.search.geometry import CandidateGrid, search_problem
-    from drake_push.world import load_world
+    from drake_push.scenario.resolve import load_world
 
     names = _algorithm_names(args.algorithm)
     world = load_world(args.scenario)
@@ -176,12 +148,12 @@ def _run_scene(args: argparse.Namespace) -> int:
                          "initially_hidden": list(run.initially_hidden), "failure": run.failure,
                          "steps": [dc.asdict(step) for step in run.steps]}
     if args.html:
-        from drake_push.planning.search.demo import run_search_demo
+        from drake_push.demos.search import run_search_demo
 
         demo = run_search_demo(args.scenario, args.html, algorithm=names[0] if len(names) == 1 else "cc",
                                resolution=args.resolution, seed=args.seed)
         result["demo"] = dc.asdict(demo)
-    emit(result, args.json, _table)
+    emit(result, args.json, _solve_table)
     return 0
 
 
@@ -193,13 +165,6 @@ def _algorithm_names(name: str) -> list[str]:
     raise InputError(f"unknown algorithm {name!r} (choose from {', '.join(ALGORITHMS)}, all)")
 
 
-def _bench_commands() -> list[Command]:
-    # ``bench search`` lives with the other benchmarks; registered from here so
-    # that object search takes one entry in COMMAND_MODULES.
-    from drake_push.bench.search import COMMANDS as BENCH
-
-    return list(BENCH)
-
 
 COMMANDS = [
     Command(name="solve", group="search",
@@ -208,5 +173,4 @@ COMMANDS = [
     Command(name="scene", group="search",
             help="a scenario's search problem (camera, ray casting, straight reaches) and plans",
             add_arguments=_add_scene_arguments, run=_run_scene),
-    *_bench_commands(),
 ]

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_push.errors import InputError
+from drake_push.core.errors import InputError
 from drake_push.mechanics.exact_probe import probe_push_exact
 from drake_push.mechanics.footprint import Ellipse, Footprint, Polygon
 from drake_push.mechanics.pusher import Pusher
@@ -29,6 +29,7 @@ from drake_push.mechanics.simulate import simulate_push
 #: Path resolution of the simulated probe push, m (a quarter of it changes the mean
 #: errors by under 0.005 mm and 0.002 deg).
 STEP = 1e-3
+
 
 ERROR_KEYS = ("pos_err_mm", "ori_err_deg", "zhou_quadratic_pos_err_mm",
               "zhou_quadratic_ori_err_deg", "zhou_poly4_pos_err_mm", "zhou_poly4_ori_err_deg")

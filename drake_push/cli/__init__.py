@@ -1,0 +1,91 @@
+"""The ``drake-push`` command line: ``drake-push <group> <command> [options]``.
+
+Conventions shared by every subcommand:
+
+* ``--json`` prints exactly one JSON object on stdout; otherwise a readable table.
+* ``--seed S`` makes a run reproducible.
+* progress bars go to stderr, so ``--json`` output stays parseable.
+* bad input -> one line ``drake-push: error: ...`` on stderr and exit code 2.
+
+One module per command group (``cli/bench.py``, ``cli/validate.py``, ...) holds the
+group's argument code and a ``COMMANDS`` list of :class:`~drake_push.cli.common.Command`;
+the commands call into the layers below, never the other way.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+from drake_push.cli.common import Command
+from drake_push.core.errors import InputError
+
+#: The command groups, one module each (each has a ``COMMANDS`` list). They are imported when the
+#: parser is built, and each imports the layers it drives only inside its ``run`` functions, so that
+#: ``drake-push --help`` starts without loading Drake.
+COMMAND_MODULES: tuple[str, ...] = (
+    "drake_push.cli.bench",
+    "drake_push.cli.demo",
+    "drake_push.cli.plot",
+    "drake_push.cli.scenario",
+    "drake_push.cli.search",
+    "drake_push.cli.validate",
+)
+
+
+GROUP_HELP = {
+    "validate": "check predictions against real data or Drake's physics",
+    "bench": "benchmarks that reproduce the thesis' tables (print JSON with --json)",
+    "search": "object search by manipulation",
+    "plot": "figures",
+    "scenario": "scenario files",
+}
+
+
+def _commands() -> list[Command]:
+    commands: list[Command] = []
+    for module_name in COMMAND_MODULES:
+        commands.extend(importlib.import_module(module_name).COMMANDS)
+    return commands
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="drake-push",
+        description="Physics-based manipulation planning in clutter, on Drake.",
+    )
+    top = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    groups: dict[str, argparse._SubParsersAction] = {}
+    for cmd in _commands():
+        if cmd.group is None:
+            sub = top.add_parser(cmd.name, help=cmd.help, description=cmd.help)
+        else:
+            if cmd.group not in groups:
+                group_parser = top.add_parser(cmd.group, help=GROUP_HELP.get(cmd.group, ""))
+                groups[cmd.group] = group_parser.add_subparsers(
+                    dest="subcommand", metavar="SUBCOMMAND", required=True
+                )
+            sub = groups[cmd.group].add_parser(cmd.name, help=cmd.help, description=cmd.help)
+        cmd.add_arguments(sub)
+        sub.set_defaults(_run=cmd.run)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        code = args._run(args)
+    except InputError as exc:
+        print(f"drake-push: error: {_one_line(str(exc))}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("drake-push: interrupted", file=sys.stderr)
+        return 130
+    return int(code or 0)
+
+
+def _one_line(message: str) -> str:
+    return " ".join(message.split())

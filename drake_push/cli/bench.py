@@ -1,0 +1,263 @@
+"""``drake-push bench ...``: the thesis' reproductions (JSON with ``--json``)."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses as dc
+import math
+
+from drake_push.bench import mpf as mpf_bench
+from drake_push.bench import search as search_bench
+from drake_push.bench.mpf import BenchConfig, run_benchmark
+from drake_push.bench.push_grasp import CLUTTER, SCENES_PER_CATEGORY, run_bench, search_offsets
+from drake_push.bench.search import QUICK_SCENES, SCENES, SIZES, shelf_scene
+from drake_push.cli.common import Command, add_json_flag, add_runner_options, add_seed, emit
+from drake_push.core.errors import InputError
+from drake_push.runner import run_cases
+from drake_push.viz.tables import format_table
+
+
+def _clutter_bench_args(p: argparse.ArgumentParser) -> None:
+    from drake_push.bench.clutter import N_SCENES
+
+    add_json_flag(p)
+    add_seed(p)
+    add_runner_options(p)
+    p.add_argument("--scenes", type=int, default=N_SCENES, help="number of scenes (default %(default)s)")
+    p.add_argument("--scenes-dir", default="out/clutter_scenes", help="where the scene YAML files go")
+    p.add_argument("--figure", default="out/clutter_bench.png", help="PNG like thesis Fig. 3.6 / 3.7")
+    p.add_argument("--no-arm", action="store_true", help="planar checks only (no IK / arm collision)")
+    p.add_argument("--rows", action="store_true", help="add per-scene rows and diagnostics to the JSON")
+
+
+def _clutter_bench_table(out: dict) -> str:
+    from drake_push.bench.clutter import THESIS
+
+    rows = []
+    for p, s in out["planners"].items():
+        rows.append({"planner": p, **s, "thesis_eval_ms": 1e3 * THESIS[p][0],
+                     "thesis_first_ms": 1e3 * THESIS[p][1]})
+    lines = [f"{out['scenes']} scenes", format_table(rows)]
+    if "extras" in out:
+        for p, e in out["extras"].items():
+            lines.append(f"{p}: {e}")
+    return "\n".join(lines)
+
+
+def _clutter_bench_run(args: argparse.Namespace) -> int:
+    from drake_push.bench.clutter import extras, run_bench
+
+    summary, rows = run_bench(args.scenes, args.seed, args.scenes_dir, args.workers, args.dask,
+                              not args.no_arm, args.figure)
+    out = dict(summary)
+    if args.rows or not args.json:
+        out["extras"] = extras(rows)
+    if args.rows:
+        out["rows"] = rows
+    emit(out, args.json, _clutter_bench_table)
+    return 0
+
+
+def _trajectory_db_args(p: argparse.ArgumentParser) -> None:
+    add_json_flag(p)
+
+
+def _trajectory_db_run(args: argparse.Namespace) -> int:
+    from drake_push.bench.clutter import database_report
+
+    rows = database_report()
+    emit({"objects": rows}, args.json, lambda r: format_table(r["objects"]))
+    return 0
+
+
+def _mechanics_bench_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--quick", action="store_true", help="smaller sizes (for tests)")
+    add_json_flag(p)
+
+
+def _mechanics_bench_run(args: argparse.Namespace) -> int:
+    from drake_push.bench.mechanics import format_result, run_benchmark
+
+    emit(run_benchmark(quick=args.quick), args.json, format_result)
+    return 0
+
+
+def _push_grasp_args(parser: argparse.ArgumentParser) -> None:
+    add_json_flag(parser)
+    add_seed(parser)
+    add_runner_options(parser)
+    parser.add_argument("--scenes", type=int, default=SCENES_PER_CATEGORY,
+                        help="scenes per clutter category (default %(default)s)")
+    parser.add_argument("--scenes-dir", default="out/push_grasp_scenes",
+                        help="where the generated scenario YAML files go (default %(default)s)")
+    parser.add_argument("--clutter", nargs="+", choices=CLUTTER, default=list(CLUTTER))
+    parser.add_argument("--rows", action="store_true", help="include the per-scene rows in the JSON")
+    parser.add_argument("--directions", type=int, default=None,
+                        help="pushing directions searched by both planners (default: the planner's)")
+    parser.add_argument("--offsets", type=float, nargs=2, metavar=("MAX", "STEP"), default=None,
+                        help="lateral offsets searched by both planners: 0, +-STEP, ... +-MAX (m)")
+
+
+def _push_grasp_table(out: dict) -> str:
+    cols = ["clutter", "sigma", "planner", "scenes", "planned", "thesis_planned", "mean_plan_s",
+            "mean_plan_cpu_s", "thesis_mean_s", "max_plan_s", "executed_success_rate"]
+    lines = [format_table(out["cells"], cols), ""]
+    lines += [f"{k}: {v}" for k, v in out["checks"].items()]
+    search = out["search"]
+    lines.append(f"search: {search['directions']} directions, offsets {search['offsets']} m, "
+                 f"proximal flex {search['proximals']} rad")
+    lines.append(f"scenes in {out['scenes_dir']}; wall {out['wall_s']:.1f} s")
+    return "\n".join(lines)
+
+
+def _push_grasp_run(args: argparse.Namespace) -> int:
+    if args.scenes < 1:
+        raise InputError(f"--scenes must be >= 1, got {args.scenes}")
+    if args.directions is not None and not 1 <= args.directions <= 360:
+        raise InputError(f"--directions must be in [1, 360], got {args.directions}")
+    offsets = search_offsets(*args.offsets) if args.offsets else None
+    out = run_bench(args.scenes, args.seed, args.scenes_dir, args.workers, args.dask, tuple(args.clutter),
+                    args.directions, offsets)
+    if not args.rows:
+        out.pop("rows")
+    emit(out, args.json, _push_grasp_table)
+    return 0
+
+
+
+def _mpf_args(parser: argparse.ArgumentParser) -> None:
+    add_json_flag(parser)
+    parser.add_argument("--quick", action="store_true", help="2 runs, 100 particles, 2 resolutions and rates")
+    parser.add_argument("--runs", type=int, default=None, help="runs per set-up (default 200)")
+    parser.add_argument("--particles", type=int, default=None, help="particles per filter (default 500)")
+    parser.add_argument("--contact-distance", type=float, default=None,
+                        help="m within which a patch reads contact (default 0.0005)")
+    parser.add_argument("--sensor-error", type=float, default=None,
+                        help="false-positive and false-negative rate per patch and reading (default 0)")
+    parser.add_argument("-o", "--plot", default=None, metavar="PNG",
+                        help="write a figure like thesis Fig. 6.7 (time, resolution, rate) here")
+    parser.add_argument("--prior-level", type=int, default=None, choices=(2, 3, 4),
+                        help="thesis uncertainty level of the belief at t = 0 (default 3: 2 cm, 0.175 rad)")
+    add_seed(parser)
+    add_runner_options(parser)
+
+
+def _mpf_run(args: argparse.Namespace) -> int:
+    cfg = BenchConfig.quick(args.seed) if args.quick else BenchConfig(seed=args.seed)
+    if args.runs is not None:
+        if args.runs < 2:
+            raise InputError(f"--runs must be >= 2 (for confidence intervals), got {args.runs}")
+        cfg = dc.replace(cfg, runs=args.runs)
+    if args.particles is not None:
+        if args.particles < 10:
+            raise InputError(f"--particles must be >= 10, got {args.particles}")
+        cfg = dc.replace(cfg, particles=args.particles)
+    if args.contact_distance is not None:
+        if not (math.isfinite(args.contact_distance) and args.contact_distance > 0):
+            raise InputError(f"--contact-distance must be > 0 m, got {args.contact_distance}")
+        cfg = dc.replace(cfg, contact_distance=args.contact_distance)
+    if args.sensor_error is not None:
+        if not (0 <= args.sensor_error < 0.5):
+            raise InputError(f"--sensor-error must be in [0, 0.5), got {args.sensor_error}")
+        cfg = dc.replace(cfg, sensor_error=args.sensor_error)
+    if args.prior_level is not None:
+        cfg = dc.replace(cfg, prior_level=args.prior_level)
+    out = run_benchmark(cfg, args.workers, args.dask)
+    if args.plot:
+        mpf_bench.plot(out, args.plot)
+        out["plot"] = str(args.plot)
+    emit(out, args.json, _mpf_table)
+    return 0
+
+
+def _mpf_table(out: dict) -> str:
+    def rows(key, col):
+        return [{col: r[col], "pf_rmse_mm": 1e3 * r["pf_rmse"], "pf_ci95_mm": 1e3 * r["pf_ci95"],
+                 "mpf_rmse_mm": 1e3 * r["mpf_rmse"], "mpf_ci95_mm": 1e3 * r["mpf_ci95"],
+                 "mpf_minus_pf_mm": 1e3 * r["mpf_minus_pf"], "paired_ci95_mm": 1e3 * r["mpf_minus_pf_ci95"],
+                 "pf_starved": r["pf_starved"]} for r in out[key]]
+
+    t = out["rmse_vs_time"]
+    stride = max(1, len(t["t"]) // 8)
+    time_rows = [{"t_s": t["t"][i], "pf_rmse_mm": 1e3 * t["pf_rmse"][i],
+                  "mpf_rmse_mm": 1e3 * t["mpf_rmse"][i]} for i in range(0, len(t["t"]), stride)]
+    hz, cpu = out["max_update_hz"], out["max_update_hz_cpu"]
+    goals = "  ".join(f"{k}={'yes' if v else 'NO'}" for k, v in out["goals"].items())
+    g = out["pf_growth"]
+    growth = (f"pf rmse from the default resolution ({g['from_patches']} patches) to the finest "
+              f"({g['finest_patches']}): {1e3 * g['pf_growth']:+.2f} +- "
+              f"{1e3 * g['pf_growth_ci95']:.2f} mm (paired 95%)")
+    return "\n\n".join([format_table(time_rows), format_table(rows("rmse_vs_resolution", "patches")),
+                        format_table(rows("rmse_vs_rate", "hz")),
+                        f"max update rate: pf {hz['pf']:.1f} Hz, mpf {hz['mpf']:.1f} Hz "
+                        f"({out['config']['particles']} particles; CPU time: pf "
+                        f"{cpu['pf']:.1f} Hz, mpf {cpu['mpf']:.1f} Hz; "
+                        f"load average {out['timing_load_average']['mpf']:.2f})", growth, goals])
+
+
+
+def _search_args(parser: argparse.ArgumentParser) -> None:
+    add_json_flag(parser)
+    parser.add_argument("--quick", action="store_true",
+                        help=f"{QUICK_SCENES} scenes per n and a 3 cm grid (a smoke run)")
+    parser.add_argument("--scenes", type=int, default=None,
+                        help=f"scenes per n (default {SCENES}, --quick {QUICK_SCENES})")
+    parser.add_argument("--resolution", type=float, default=None,
+                        help="target C-space grid step in m (default 0.02, --quick 0.03)")
+    parser.add_argument("-o", "--plot", default=None, metavar="PNG",
+                        help="write a figure like thesis Fig. 5.7 (and Fig. 5.9) here")
+    add_seed(parser)
+    add_runner_options(parser)
+
+
+def _search_run(args: argparse.Namespace) -> int:
+    scenes = args.scenes if args.scenes is not None else (QUICK_SCENES if args.quick else SCENES)
+    resolution = args.resolution if args.resolution is not None else (0.03 if args.quick else 0.02)
+    if scenes < 2:
+        raise InputError(f"--scenes must be >= 2, got {scenes}")
+    if not 0.005 <= resolution <= 0.2:
+        raise InputError(f"--resolution must be in [0.005, 0.2] m, got {resolution}")
+    cases = [search_bench.Case(n, i, args.seed, resolution) for n in SIZES for i in range(scenes)]
+    results = run_cases(search_bench.run_scene, cases, workers=args.workers, dask_address=args.dask,
+                        desc="search scenes")
+    out = {"per_n": search_bench.summarise(results), "shelf40": shelf_scene(40, args.seed, resolution)}
+    if args.plot:
+        search_bench.plot(out, args.plot)
+        out["plot"] = str(args.plot)
+    emit(out, args.json, _search_table)
+    return 0
+
+
+def _search_table(out: dict) -> str:
+    rows = []
+    for r in out["per_n"]:
+        for a, s in r["algorithms"].items():
+            rows.append({"n": r["n"], "algorithm": a, "E_mean": s["expected_time_mean"],
+                         "E_ci95": s["expected_time_ci95"], "plan_s_mean": s["plan_s_mean"],
+                         "plan_s_median": s["plan_s_median"]})
+    summary = [{"n": r["n"], "scenes": r["scenes"], "greedy_optimal": r["greedy_optimal_fraction"],
+                "greedy_worst_ratio": r["greedy_worst_ratio"], "cc_optimal": r["cc_optimal_fraction"],
+                "largest_component_mean": r["largest_component_mean"]} for r in out["per_n"]]
+    s = out["shelf40"]
+    shelf = (f"shelves: {s['objects']} objects, CC {s['cc_plan_s'] * 1e3:.1f} ms, "
+             f"largest component {max(s['component_sizes'])}, E(cc) {s['cc_expected_time']:.2f} s"
+             f" vs E(greedy) {s['greedy_expected_time']:.2f} s")
+    return "\n\n".join([format_table(rows), format_table(summary), shelf])
+
+
+COMMANDS = [
+    Command("mechanics", "batched push simulation throughput and speed-up over Drake's "
+            "contact simulation", _mechanics_bench_args, _mechanics_bench_run, group="bench"),
+    Command(name="push-grasp", group="bench", help="thesis Table 2.1: push-grasp vs uncertainty TSR",
+            add_arguments=_push_grasp_args, run=_push_grasp_run),
+    Command("clutter", "thesis ch. 3: clutter-grasp vs push-grasp vs static grasp on random scenes",
+            _clutter_bench_args, _clutter_bench_run, group="bench"),
+    Command("trajectory-db", "build (or load) the per-object trajectory databases; build time and size",
+            _trajectory_db_args, _trajectory_db_run, group="bench"),
+    Command(name="search", group="bench",
+            help="object search: greedy / A* / CC / random on random table scenes",
+            add_arguments=_search_args, run=_search_run),
+    Command(name="mpf", group="bench",
+            help="manifold vs conventional particle filter (thesis Fig. 6.7)",
+            add_arguments=_mpf_args, run=_mpf_run),
+]

@@ -1,0 +1,59 @@
+"""``drake-push demo [SCENARIO] --html FILE``: run a scenario's demo and write a Meshcat replay."""
+
+import argparse
+import dataclasses as dc
+import sys
+
+from drake_push import DIAGRAMS_DIR
+from drake_push.cli.common import Command, add_json_flag, emit
+from drake_push.demos import DEFAULT_SCENARIO, run_any_demo
+
+
+def _add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("scenario", nargs="?", default=None,
+                        help=f"scenario YAML (default: {DEFAULT_SCENARIO.relative_to(DIAGRAMS_DIR.parent)})")
+    parser.add_argument("--html", default="out/demo.html", help="replay file to write (default %(default)s)")
+    add_json_flag(parser)
+
+
+def _table(r: dict) -> str:
+    if "path_steps" not in r:  # another demo's summary: list its fields
+        return _summary_lines(r)
+    return "\n".join([
+        f"scenario     {r['scenario']}",
+        f"objects      {r['objects']}",
+        f"plan         straight push, {r['path_steps']} IK waypoints in {r['planning_s']:.2f} s",
+        f"contact      {', '.join(r['contacts_at_end']) or 'none'} at the end of the push",
+        f"simulated    {r['sim_seconds']:.2f} s of motion, {r['mode']} (wall {r['wall_s']:.1f} s)",
+        "moved        " + (", ".join(f"{k} {v:.0f} mm" for k, v in r["object_displacement_mm"].items()
+                                     if v > 0.5) or "nothing"),
+        f"replay       {r['html']}  (open it in a browser; works offline)",
+    ])
+
+
+def _summary_lines(r: dict) -> str:
+    """Fields one per line; a list of records becomes an indented table."""
+    from drake_push.viz.tables import format_table
+
+    lines = []
+    for key, value in r.items():
+        if isinstance(value, list) and value and all(isinstance(v, dict) for v in value):
+            flat = [{k: (f"{v:.3g}" if isinstance(v, float) else v) for k, v in row.items()
+                     if not isinstance(v, list | dict) or len(str(v)) < 40} for row in value]
+            lines.append(f"{key}:")
+            lines += ["  " + line for line in format_table(flat).splitlines()]
+        else:
+            lines.append(f"{key:24s} {value:.3g}" if isinstance(value, float) else f"{key:24s} {value}")
+    return "\n".join(lines)
+
+
+def _run(args: argparse.Namespace) -> int:
+    scenario = args.scenario or DEFAULT_SCENARIO
+    result = run_any_demo(scenario, args.html)
+    emit(result if isinstance(result, dict) else dc.asdict(result), args.json, _table)
+    sys.stdout.flush()
+    return 0
+
+
+COMMANDS = [Command(name="demo", help="run a scenario and write a Meshcat replay",
+                    add_arguments=_add_arguments, run=_run)]

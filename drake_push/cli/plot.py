@@ -1,0 +1,29 @@
+"""``drake-push plot ...``: figures."""
+
+from __future__ import annotations
+
+import argparse
+
+from drake_push.cli.common import Command, add_json_flag, emit
+from drake_push.viz.capture_plot import plot_capture
+
+
+def _plot_capture_args(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("object", help="a rotationally symmetric object type, e.g. juice_bottle")
+    parser.add_argument("--distances", type=float, nargs="+", default=[0.05, 0.1, 0.2, 0.4])
+    parser.add_argument("-o", "--output", default="out/capture.png")
+    parser.add_argument("--box", default="poptart_box", help="object of panel (d) (default %(default)s)")
+    add_json_flag(parser)
+
+
+def _plot_capture_run(args: argparse.Namespace) -> int:
+    out = plot_capture(args.object, args.distances, args.output, args.box)
+    emit(out, args.json, lambda r: f"wrote {r['figure']} (region build s: {r['region_build_s']}, "
+                                   f"cache: {r['cache']})")
+    return 0
+
+
+COMMANDS = [
+    Command(name="capture", group="plot", help="capture-region figure (thesis Fig. 2.3 b-d)",
+            add_arguments=_plot_capture_args, run=_plot_capture_run),
+]

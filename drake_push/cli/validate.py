@@ -1,0 +1,124 @@
+"""``drake-push validate ...``: predictions against real data and Drake's physics."""
+
+from __future__ import annotations
+
+import argparse
+
+from drake_push.cli.common import Command, add_json_flag, add_runner_options, add_seed, emit
+from drake_push.core.errors import InputError
+from drake_push.validation.capture import validate_capture
+from drake_push.validation.clutter import N_VALIDATION, validate_clutter
+from drake_push.viz.tables import format_table
+
+
+def _capture_args(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--object", default="juice_bottle")
+    parser.add_argument("--distance", type=float, default=0.1, help="push distance (m, default %(default)s)")
+    parser.add_argument("--plot", default=None, help="write a Fig. 2.5a-like figure here")
+    add_json_flag(parser)
+    add_seed(parser)
+    add_runner_options(parser)
+
+
+def _capture_run(args: argparse.Namespace) -> int:
+    if not 0 < args.distance <= 1.0:
+        raise InputError(f"--distance must be in (0, 1] m, got {args.distance}")
+    out = validate_capture(args.object, args.distance, seed=args.seed, workers=args.workers, dask=args.dask,
+                           plot=args.plot)
+    emit(out, args.json, lambda r: "\n".join(f"{k:18s} {v}" for k, v in r.items()))
+    return 0
+
+
+
+def _clutter_args(p: argparse.ArgumentParser) -> None:
+    add_json_flag(p)
+    add_seed(p)
+    add_runner_options(p)
+    p.add_argument("--scenes", type=int, default=N_VALIDATION,
+                   help="scenes to execute (default %(default)s)")
+    p.add_argument("--scenes-dir", default="out/clutter_scenes")
+    p.add_argument("--any", action="store_true",
+                   help="also scenes whose grasp pushes no obstacle (default: only those that shove one)")
+    p.add_argument("--rows", action="store_true", help="add per-scene rows to the JSON")
+
+
+def _clutter_table(out: dict) -> str:
+    rows = [{"scene": r["scene"], "target_grasped": r["target_grasped"], "moved": ",".join(r["moved"]),
+             "max_err_mm": max(r["obstacle_err_mm"].values(), default=0.0)} for r in out["_rows"]]
+    return "\n".join([format_table(rows), f"target grasped in {out['target_grasped']} of {out['scenes']}",
+                      f"obstacle error mean {out['obstacle_err_mm_mean']} mm, "
+                      f"max {out['obstacle_err_mm_max']} mm",
+                      f"(pushed obstacles only: mean {out['_moved_err_mm_mean']} mm)"])
+
+
+def _clutter_run(args: argparse.Namespace) -> int:
+    out = validate_clutter(args.scenes, args.seed, args.scenes_dir, args.workers, args.dask,
+                           pushing_only=not args.any)
+    if args.json:
+        keep = {k: v for k, v in out.items() if not k.startswith("_")}
+        if args.rows:
+            keep["rows"] = out["_rows"]
+            keep["pushed_obstacle_err_mm_mean"] = out["_moved_err_mm_mean"]
+        emit(keep, True)
+    else:
+        emit(out, False, _clutter_table)
+    return 0
+
+
+
+_MCUBE_COLS = ("surface", "shape", "speed_mm_s", "n", "pos_err_mm", "ori_err_deg",
+         "zhou_quadratic_pos_err_mm", "zhou_quadratic_ori_err_deg", "zhou_poly4_pos_err_mm",
+         "zhou_poly4_ori_err_deg")
+
+
+def _mcube_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("directory", metavar="DIR", help="an MCube push directory "
+                   "(shapes.json + records/*.npz), e.g. shared/data/mcube_push")
+    p.add_argument("--limit", type=int, default=None,
+                   help="only the first N records of each file (quick check)")
+    p.add_argument("--limit-surface", choices=("ellipsoid", "exact"), default="ellipsoid",
+                   help="the model's ellipsoidal limit surface (default) or the exact one of "
+                   "the same uniform pressure (slower; separates the ellipsoid's error)")
+    add_json_flag(p)
+
+
+def _mcube_table(result: dict) -> str:
+    o = result["overall"]
+    ratio = (f"ours / Zhou quadratic: position {o['pos_err_mm'] / o['zhou_quadratic_pos_err_mm']:.3f}"
+             f", orientation {o['ori_err_deg'] / o['zhou_quadratic_ori_err_deg']:.3f}")
+    return "\n".join([format_table([*result["groups"], o], _MCUBE_COLS), "", ratio,
+                      f"{result['seconds']:.2f} s"])
+
+
+def _mcube_run(args: argparse.Namespace) -> int:
+    from drake_push.validation.mcube import validate
+
+    emit(validate(args.directory, args.limit, args.limit_surface), args.json, _mcube_table)
+    return 0
+
+
+def _physics_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--quick", action="store_true", help="fewer cases (for tests)")
+    add_json_flag(p)
+
+
+def _physics_run(args: argparse.Namespace) -> int:
+    from drake_push.validation.physics import format_result, run_physics_check
+
+    emit(run_physics_check(quick=args.quick), args.json, format_result)
+    return 0
+
+
+COMMANDS = [
+    Command("mcube", "simulate every real MCube probe push in DIR and compare with the "
+            "measured final poses and Zhou's fitted models", _mcube_args, _mcube_run,
+            group="validate"),
+    Command("physics", "push cylinders and boxes in Drake's MultibodyPlant and in our "
+            "quasi-static model; compare final poses and wall time", _physics_args,
+            _physics_run, group="validate"),
+    Command(name="capture", group="validate",
+            help="capture region vs pushes in Drake's contact simulation (thesis Fig. 2.5)",
+            add_arguments=_capture_args, run=_capture_run),
+    Command("clutter", "execute clutter-grasps in Drake physics with every object free",
+            _clutter_args, _clutter_run, group="validate"),
+]

@@ -1,0 +1,46 @@
+"""The demos, one module per scenario kind, and the registry that picks one for a scenario."""
+
+from pathlib import Path
+
+from drake_push import DIAGRAMS_DIR
+from drake_push.core.errors import InputError
+
+#: `make demo` / `drake-push demo`: a push-grasp under pose uncertainty in high clutter.
+DEFAULT_SCENARIO = DIAGRAMS_DIR / "push_grasp_clutter.yaml"
+
+
+#: The demos a scenario can ask for with ``task.demo``: name -> "module:function". Each
+#: function takes (scenario path, html path, meshcat=None) and returns a summary (a dataclass or dict).
+DEMOS: dict[str, str] = {
+    "straight_push": "drake_push.demos.straight_push:run_demo",
+    "push_grasp": "drake_push.demos.push_grasp:run_push_grasp_demo",
+    "mpf": "drake_push.demos.mpf:run_mpf_demo",
+    "search": "drake_push.demos.search:run_search_demo",
+    "clutter_grasp": "drake_push.demos.clutter_grasp:run_clutter_demo",
+}
+
+
+def demo_for(scenario_path: str | Path) -> str:
+    """The demo a scenario runs: ``task.demo``, else inferred from what its task names."""
+    from drake_push.scenario.schema import load_scenario
+
+    task = load_scenario(scenario_path).task
+    if task.demo is not None:
+        if task.demo not in DEMOS:
+            raise InputError(f"{Path(scenario_path).name}: task.demo: unknown demo {task.demo!r}"
+                             f" (known: {', '.join(DEMOS)})")
+        return task.demo
+    if task.grasp_target is not None:
+        return "push_grasp"
+    if task.push is not None:
+        return "straight_push"
+    raise InputError(f"{Path(scenario_path).name}: task: names nothing to demonstrate"
+                     " (give task.push, task.grasp_target or task.demo)")
+
+
+def run_any_demo(scenario_path: str | Path, html_path: str | Path):
+    """Runs the scenario's demo (see :func:`demo_for`) and returns its summary."""
+    import importlib
+
+    module, function = DEMOS[demo_for(scenario_path)].split(":")
+    return getattr(importlib.import_module(module), function)(scenario_path, html_path)

@@ -1,0 +1,68 @@
+"""Populate a MultibodyPlant from a world: the robot, furniture, obstacles and objects."""
+
+import math
+
+import numpy as np
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import MultibodyPlant
+
+from drake_push.core.objects import SdfShape, furniture_sdf, furniture_type, object_sdf, single_body_sdf
+from drake_push.core.world import WorldModel
+from drake_push.plant.robot import WamBh280, add_wam_bh280
+from drake_push.scenario.schema import Pose3
+
+OBSTACLE_RGBA = (0.5, 0.5, 0.55, 1.0)
+
+
+PEDESTAL_RGBA = (0.3, 0.3, 0.32, 1.0)
+
+
+def pose3_to_transform(pose: Pose3) -> RigidTransform:
+    rpy = RollPitchYaw(*np.radians(pose.rpy_deg))
+    return RigidTransform(rpy, np.asarray(pose.xyz, dtype=float))
+
+
+def planar_to_transform(pose: np.ndarray, z: float) -> RigidTransform:
+    """X_WO of an object frame O at planar pose (x, y, theta) standing at height z."""
+    return RigidTransform(RotationMatrix.MakeZRotation(float(pose[2])), [pose[0], pose[1], z])
+
+
+def add_plant_contents(
+    plant: MultibodyPlant, world: WorldModel, weld_objects: bool = False, include_objects: bool = True
+) -> WamBh280:
+    """Adds the robot, furniture, obstacles and objects of ``world`` to ``plant`` (unfinalized).
+
+    Furniture and obstacles are welded; objects become free bodies named after
+    the scenario's objects (immovable ones, or all with ``weld_objects``, are
+    welded at their pose).
+    """
+    scenario = world.scenario
+    X_WB = pose3_to_transform(scenario.robot.base)
+    robot = add_wam_bh280(plant, X_WB)
+    parser = Parser(plant)
+    if X_WB.translation()[2] > 0.01:  # a pedestal from the floor up to the mounting face
+        height = float(X_WB.translation()[2])
+        shape = SdfShape("pedestal", "cylinder", (0.12, height))
+        (pedestal,) = parser.AddModelsFromString(
+            single_body_sdf("robot_pedestal", [shape], PEDESTAL_RGBA, mass=50.0), "sdf")
+        X_WP = RigidTransform([*X_WB.translation()[:2], height / 2])
+        plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("robot_pedestal", pedestal), X_WP)
+    for f in scenario.furniture:
+        (instance,) = parser.AddModelsFromString(furniture_sdf(furniture_type(f.type), f.name), "sdf")
+        X_WF = planar_to_transform(np.array([f.pose.x, f.pose.y, math.radians(f.pose.theta_deg)]), 0.0)
+        plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(f.name, instance), X_WF)
+    for ob in scenario.obstacles:
+        box_sdf = single_body_sdf(ob.name, [SdfShape("box", "box", tuple(ob.size))], OBSTACLE_RGBA, mass=10.0)
+        (instance,) = parser.AddModelsFromString(box_sdf, "sdf")
+        X_WOb = RigidTransform(RotationMatrix.MakeZRotation(math.radians(ob.yaw_deg)), ob.center)
+        plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(ob.name, instance), X_WOb)
+    for obj in world.objects.values() if include_objects else ():
+        (instance,) = parser.AddModelsFromString(object_sdf(obj.type, obj.name), "sdf")
+        body = plant.GetBodyByName(obj.name, instance)
+        X_WO = planar_to_transform(obj.pose, obj.z)
+        if obj.movable and not weld_objects:
+            plant.SetDefaultFloatingBaseBodyPose(body, X_WO)
+        else:
+            plant.WeldFrames(plant.world_frame(), body.body_frame(), X_WO)
+    return robot

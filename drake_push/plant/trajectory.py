@@ -1,0 +1,37 @@
+"""Joint trajectories of the whole robot (arm and hand) for the plan sources."""
+
+from collections.abc import Sequence
+
+import numpy as np
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.trajectories import PiecewisePolynomial
+
+from drake_push.core.errors import InputError
+from drake_push.core.robot_facts import Preshape
+from drake_push.plant.robot import WamBh280, set_hand
+
+
+def robot_trajectory(
+    plant: MultibodyPlant,
+    robot: WamBh280,
+    times: Sequence[float],
+    q_arm: np.ndarray,
+    preshapes: Sequence[Preshape],
+) -> PiecewisePolynomial:
+    """A first-order-hold trajectory of the robot's positions ``[arm, hand]`` (plant order),
+    e.g. for a :class:`pydrake.systems.primitives.TrajectorySource` feeding the
+    station's ``robot_positions`` input. Hand closing is a change of preshape."""
+    times = np.asarray(times, dtype=float)
+    q_arm = np.asarray(q_arm, dtype=float)
+    if len(times) != len(q_arm) or len(times) != len(preshapes):
+        raise InputError("robot_trajectory: times, q_arm and preshapes need the same length")
+    if np.any(np.diff(times) <= 0):
+        raise InputError("robot_trajectory: times must increase")
+    context = plant.CreateDefaultContext()
+    columns = []
+    for q, pre in zip(q_arm, preshapes, strict=True):
+        set_hand(plant, context, robot, pre.spread, pre.proximal)
+        columns.append(np.concatenate([q, plant.GetPositions(context, robot.hand)]))
+    if len(times) == 1:
+        return PiecewisePolynomial(np.array(columns[0]).reshape(-1, 1))
+    return PiecewisePolynomial.FirstOrderHold(times, np.array(columns).T)
