@@ -22,6 +22,7 @@ browser:
 
 test: $(STAMP) browser
 	$(VENV)/bin/ruff check drake_push tests tools
+	$(VENV)/bin/lint-imports
 	$(PY) -m pytest -q
 
 lint: $(STAMP)

@@ -14,13 +14,13 @@ from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any
 
+from tqdm import tqdm
+
 from drake_push.core.errors import InputError
 
 
 def progress[T](iterable: Iterable[T], total: int | None = None, desc: str = "", disable: bool | None = None):
     """A tqdm progress bar on stderr; silent when stderr is not a terminal unless forced."""
-    from tqdm import tqdm
-
     if disable is None:
         disable = not sys.stderr.isatty()
     return tqdm(iterable, total=total, desc=desc, file=sys.stderr, disable=disable, leave=False)
@@ -55,8 +55,8 @@ def run_cases[T, R](
 
 def _run_dask(fn, cases, address, desc, disable, timeout_s):
     try:
-        from dask.distributed import Client
-        from dask.distributed import as_completed as dask_as_completed
+        from dask.distributed import Client  # dask is optional: only with --dask
+        from dask.distributed import as_completed as dask_as_completed  # dask is optional: only with --dask
     except ImportError as exc:  # pragma: no cover - depends on the environment
         raise InputError("--dask needs dask[distributed]: pip install 'drake-push[dask]'") from exc
     try:

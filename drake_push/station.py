@@ -22,9 +22,16 @@ import math
 
 import numpy as np
 from pydrake.geometry import (
+    ClippingRange,
+    ColorRenderCamera,
+    DepthRange,
+    DepthRenderCamera,
+    MakeRenderEngineVtk,
     Meshcat,
     MeshcatVisualizer,
     MeshcatVisualizerParams,
+    RenderCameraCore,
+    RenderEngineVtkParams,
     Role,
     SceneGraph,
 )
@@ -32,11 +39,16 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant, MultibodyPlantConfig
 from pydrake.multibody.tree import JointActuatorIndex, PdControllerGains
 from pydrake.systems.framework import Diagram, DiagramBuilder, InputPort, OutputPort
-from pydrake.systems.primitives import ConstantVectorSource
+from pydrake.systems.primitives import ConstantVectorSource, MatrixGain, SharedPointerSystem, TrajectorySource
+from pydrake.systems.rendering import MultibodyPositionToGeometryPose
+from pydrake.systems.sensors import CameraInfo, RgbdSensor
 
+from drake_push.core.robot_facts import HAND_ACTUATED_JOINT_NAMES
 from drake_push.core.world import WorldModel
 from drake_push.plant.contents import add_plant_contents, pose3_to_transform
 from drake_push.plant.robot import WamBh280
+from drake_push.systems.gravity_compensation import GravityCompensation
+from drake_push.systems.plant_positions import PlantPositionsAssembler
 
 #: PD gains of the joints in physics mode (stiff enough to track, gentle enough to be stable).
 ARM_GAINS = PdControllerGains(p=800.0, d=80.0)
@@ -119,7 +131,6 @@ def add_station(
         # state nobody uses. SceneGraph takes the geometry poses from the robot's and
         # objects' input ports (via _make_kinematic); a SharedPointerSystem keeps the
         # plant alive as long as the diagram.
-        from pydrake.systems.primitives import SharedPointerSystem
 
         plant = SharedPointerSystem.AddToBuilder(builder, MultibodyPlant(0.0))
         scene_graph = builder.AddNamedSystem("scene_graph", SceneGraph())
@@ -138,7 +149,6 @@ def add_station(
     else:
         station.arm_desired_state_input = plant.get_desired_state_input_port(robot.arm)
         station.hand_desired_state_input = plant.get_desired_state_input_port(robot.hand)
-        from drake_push.systems.gravity_compensation import GravityCompensation
 
         for name, instance in (("arm", robot.arm), ("hand", robot.hand)):
             gravity = builder.AddNamedSystem(f"{name}_gravity_compensation",
@@ -158,17 +168,6 @@ def add_station(
 
 def _add_camera(builder: DiagramBuilder, station: Station, config):
     """An RGB-D camera at the scenario's pose, rendered by VTK (works without a display)."""
-    from pydrake.geometry import (
-        ClippingRange,
-        ColorRenderCamera,
-        DepthRange,
-        DepthRenderCamera,
-        MakeRenderEngineVtk,
-        RenderCameraCore,
-        RenderEngineVtkParams,
-    )
-    from pydrake.systems.sensors import CameraInfo, RgbdSensor
-
     scene_graph = station.scene_graph
     if not scene_graph.HasRenderer(RENDERER):
         scene_graph.AddRenderer(RENDERER, MakeRenderEngineVtk(RenderEngineVtkParams()))
@@ -187,8 +186,6 @@ def _add_camera(builder: DiagramBuilder, station: Station, config):
 
 def _add_pd_actuators(plant: MultibodyPlant, robot: WamBh280) -> None:
     """PD-controlled actuators on every arm joint and on the hand's independent joints."""
-    from drake_push.core.robot_facts import HAND_ACTUATED_JOINT_NAMES
-
     for names, instance, gains in ((robot.arm_joint_names, robot.arm, ARM_GAINS),
                                    (HAND_ACTUATED_JOINT_NAMES, robot.hand, HAND_GAINS)):
         # (GetJointActuatorIndices needs a finalized plant, so scan all actuators.)
@@ -201,10 +198,6 @@ def _add_pd_actuators(plant: MultibodyPlant, robot: WamBh280) -> None:
 
 
 def _make_kinematic(builder: DiagramBuilder, station: Station) -> None:
-    from pydrake.systems.rendering import MultibodyPositionToGeometryPose
-
-    from drake_push.systems.plant_positions import PlantPositionsAssembler
-
     plant = station.plant
     assembler = builder.AddNamedSystem("plant_positions", PlantPositionsAssembler(
         plant, [station.robot.arm, station.robot.hand], station.object_names, station.object_heights()))
@@ -269,8 +262,6 @@ def connect_robot_trajectory(builder: DiagramBuilder, station: Station, trajecto
     ``[arm, hand]``, e.g. from :func:`drake_push.robot.robot_trajectory`) in either mode:
     positions straight into the kinematic station, or desired states (positions and
     their time derivatives) for the PD-controlled joints of the physics station."""
-    from pydrake.systems.primitives import MatrixGain, TrajectorySource
-
     if station.mode == "kinematic":
         source = builder.AddNamedSystem("plan_source", TrajectorySource(trajectory))
         builder.Connect(source.get_output_port(), station.robot_positions_input)

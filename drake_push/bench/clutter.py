@@ -19,66 +19,24 @@ feasible grasp is the evaluation time up to that candidate plus the arm checks s
 from __future__ import annotations
 
 import dataclasses as dc
-import math
 import time
 from pathlib import Path
 
 import numpy as np
-import yaml
 
+from drake_push.bench.settings import N_SCENES
+from drake_push.capture.trajectory_db import TrajectorySpec, trajectory_db
 from drake_push.core.errors import InputError
+from drake_push.planning.clutter_grasp import PLANNERS, PRESHAPE, PUSH_HEIGHT, ClutterScene
 from drake_push.runner import run_cases
+from drake_push.scenario.resolve import load_world
+from drake_push.validation.clutter_scenes import OBSTACLE_TYPES, TARGET_TYPES, write_scene
 
-N_SCENES = 100
-N_OBJECTS = 6
 TOP_COMPLEX = 60
-REGION = (0.70, 1.10, -0.25, 0.25)
-TABLE_X = 0.85
-TARGET_TYPES = ("juice_bottle", "soda_can")
-OBSTACLE_TYPES = ("juice_bottle", "soda_can", "poptart_box", "salt_shaker", "battery_pack")
+
+
 #: Thesis Table 3.1: (s per grasp evaluation, s to the first feasible grasp).
 THESIS = {"clutter": (0.14, 0.62), "push": (0.08, 2.43), "static": (0.03, 2.44)}
-
-
-def scene_dict(index: int, seed: int = 0, n_objects: int = N_OBJECTS) -> dict:
-    """Scenario (a YAML-ready dict) of benchmark scene ``index``."""
-    from drake_push.core.objects import object_type
-    from drake_push.core.world import OVERLAP_AREA_TOL, place
-
-    rng = np.random.default_rng([seed, index])
-    x0, x1, y0, y1 = REGION
-    types = [TARGET_TYPES[index % len(TARGET_TYPES)]]
-    types += [str(t) for t in rng.choice(OBSTACLE_TYPES, size=n_objects - 1)]
-    placed, objects = [], []
-    for k, kind in enumerate(types):
-        section = object_type(kind).section()
-        for _ in range(1000):
-            pose = np.array([rng.uniform(x0, x1), rng.uniform(y0, y1), rng.uniform(-math.pi, math.pi)])
-            fp = place(section, pose)
-            if all(fp.intersection(q).area <= OVERLAP_AREA_TOL and not fp.within(q) for q in placed):
-                break
-        else:
-            raise InputError(f"clutter scene {index}: could not place object {k}")
-        placed.append(fp)
-        objects.append({"name": "target" if k == 0 else f"obstacle{k}", "type": kind,
-                        "pose": {"x": float(pose[0]), "y": float(pose[1]),
-                                 "theta_deg": float(np.degrees(pose[2]))}})
-    return {
-        "name": f"clutter_{index:03d}",
-        "description": f"clutter-grasp benchmark scene {index} (seed {seed}): 1 target, "
-                       f"{n_objects - 1} obstacles uniform in a 0.4 x 0.5 m area",
-        "robot": {"base": {"xyz": [0.0, 0.0, 0.6], "rpy_deg": [0, 0, 0]}},
-        "furniture": [{"name": "table", "type": "table", "pose": {"x": TABLE_X, "y": 0.0, "theta_deg": 0}}],
-        "objects": objects,
-        "task": {"grasp_target": "target"},
-    }
-
-
-def write_scene(index: int, directory: Path, seed: int = 0) -> Path:
-    directory.mkdir(parents=True, exist_ok=True)
-    path = directory / f"clutter_{index:03d}.yaml"
-    path.write_text(yaml.safe_dump(scene_dict(index, seed), sort_keys=False))
-    return path
 
 
 @dc.dataclass(frozen=True)
@@ -92,9 +50,6 @@ class Case:
 
 def run_scene(case: Case) -> dict:
     """Every candidate under the three planners on one scene, the arm checks, and the timings."""
-    from drake_push.planning.clutter_grasp import PLANNERS, ClutterScene
-    from drake_push.scenario.resolve import load_world
-
     world = load_world(case.path)
     t = time.perf_counter()
     scene = ClutterScene(world, "target", seed=case.seed)
@@ -142,8 +97,6 @@ def run_scene(case: Case) -> dict:
 
 def summarise(rows: list[dict], top: int = TOP_COMPLEX) -> dict:
     """The issue's JSON from per-scene rows."""
-    from drake_push.planning.clutter_grasp import PLANNERS
-
     order = sorted(rows, key=lambda r: (r["planners"]["static"]["grasps"], r["scene"]))
     top_ids = {r["scene"] for r in order[:top]}
     planners = {}
@@ -164,8 +117,6 @@ def summarise(rows: list[dict], top: int = TOP_COMPLEX) -> dict:
 
 def extras(rows: list[dict]) -> dict:
     """Diagnostics beyond the issue's JSON (printed in the table, or with ``--rows``)."""
-    from drake_push.planning.clutter_grasp import PLANNERS
-
     out = {}
     for p in PLANNERS:
         stats = [r["planners"][p] for r in rows]
@@ -192,12 +143,11 @@ def extras(rows: list[dict]) -> dict:
 def figure(rows: list[dict], path: str | Path) -> Path:
     """Like thesis Fig. 3.6 / 3.7: grasps found and time to the first grasp per scene, scenes
     ordered by complexity (fewest static grasps to the right)."""
-    import matplotlib
+    import matplotlib  # matplotlib loads only when a figure is drawn
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # matplotlib loads only when a figure is drawn
 
-    from drake_push.planning.clutter_grasp import PLANNERS
 
     order = sorted(rows, key=lambda r: (-r["planners"]["static"]["grasps"], -r["scene"]))
     x = np.arange(len(order))
@@ -242,18 +192,12 @@ def run_bench(scenes: int = N_SCENES, seed: int = 0, scenes_dir: str | Path = "o
 
 def _warm_databases() -> None:
     """Build (or load) every object's trajectory database once, before the workers start."""
-    from drake_push.capture.trajectory_db import TrajectorySpec, trajectory_db
-    from drake_push.planning.clutter_grasp import PRESHAPE, PUSH_HEIGHT
-
     for name in sorted(set(TARGET_TYPES) | set(OBSTACLE_TYPES)):
         trajectory_db(TrajectorySpec(name, PRESHAPE.spread, PRESHAPE.proximal, PUSH_HEIGHT))
 
 
 def database_report(names: tuple[str, ...] | None = None) -> list[dict]:
     """Build time (as recorded when built) and on-disk size of each object's database."""
-    from drake_push.capture.trajectory_db import TrajectorySpec, trajectory_db
-    from drake_push.planning.clutter_grasp import PRESHAPE, PUSH_HEIGHT
-
     out = []
     for name in names or sorted(set(TARGET_TYPES) | set(OBSTACLE_TYPES)):
         t = time.perf_counter()

@@ -15,9 +15,10 @@ import time
 
 import numpy as np
 
-from drake_push.mechanics.footprint import Circle
+from drake_push.core.footprint import Circle
 from drake_push.mechanics.pusher import Pusher
 from drake_push.mechanics.simulate import simulate_push, straight_path
+from drake_push.validation.physics import PUSH, Case, _start_poses, drake, ours
 
 
 def _hand() -> tuple[Pusher, str]:
@@ -71,13 +72,11 @@ def run_benchmark(quick: bool = False, seed: int = 0) -> dict:
             simulate_push(cyl, hand, short, X0, mu_c=0.5)
         update_ms[f"hand_n{n}_one_step"] = (time.perf_counter() - t0) / reps * 1e3
 
-    from drake_push.validation.physics import Case, drake, ours
 
     case = Case("cylinder-probe-20mm", cyl, pushers["probe"], 0.02)
     _, t_drake = drake(case)
     _, t_one = ours(case)
     # The same push at 1,000 lateral offsets in one batched call.
-    from drake_push.validation.physics import PUSH, _start_poses
 
     X_WH0, X_WO = _start_poses(case)
     offsets = np.linspace(-0.03, 0.03, 1000)

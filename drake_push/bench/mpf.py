@@ -46,10 +46,15 @@ from __future__ import annotations
 
 import dataclasses as dc
 import math
+import os
 from pathlib import Path
 
 import numpy as np
+from scipy.stats import t
 
+from drake_push.core.uncertainty import sigma_level
+from drake_push.estimation.observation import SensorNoise
+from drake_push.estimation.trial import EstimationConfig, TrialConfig, build_models, run_trial
 from drake_push.runner import run_cases
 
 FILTERS = ("pf", "mpf")
@@ -84,17 +89,11 @@ class Case:
 
 
 def _estimation_config(cfg: BenchConfig, patches: int):
-    from drake_push.estimation.observation import SensorNoise
-    from drake_push.estimation.trial import EstimationConfig
-
     return EstimationConfig(patches=patches, contact_distance=cfg.contact_distance,
                             sensor_noise=SensorNoise(cfg.sensor_error, cfg.sensor_error))
 
 
 def _trial_config(cfg: BenchConfig, rate: float):
-    from drake_push.core.uncertainty import sigma_level
-    from drake_push.estimation.trial import TrialConfig
-
     level = sigma_level(cfg.prior_level)
     return TrialConfig(rate_hz=rate, speed=cfg.speed, distance=cfg.distance, n_particles=cfg.particles,
                        prior_sigma=(level.sigma_xy, level.sigma_xy, level.sigma_theta))
@@ -103,8 +102,6 @@ def _trial_config(cfg: BenchConfig, rate: float):
 def run_case(case: Case) -> dict:
     """One push trial; per filter the estimate's error series and its RMS, the particles' RMS
     error, update times and starvation."""
-    from drake_push.estimation.trial import build_models, run_trial
-
     cfg = case.config
     models = build_models(_estimation_config(cfg, case.patches))
     trial = _trial_config(cfg, case.rate)
@@ -119,8 +116,6 @@ def run_case(case: Case) -> dict:
 
 
 def _ci95(values: np.ndarray) -> float:
-    from scipy.stats import t
-
     n = len(values)
     return float(t.ppf(0.975, n - 1) * np.std(values, ddof=1) / math.sqrt(n)) if n > 1 else float("nan")
 
@@ -207,10 +202,6 @@ def time_updates(cfg: BenchConfig, trials: int = 3) -> dict:
     set-up, timed in this process, one filter at a time, after a warm-up trial (compiles
     the kernels), and the 1-minute load average after it (other work on the machine slows
     the wall clock, not the CPU time)."""
-    import os
-
-    from drake_push.estimation.trial import build_models, run_trial
-
     models = build_models(_estimation_config(cfg, cfg.default_patches))
     trial = _trial_config(cfg, cfg.default_rate)
     out = {}
@@ -227,10 +218,10 @@ def time_updates(cfg: BenchConfig, trials: int = 3) -> dict:
 def plot(out: dict, path: str | Path) -> None:
     """Thesis Fig. 6.7 as one PNG: RMSE over time, against sensor resolution and against the
     update rate, PF and MPF, with 95% intervals."""
-    import matplotlib
+    import matplotlib  # matplotlib loads only when a figure is drawn
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # matplotlib loads only when a figure is drawn
 
     style = {"pf": ("tab:orange", "o", "particle filter"),
              "mpf": ("tab:blue", "s", "manifold particle filter")}

@@ -33,19 +33,19 @@ import time
 from pathlib import Path
 
 import numpy as np
+import shapely
 import yaml
 
+from drake_push.bench.settings import CLUTTER, SCENES_PER_CATEGORY, SIGMAS
 from drake_push.core.errors import InputError
+from drake_push.core.objects import furniture_type, object_type
+from drake_push.core.uncertainty import sigma_level
+from drake_push.core.world import place
+from drake_push.planning import push_grasp
+from drake_push.planning.push_grasp import GraspPlanner, execute_plans, make_scene, plan_push_grasp
+from drake_push.planning.static_grasp import plan_static_grasp
 from drake_push.runner import run_cases
-
-CLUTTER = ("none", "medium", "high")
-
-
-SIGMAS = (1, 2, 3, 4)
-
-
-SCENES_PER_CATEGORY = 10
-
+from drake_push.scenario.resolve import load_world
 
 TARGET_TYPES = ("juice_bottle", "soda_can")
 
@@ -84,11 +84,6 @@ THESIS = {
 
 def scene_dict(clutter: str, index: int, seed: int = 0) -> dict:
     """The scenario (as a YAML-ready dict) of scene ``index`` of a clutter category."""
-    import shapely
-
-    from drake_push.core.objects import furniture_type, object_type
-    from drake_push.core.world import place
-
     if clutter not in CLUTTER_RULES:
         raise InputError(f"clutter must be one of {', '.join(CLUTTER)}, got {clutter!r}")
     rng = np.random.default_rng([seed, CLUTTER.index(clutter), index])
@@ -155,8 +150,6 @@ def inside_samples(level, pose: np.ndarray, planning: np.ndarray, n: int, rng: n
     """n fresh poses inside the modelled uncertainty: drawn from the level's Gaussian truncated
     at EXEC_TRUNCATE sigma, kept when inside the convex hull of the planning samples'
     positions and their range of orientations (what the planner was told)."""
-    import shapely
-
     if level.sigma_xy == 0 and level.sigma_theta == 0:
         return np.repeat(np.asarray(pose, dtype=float)[None], n, axis=0)
     hull = shapely.MultiPoint(planning[:, :2]).convex_hull
@@ -187,11 +180,6 @@ class Case:
 
 def run_scene(case: Case) -> list[dict]:
     """Both planners at every uncertainty level on one scene, and the executions."""
-    from drake_push.core.uncertainty import sigma_level
-    from drake_push.planning.push_grasp import GraspPlanner, execute_plans, make_scene, plan_push_grasp
-    from drake_push.planning.static_grasp import plan_static_grasp
-    from drake_push.scenario.resolve import load_world
-
     world = load_world(case.path)
     planner = GraspPlanner(world, "target", n_directions=case.n_directions, offsets=case.offsets)
     pose = world.object("target").pose
@@ -275,7 +263,6 @@ def run_bench(scenes: int = SCENES_PER_CATEGORY, seed: int = 0,
     results = run_cases(run_scene, cases, workers=workers, dask_address=dask, desc="push-grasp scenes")
     rows = [r for scene_rows in results for r in scene_rows]
     cells = summarise(rows, scenes)
-    from drake_push.planning import push_grasp
 
     search = {"directions": n_directions or push_grasp.N_DIRECTIONS,
               "offsets": list(offsets or push_grasp.OFFSETS),

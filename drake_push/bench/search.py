@@ -26,17 +26,15 @@ import time
 from pathlib import Path
 
 import numpy as np
+import shapely
 
 from drake_push.core.errors import InputError
-
-SIZES = (4, 6, 8, 10, 12)
-
-
-SCENES = 400
-
-
-QUICK_SCENES = 12
-
+from drake_push.core.objects import furniture_type, object_type
+from drake_push.core.world import place
+from drake_push.planning.search.geometry import CandidateGrid, look_at_camera, search_problem
+from drake_push.planning.search.planners import solve
+from drake_push.scenario.resolve import build_world
+from drake_push.scenario.schema import FurnitureConfig, ObjectConfig, PlanarPose, Scenario
 
 TABLE_Z = 0.73  # top of the library's table
 
@@ -70,12 +68,6 @@ def random_table_scenario(n: int, rng: np.random.Generator, tries: int = 500,
     """A scenario with n objects (half juice bottles, half large boxes) placed
     uniformly on the table top without overlap (rejection sampling; a scene
     that jams is started again from scratch, so the placement stays uniform)."""
-    import shapely
-
-    from drake_push.core.objects import furniture_type, object_type
-    from drake_push.core.world import place
-    from drake_push.scenario.schema import FurnitureConfig, ObjectConfig, PlanarPose, Scenario
-
     region = furniture_type("table").support("top").polygon()
     x0, y0, x1, y1 = region.bounds
     kinds = ["juice_bottle"] * (n - n // 2) + ["large_box"] * (n // 2)
@@ -127,11 +119,6 @@ def random_table_scenario(n: int, rng: np.random.Generator, tries: int = 500,
 
 def run_scene(case: Case) -> dict:
     """Build one random scene (redrawing cyclic ones) and run every planner on it."""
-    from drake_push.core.objects import object_type
-    from drake_push.planning.search.geometry import CandidateGrid, look_at_camera, search_problem
-    from drake_push.planning.search.planners import solve
-    from drake_push.scenario.resolve import build_world
-
     rng = np.random.default_rng([case.seed, case.n, case.index])
     camera = look_at_camera(CAMERA_P, CAMERA_LOOK)
     redrawn = 0
@@ -195,13 +182,6 @@ def summarise(results: list[dict]) -> list[dict]:
 
 def shelf_scene(n_objects: int = 40, seed: int = 0, resolution: float = 0.02) -> dict:
     """A scene of ``n_objects`` over the six shelves of two bookshelves; CC's time on it."""
-    from drake_push.core.objects import furniture_type, object_type
-    from drake_push.core.world import place
-    from drake_push.planning.search.geometry import CandidateGrid, look_at_camera, search_problem
-    from drake_push.planning.search.planners import solve
-    from drake_push.scenario.resolve import build_world
-    from drake_push.scenario.schema import FurnitureConfig, ObjectConfig, PlanarPose, Scenario
-
     rng = np.random.default_rng(seed)
     shelf = furniture_type("bookshelf")
     furniture = [FurnitureConfig("left", "bookshelf", PlanarPose(0.0, 0.46, 0.0)),
@@ -253,10 +233,10 @@ def shelf_scene(n_objects: int = 40, seed: int = 0, resolution: float = 0.02) ->
 def plot(out: dict, path: str | Path) -> None:
     """Expected time and planning time against n per planner (Fig. 5.7-like), and
     the histogram of the largest component (Fig. 5.9-like), as one PNG."""
-    import matplotlib
+    import matplotlib  # matplotlib loads only when a figure is drawn
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # matplotlib loads only when a figure is drawn
 
     rows = out["per_n"]
     ns = [r["n"] for r in rows]

@@ -36,11 +36,16 @@ import time
 
 import numpy as np
 
-from drake_push.capture import cache
-from drake_push.capture.geometry import object_convex_parts, x_contact
+from drake_push.capture import cache, geometry, grasp
+from drake_push.capture.geometry import max_x_on_lines, minkowski_hull, object_convex_parts, x_contact
 from drake_push.capture.grasp import GRASP_MARGIN, GraspZone, apply_planar
 from drake_push.core.errors import InputError
-from drake_push.core.objects import ObjectType
+from drake_push.core.objects import ObjectType, object_type
+from drake_push.core.robot_facts import Preshape
+from drake_push.mechanics import collision, contact, lcp, limit_surface, simulate
+from drake_push.mechanics.pusher import Pusher
+from drake_push.mechanics.simulate import simulate_push, straight_path
+from drake_push.plant.hand import hand_footprint
 
 #: Outcome codes per grid cell (for figures and diagnostics).
 OUTCOMES = ("captured", "slid_off", "jammed", "stuck", "missed", "unsettled")
@@ -126,9 +131,6 @@ class CaptureRegion:
         grasp zone (-inf where the zone's line misses): a push grasps without touching the
         object once the hand has come that close (push regions only)."""
         if getattr(self, "_x_zone", None) is None:
-            from drake_push.capture.geometry import max_x_on_lines
-            from drake_push.core.objects import object_type
-
             com = object_type(self.spec.object_name).center_of_mass[:2]
             zone = GraspZone.from_hand(_hand(self.spec), self.spec.margin)
             out = np.full(self.x_contact.shape, -np.inf)
@@ -148,9 +150,6 @@ class CaptureRegion:
         if not self.round or self.spec.kind != "push":
             return None
         if getattr(self, "_exact", None) is None:
-            from drake_push.capture.geometry import minkowski_hull
-            from drake_push.core.objects import object_type
-
             otype = object_type(self.spec.object_name)
             hulls = [minkowski_hull(np.asarray(P, dtype=float), -np.asarray(Q, dtype=float))
                      for Q in object_convex_parts(otype) for P in _hand(self.spec)]
@@ -293,9 +292,6 @@ def parameter_cases(otype: ObjectType, params: str | tuple) -> list[tuple[str, f
 
 
 def _hand(spec: RegionSpec):
-    from drake_push.core.robot_facts import Preshape
-    from drake_push.plant.hand import hand_footprint
-
     polys = hand_footprint(Preshape(spec.spread, spec.proximal), spec.band).polygons
     if spec.kind == "sweep":  # frame s: x_s = y_h (sweep direction), y_s = -x_h
         polys = tuple(np.column_stack([p[:, 1], -p[:, 0]]) for p in polys)
@@ -303,9 +299,6 @@ def _hand(spec: RegionSpec):
 
 
 def cache_key(spec: RegionSpec, otype: ObjectType, hand_polygons) -> dict:
-    from drake_push.capture import geometry, grasp
-    from drake_push.mechanics import collision, contact, lcp, limit_surface, simulate
-
     return {
         "spec": dc.asdict(spec),
         "object": {"parts": [dc.asdict(p) for p in otype.parts], "pressure": otype.pressure,
@@ -322,8 +315,6 @@ _REGION_CODE_VERSION = 2
 
 def capture_region(spec: RegionSpec, use_cache: bool = True) -> CaptureRegion:
     """The capture region of ``spec``, from the on-disk cache or built (and cached)."""
-    from drake_push.core.objects import object_type
-
     otype = object_type(spec.object_name)
     hand = _hand(spec)
     key = cache_key(spec, otype, hand)
@@ -334,15 +325,11 @@ def capture_region(spec: RegionSpec, use_cache: bool = True) -> CaptureRegion:
 
 def build_capture_region(spec: RegionSpec) -> CaptureRegion:
     """Build without the cache."""
-    from drake_push.core.objects import object_type
-
     otype = object_type(spec.object_name)
     return _build(spec, otype, _hand(spec))
 
 
 def _build(spec: RegionSpec, otype: ObjectType, hand_polygons) -> CaptureRegion:
-    from drake_push.mechanics.pusher import Pusher
-
     if not (0 < spec.d_max <= 5.0 and spec.dy > 0 and spec.dtheta > 0 and spec.step > 0 and spec.chunk > 0):
         raise InputError(f"capture region: bad parameters {spec}")
     start = time.perf_counter()
@@ -419,8 +406,6 @@ def simulate_captures(footprint, pusher, X0: np.ndarray, mu: np.ndarray, pressur
     inf if it does not hold at the end), outcome codes (M,), and the envelope
     (M, 3): smallest and largest y and largest x of O relative to the hand.
     """
-    from drake_push.mechanics.simulate import simulate_push, straight_path
-
     M = len(X0)
     s_star = np.full(M, np.inf)
     outcome = np.full(M, UNSETTLED, dtype=np.int8)
@@ -486,8 +471,6 @@ DEFAULT_PROXIMAL = 0.5
 def region_for(object_name: str, proximal: float = DEFAULT_PROXIMAL, d_max: float = 1.0,
                push_height: float = PUSH_HEIGHT, box_dtheta_deg: float = 10.0):
     """The capture region the planners use for an object (appendix A for cylinders)."""
-    from drake_push.core.objects import object_type
-
     otype = object_type(object_name)
     band = (-push_height, otype.height - push_height)
     round_ = theta_period(otype) == 0.0

@@ -33,11 +33,17 @@ import time
 
 import numpy as np
 
-from drake_push.capture import cache
+from drake_push.capture import cache, geometry, grasp
 from drake_push.capture.geometry import max_x_on_lines, minkowski_hull, object_convex_parts, x_contact
 from drake_push.capture.grasp import GRASP_MARGIN, GraspZone
+from drake_push.capture.region import theta_period as period
 from drake_push.core.errors import InputError
-from drake_push.core.objects import ObjectType
+from drake_push.core.objects import ObjectType, object_type
+from drake_push.core.robot_facts import Preshape
+from drake_push.mechanics import collision, contact, lcp, limit_surface, simulate
+from drake_push.mechanics.pusher import Pusher
+from drake_push.mechanics.simulate import simulate_push, straight_path
+from drake_push.plant.hand import hand_footprint
 
 #: Free gap (m) between hand and object at the start of each tabulated push.
 START_GAP = 1e-3
@@ -69,8 +75,6 @@ class TrajectorySpec:
     @property
     def band(self) -> tuple[float, float]:
         """Heights relative to the palm centre that can touch the object (set from its type)."""
-        from drake_push.core.objects import object_type
-
         return (-self.push_height, object_type(self.object_name).height - self.push_height)
 
 
@@ -217,15 +221,10 @@ class TrajectoryDB:
 
 def theta_period(otype: ObjectType) -> float:
     """0 for a single centred cylinder, pi for a single centred box, else 2 pi."""
-    from drake_push.capture.region import theta_period as period
-
     return period(otype)
 
 
 def hand_polygons(spec: TrajectorySpec):
-    from drake_push.core.robot_facts import Preshape
-    from drake_push.plant.hand import hand_footprint
-
     return hand_footprint(Preshape(spec.spread, spec.proximal), spec.band).polygons
 
 
@@ -245,9 +244,6 @@ def contact_extent(hand, parts, y: np.ndarray, theta: float) -> tuple[np.ndarray
 
 
 def cache_key(spec: TrajectorySpec, otype: ObjectType, hand) -> dict:
-    from drake_push.capture import geometry, grasp
-    from drake_push.mechanics import collision, contact, lcp, limit_surface, simulate
-
     return {
         "spec": dc.asdict(spec),
         "object": {"parts": [dc.asdict(p) for p in otype.parts]},
@@ -259,8 +255,6 @@ def cache_key(spec: TrajectorySpec, otype: ObjectType, hand) -> dict:
 
 def trajectory_db(spec: TrajectorySpec, use_cache: bool = True) -> TrajectoryDB:
     """The database of ``spec``, from the on-disk cache or built (and cached)."""
-    from drake_push.core.objects import object_type
-
     otype = object_type(spec.object_name)
     hand = hand_polygons(spec)
     key = cache_key(spec, otype, hand)
@@ -273,8 +267,6 @@ def trajectory_db(spec: TrajectorySpec, use_cache: bool = True) -> TrajectoryDB:
 
 def build_trajectory_db(spec: TrajectorySpec) -> TrajectoryDB:
     """Build without the cache."""
-    from drake_push.core.objects import object_type
-
     otype = object_type(spec.object_name)
     return _build(spec, otype, hand_polygons(spec))
 
@@ -291,8 +283,6 @@ def _check(spec: TrajectorySpec) -> None:
 
 
 def _build(spec: TrajectorySpec, otype: ObjectType, hand) -> TrajectoryDB:
-    from drake_push.mechanics.pusher import Pusher
-
     _check(spec)
     start = time.perf_counter()
     period = theta_period(otype)
@@ -342,8 +332,6 @@ def simulate_alone(otype: ObjectType, pusher, X0: np.ndarray, pressure: str, spe
                    R: float) -> tuple[np.ndarray, np.ndarray]:
     """Push every pose X0 (M, 3) in h (hand starting at the origin) for ``spec.length`` with
     ``pressure`` and ``spec.mu_c``; poses (M, K, 3) every ``spec.ds`` and the jam travel (M,)."""
-    from drake_push.mechanics.simulate import simulate_push, straight_path
-
     footprint = otype.footprint()
     M = len(X0)
     K = round(spec.length / spec.ds) + 1

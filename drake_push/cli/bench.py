@@ -6,19 +6,13 @@ import argparse
 import dataclasses as dc
 import math
 
-from drake_push.bench import mpf as mpf_bench
-from drake_push.bench import search as search_bench
-from drake_push.bench.mpf import BenchConfig, run_benchmark
-from drake_push.bench.push_grasp import CLUTTER, SCENES_PER_CATEGORY, run_bench, search_offsets
-from drake_push.bench.search import QUICK_SCENES, SCENES, SIZES, shelf_scene
+from drake_push.bench.settings import CLUTTER, N_SCENES, QUICK_SCENES, SCENES, SCENES_PER_CATEGORY, SIZES
 from drake_push.cli.common import Command, add_json_flag, add_runner_options, add_seed, emit
 from drake_push.core.errors import InputError
-from drake_push.runner import run_cases
 from drake_push.viz.tables import format_table
 
 
 def _clutter_bench_args(p: argparse.ArgumentParser) -> None:
-    from drake_push.bench.clutter import N_SCENES
 
     add_json_flag(p)
     add_seed(p)
@@ -31,7 +25,7 @@ def _clutter_bench_args(p: argparse.ArgumentParser) -> None:
 
 
 def _clutter_bench_table(out: dict) -> str:
-    from drake_push.bench.clutter import THESIS
+    from drake_push.bench.clutter import THESIS  # loaded on use: keeps the CLI start-up fast
 
     rows = []
     for p, s in out["planners"].items():
@@ -45,7 +39,7 @@ def _clutter_bench_table(out: dict) -> str:
 
 
 def _clutter_bench_run(args: argparse.Namespace) -> int:
-    from drake_push.bench.clutter import extras, run_bench
+    from drake_push.bench.clutter import extras, run_bench  # loaded on use: keeps the CLI start-up fast
 
     summary, rows = run_bench(args.scenes, args.seed, args.scenes_dir, args.workers, args.dask,
                               not args.no_arm, args.figure)
@@ -63,7 +57,7 @@ def _trajectory_db_args(p: argparse.ArgumentParser) -> None:
 
 
 def _trajectory_db_run(args: argparse.Namespace) -> int:
-    from drake_push.bench.clutter import database_report
+    from drake_push.bench.clutter import database_report  # loaded on use: keeps the CLI start-up fast
 
     rows = database_report()
     emit({"objects": rows}, args.json, lambda r: format_table(r["objects"]))
@@ -76,7 +70,10 @@ def _mechanics_bench_args(p: argparse.ArgumentParser) -> None:
 
 
 def _mechanics_bench_run(args: argparse.Namespace) -> int:
-    from drake_push.bench.mechanics import format_result, run_benchmark
+    from drake_push.bench.mechanics import (  # loaded on use: keeps the CLI start-up fast
+        format_result,
+        run_benchmark,
+    )
 
     emit(run_benchmark(quick=args.quick), args.json, format_result)
     return 0
@@ -111,6 +108,10 @@ def _push_grasp_table(out: dict) -> str:
 
 
 def _push_grasp_run(args: argparse.Namespace) -> int:
+    from drake_push.bench.push_grasp import (  # loaded on use: keeps the CLI start-up fast
+        run_bench,
+        search_offsets,
+    )
     if args.scenes < 1:
         raise InputError(f"--scenes must be >= 1, got {args.scenes}")
     if args.directions is not None and not 1 <= args.directions <= 360:
@@ -143,6 +144,8 @@ def _mpf_args(parser: argparse.ArgumentParser) -> None:
 
 
 def _mpf_run(args: argparse.Namespace) -> int:
+    from drake_push.bench import mpf as mpf_bench  # loaded on use: keeps the CLI start-up fast
+    from drake_push.bench.mpf import BenchConfig, run_benchmark  # loaded on use: keeps the CLI start-up fast
     cfg = BenchConfig.quick(args.seed) if args.quick else BenchConfig(seed=args.seed)
     if args.runs is not None:
         if args.runs < 2:
@@ -211,6 +214,9 @@ def _search_args(parser: argparse.ArgumentParser) -> None:
 
 
 def _search_run(args: argparse.Namespace) -> int:
+    from drake_push.bench import search as search_bench  # loaded on use: keeps the CLI start-up fast
+    from drake_push.bench.search import shelf_scene  # loaded on use: keeps the CLI start-up fast
+    from drake_push.runner import run_cases  # loaded on use: keeps the CLI start-up fast
     scenes = args.scenes if args.scenes is not None else (QUICK_SCENES if args.quick else SCENES)
     resolution = args.resolution if args.resolution is not None else (0.03 if args.quick else 0.02)
     if scenes < 2:

@@ -6,10 +6,10 @@ import sys
 
 from drake_push import DIAGRAMS_DIR
 from drake_push.cli.common import Command, add_json_flag, emit
-from drake_push.demos import DEFAULT_SCENARIO, run_any_demo
 
 
 def _add_arguments(parser: argparse.ArgumentParser) -> None:
+    from drake_push.demos import DEFAULT_SCENARIO  # loaded on use: keeps the CLI start-up fast
     parser.add_argument("scenario", nargs="?", default=None,
                         help=f"scenario YAML (default: {DEFAULT_SCENARIO.relative_to(DIAGRAMS_DIR.parent)})")
     parser.add_argument("--html", default="out/demo.html", help="replay file to write (default %(default)s)")
@@ -33,7 +33,7 @@ def _table(r: dict) -> str:
 
 def _summary_lines(r: dict) -> str:
     """Fields one per line; a list of records becomes an indented table."""
-    from drake_push.viz.tables import format_table
+    from drake_push.viz.tables import format_table  # loaded on use: keeps the CLI start-up fast
 
     lines = []
     for key, value in r.items():
@@ -48,6 +48,7 @@ def _summary_lines(r: dict) -> str:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from drake_push.demos import DEFAULT_SCENARIO, run_any_demo  # loaded on use: keeps the CLI start-up fast
     scenario = args.scenario or DEFAULT_SCENARIO
     result = run_any_demo(scenario, args.html)
     emit(result if isinstance(result, dict) else dc.asdict(result), args.json, _table)

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 
 from drake_push.cli.common import Command, add_json_flag, emit
-from drake_push.viz.capture_plot import plot_capture
 
 
 def _plot_capture_args(parser: argparse.ArgumentParser) -> None:
@@ -17,6 +16,7 @@ def _plot_capture_args(parser: argparse.ArgumentParser) -> None:
 
 
 def _plot_capture_run(args: argparse.Namespace) -> int:
+    from drake_push.viz.capture_plot import plot_capture  # loaded on use: keeps the CLI start-up fast
     out = plot_capture(args.object, args.distances, args.output, args.box)
     emit(out, args.json, lambda r: f"wrote {r['figure']} (region build s: {r['region_build_s']}, "
                                    f"cache: {r['cache']})")

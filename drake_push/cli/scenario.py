@@ -12,7 +12,7 @@ def _add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from drake_push.scenario.resolve import load_world
+    from drake_push.scenario.resolve import load_world  # loaded on use: keeps the CLI start-up fast
 
     world = load_world(args.scenario)
     rows = [

@@ -21,13 +21,15 @@ from pathlib import Path
 
 from drake_push.cli.common import Command, add_json_flag, add_seed, emit
 from drake_push.core.errors import InputError
-from drake_push.planning.search.astar import AStarLimits
-from drake_push.planning.search.planners import ALGORITHMS, solve
-from drake_push.planning.search.problem_file import _positive, load_problem
 from drake_push.viz.tables import format_table
 
 
 def _add_solve_arguments(parser: argparse.ArgumentParser) -> None:
+    from drake_push.planning.search.astar import AStarLimits  # loaded on use: keeps the CLI start-up fast
+    from drake_push.planning.search.planners import ALGORITHMS  # loaded on use: keeps the CLI start-up fast
+    from drake_push.planning.search.problem_file import (  # loaded on use: keeps the CLI start-up fast
+        _positive,  # loaded on use: keeps the CLI start-up fast
+    )
     parser.add_argument("problem", help="problem JSON file (objects, blocked_by, volumes)")
     parser.add_argument("--algorithm", default="all",
                         help=f"planner: {', '.join(ALGORITHMS)} or all (default %(default)s)")
@@ -46,6 +48,11 @@ def _add_solve_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _run_solve(args: argparse.Namespace) -> int:
+    from drake_push.planning.search.astar import AStarLimits  # loaded on use: keeps the CLI start-up fast
+    from drake_push.planning.search.planners import solve  # loaded on use: keeps the CLI start-up fast
+    from drake_push.planning.search.problem_file import (  # loaded on use: keeps the CLI start-up fast
+        load_problem,  # loaded on use: keeps the CLI start-up fast
+    )
     names = _algorithm_names(args.algorithm)
     problem = load_problem(args.problem)
     limits = AStarLimits(args.max_objects, args.max_states, args.max_seconds)
@@ -90,6 +97,10 @@ def _solve_table(result: dict) -> str:
 
 
 def _add_scene_arguments(parser: argparse.ArgumentParser) -> None:
+    from drake_push.planning.search.planners import ALGORITHMS  # loaded on use: keeps the CLI start-up fast
+    from drake_push.planning.search.problem_file import (  # loaded on use: keeps the CLI start-up fast
+        _positive,  # loaded on use: keeps the CLI start-up fast
+    )
     parser.add_argument("scenario", help="scenario YAML with a camera and task.search_target")
     parser.add_argument("--algorithm", default="all",
                         help=f"planner: {', '.join(ALGORITHMS)} or all (default %(default)s)")
@@ -110,11 +121,15 @@ def _add_scene_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _run_scene(args: argparse.Namespace) -> int:
-    import dataclasses as dc
+    import dataclasses as dc  # loaded on use: keeps the CLI start-up fast
 
-    from drake_push.planning.search.execution import run_search
-    from drake_push.planning.search.geometry import CandidateGrid, search_problem
-    from drake_push.scenario.resolve import load_world
+    from drake_push.planning.search.execution import run_search  # loaded on use: keeps the CLI start-up fast
+    from drake_push.planning.search.geometry import (  # loaded on use: keeps the CLI start-up fast
+        CandidateGrid,
+        search_problem,
+    )
+    from drake_push.planning.search.planners import solve  # loaded on use: keeps the CLI start-up fast
+    from drake_push.scenario.resolve import load_world  # loaded on use: keeps the CLI start-up fast
 
     names = _algorithm_names(args.algorithm)
     world = load_world(args.scenario)
@@ -148,7 +163,7 @@ def _run_scene(args: argparse.Namespace) -> int:
                          "initially_hidden": list(run.initially_hidden), "failure": run.failure,
                          "steps": [dc.asdict(step) for step in run.steps]}
     if args.html:
-        from drake_push.demos.search import run_search_demo
+        from drake_push.demos.search import run_search_demo  # loaded on use: keeps the CLI start-up fast
 
         demo = run_search_demo(args.scenario, args.html, algorithm=names[0] if len(names) == 1 else "cc",
                                resolution=args.resolution, seed=args.seed)
@@ -158,6 +173,7 @@ def _run_scene(args: argparse.Namespace) -> int:
 
 
 def _algorithm_names(name: str) -> list[str]:
+    from drake_push.planning.search.planners import ALGORITHMS  # loaded on use: keeps the CLI start-up fast
     if name == "all":
         return list(ALGORITHMS)
     if name in ALGORITHMS:

@@ -6,8 +6,7 @@ import argparse
 
 from drake_push.cli.common import Command, add_json_flag, add_runner_options, add_seed, emit
 from drake_push.core.errors import InputError
-from drake_push.validation.capture import validate_capture
-from drake_push.validation.clutter import N_VALIDATION, validate_clutter
+from drake_push.validation.clutter_scenes import N_VALIDATION
 from drake_push.viz.tables import format_table
 
 
@@ -21,6 +20,7 @@ def _capture_args(parser: argparse.ArgumentParser) -> None:
 
 
 def _capture_run(args: argparse.Namespace) -> int:
+    from drake_push.validation.capture import validate_capture  # loaded on use: keeps the CLI start-up fast
     if not 0 < args.distance <= 1.0:
         raise InputError(f"--distance must be in (0, 1] m, got {args.distance}")
     out = validate_capture(args.object, args.distance, seed=args.seed, workers=args.workers, dask=args.dask,
@@ -52,6 +52,7 @@ def _clutter_table(out: dict) -> str:
 
 
 def _clutter_run(args: argparse.Namespace) -> int:
+    from drake_push.validation.clutter import validate_clutter  # loaded on use: keeps the CLI start-up fast
     out = validate_clutter(args.scenes, args.seed, args.scenes_dir, args.workers, args.dask,
                            pushing_only=not args.any)
     if args.json:
@@ -91,7 +92,7 @@ def _mcube_table(result: dict) -> str:
 
 
 def _mcube_run(args: argparse.Namespace) -> int:
-    from drake_push.validation.mcube import validate
+    from drake_push.validation.mcube import validate  # loaded on use: keeps the CLI start-up fast
 
     emit(validate(args.directory, args.limit, args.limit_surface), args.json, _mcube_table)
     return 0
@@ -103,7 +104,10 @@ def _physics_args(p: argparse.ArgumentParser) -> None:
 
 
 def _physics_run(args: argparse.Namespace) -> int:
-    from drake_push.validation.physics import format_result, run_physics_check
+    from drake_push.validation.physics import (  # loaded on use: keeps the CLI start-up fast
+        format_result,
+        run_physics_check,
+    )
 
     emit(run_physics_check(quick=args.quick), args.json, format_result)
     return 0

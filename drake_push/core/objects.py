@@ -16,10 +16,12 @@ from pathlib import Path
 
 import numpy as np
 import shapely
+from pydrake.common.yaml import yaml_load_typed
 from shapely.geometry import Polygon as ShapelyPolygon
 from shapely.geometry.base import BaseGeometry
 
 from drake_push import MODELS_DIR
+from drake_push.core import footprint as fp
 from drake_push.core.errors import InputError
 
 PRESSURE_KINDS = ("uniform", "rim", "centre")
@@ -101,14 +103,12 @@ class ObjectType:
         return shapely.union_all([p.section() for p in self.parts if p.z[0] <= 1e-9])
 
     def footprint(self):
-        """The support footprint as a :mod:`drake_push.mechanics.footprint` shape.
+        """The support footprint as a :mod:`drake_push.core.footprint` shape.
 
         A single cylinder or box keeps its exact type (closed forms apply);
         anything else becomes a polygon (or a region of several patches) of the
         support section.
         """
-        from drake_push.mechanics import footprint as fp
-
         base = [p for p in self.parts if p.z[0] <= 1e-9]
         if len(base) == 1 and base[0].xy == [0.0, 0.0]:
             part = base[0]
@@ -186,8 +186,6 @@ class _FurnitureCatalog:
 
 
 def _load(schema, path: Path):
-    from pydrake.common.yaml import yaml_load_typed
-
     return yaml_load_typed(schema=schema, filename=str(path))
 
 

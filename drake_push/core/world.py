@@ -18,6 +18,27 @@ from shapely.geometry.base import BaseGeometry
 from drake_push.core.errors import InputError
 from drake_push.core.objects import ObjectType
 
+
+@dc.dataclass
+class Pose3:
+    """A 3-D pose: position in metres, roll-pitch-yaw in degrees (Drake's RollPitchYaw)."""
+
+    xyz: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 0.0])
+    rpy_deg: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 0.0])
+
+
+@dc.dataclass
+class CameraConfig:
+    """A pinhole camera; its frame C follows Drake's convention (+z out of the lens, +y down)."""
+
+    pose: Pose3 = dc.field(default_factory=Pose3)
+    #: A point (m, world) to aim at; when given it sets the orientation (image up = world up).
+    look_at: list[float] | None = None
+    width: int = 640
+    height: int = 480
+    fov_y_deg: float = 45.0
+
+
 if TYPE_CHECKING:  # the world keeps the scenario it was resolved from; nothing here reads it
     from drake_push.scenario.schema import Scenario
 

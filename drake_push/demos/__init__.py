@@ -1,9 +1,11 @@
 """The demos, one module per scenario kind, and the registry that picks one for a scenario."""
 
+import importlib
 from pathlib import Path
 
 from drake_push import DIAGRAMS_DIR
 from drake_push.core.errors import InputError
+from drake_push.scenario.schema import load_scenario
 
 #: `make demo` / `drake-push demo`: a push-grasp under pose uncertainty in high clutter.
 DEFAULT_SCENARIO = DIAGRAMS_DIR / "push_grasp_clutter.yaml"
@@ -22,8 +24,6 @@ DEMOS: dict[str, str] = {
 
 def demo_for(scenario_path: str | Path) -> str:
     """The demo a scenario runs: ``task.demo``, else inferred from what its task names."""
-    from drake_push.scenario.schema import load_scenario
-
     task = load_scenario(scenario_path).task
     if task.demo is not None:
         if task.demo not in DEMOS:
@@ -40,7 +40,5 @@ def demo_for(scenario_path: str | Path) -> str:
 
 def run_any_demo(scenario_path: str | Path, html_path: str | Path):
     """Runs the scenario's demo (see :func:`demo_for`) and returns its summary."""
-    import importlib
-
     module, function = DEMOS[demo_for(scenario_path)].split(":")
     return getattr(importlib.import_module(module), function)(scenario_path, html_path)

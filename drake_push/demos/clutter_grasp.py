@@ -7,16 +7,15 @@ import time
 from pathlib import Path
 
 from drake_push.core.errors import InputError
+from drake_push.planning.clutter_grasp import ClutterScene, plan
+from drake_push.scenario.resolve import load_world
 from drake_push.validation.clutter import execution_of, simulate_execution
+from drake_push.viz.meshcat_replay import get_meshcat
 
 
 def run_clutter_demo(scenario: str | Path, html: str | Path, meshcat=None) -> dict:
     """Plan a clutter-grasp for the scenario's ``task.grasp_target`` and replay it in Meshcat
     (objects as predicted in kinematic mode, or in Drake's physics with ``object_mode: physics``)."""
-    from drake_push.planning.clutter_grasp import ClutterScene, plan
-    from drake_push.scenario.resolve import load_world
-    from drake_push.viz.meshcat_replay import get_meshcat
-
     start = time.perf_counter()
     world = load_world(scenario)
     target = world.scenario.task.grasp_target

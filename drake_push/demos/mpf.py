@@ -18,9 +18,24 @@ from pathlib import Path
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.geometry import QueryObject
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import TrajectorySource, VectorLogSink
+from pydrake.trajectories import PiecewisePolynomial
 
+from drake_push.core import se2
 from drake_push.core.errors import InputError
+from drake_push.core.robot_facts import WAM_HOME
+from drake_push.estimation.filters import Belief
+from drake_push.estimation.trial import EstimationConfig, build_models
+from drake_push.planning.straight_push import plan_straight_push
+from drake_push.plant.trajectory import robot_trajectory
+from drake_push.scenario.resolve import load_world
+from drake_push.station import add_station, connect_robot_trajectory
+from drake_push.systems.contact_sensors import ContactSensors
+from drake_push.systems.estimator import ContactPoseEstimator, ParticleCloudVisualizer
+from drake_push.systems.quasi_static_pusher import PushedObject, QuasiStaticPusher
+from drake_push.viz.meshcat_replay import get_meshcat, write_replay
 
 APPROACH_S = 2.0  # s, home to the start of the push
 
@@ -66,22 +81,6 @@ def run_mpf_demo(scenario: str | Path, html: str | Path, meshcat=None, filter_na
                  patches: int = 4, rate_hz: float = 25.0, n_particles: int = 300, seed: int = 0,
                  mode: str | None = None) -> MpfDemoResult:
     """Plan the scenario's push, run the sensing-and-estimation diagram, write the replay."""
-    from pydrake.systems.analysis import Simulator
-    from pydrake.systems.framework import DiagramBuilder
-    from pydrake.systems.primitives import TrajectorySource, VectorLogSink
-    from pydrake.trajectories import PiecewisePolynomial
-
-    from drake_push.core import se2
-    from drake_push.estimation.filters import Belief
-    from drake_push.estimation.trial import EstimationConfig, build_models
-    from drake_push.planning.straight_push import plan_straight_push
-    from drake_push.plant.trajectory import robot_trajectory
-    from drake_push.scenario.resolve import load_world
-    from drake_push.station import add_station, connect_robot_trajectory
-    from drake_push.systems.contact_sensors import ContactSensors
-    from drake_push.systems.estimator import ContactPoseEstimator, ParticleCloudVisualizer
-    from drake_push.viz.meshcat_replay import get_meshcat, write_replay
-
     start = time.perf_counter()
     name = Path(scenario).name
     world = load_world(scenario)
@@ -112,7 +111,6 @@ def run_mpf_demo(scenario: str | Path, html: str | Path, meshcat=None, filter_na
     if mode == "kinematic":
         # The true box: the QuasiStaticPusher system, driven by the planned planar hand path
         # (held at its start during the approach from above, where the hand is high).
-        from drake_push.systems.quasi_static_pusher import PushedObject, QuasiStaticPusher
 
         if station.object_names != [target.name]:
             raise InputError(f"{name}: the MPF demo pushes one movable object, found {station.object_names}")
@@ -159,8 +157,6 @@ def run_mpf_demo(scenario: str | Path, html: str | Path, meshcat=None, filter_na
 
     simulator = Simulator(diagram)
     if mode == "physics":
-        from drake_push.core.robot_facts import WAM_HOME
-
         plant_context = station.plant.GetMyMutableContextFromRoot(simulator.get_mutable_context())
         station.plant.SetPositions(plant_context, station.robot.arm, WAM_HOME)
     meshcat.StartRecording(set_visualizations_while_recording=False)

@@ -8,8 +8,21 @@ import time
 from pathlib import Path
 
 import numpy as np
+from pydrake.geometry import Box, Cylinder, Rgba
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.trajectories import PiecewisePolynomial
 
 from drake_push.core.errors import InputError
+from drake_push.core.robot_facts import WAM_HOME
+from drake_push.planning.push_grasp import GraspPlanner, make_scene, plan_push_grasp
+from drake_push.planning.static_grasp import plan_static_grasp
+from drake_push.plant.hand import preshape_for_aperture
+from drake_push.scenario.resolve import load_world
+from drake_push.station import add_station
+from drake_push.systems.plan_source import GraspPlanSource, PlanarPoseSource
+from drake_push.viz.meshcat_replay import get_meshcat, write_replay
 
 
 @dc.dataclass
@@ -45,21 +58,6 @@ def run_push_grasp_demo(scenario: str | Path, html: str | Path, meshcat=None, se
     uncertainty, run the kinematic diagram (plan source + predicted object motion)
     while recording Meshcat, draw the uncertainty samples as translucent copies,
     and write a standalone replay to ``html``."""
-    from pydrake.geometry import Box, Cylinder, Rgba
-    from pydrake.math import RigidTransform, RotationMatrix
-    from pydrake.systems.analysis import Simulator
-    from pydrake.systems.framework import DiagramBuilder
-    from pydrake.trajectories import PiecewisePolynomial
-
-    from drake_push.core.robot_facts import WAM_HOME
-    from drake_push.planning.push_grasp import GraspPlanner, make_scene, plan_push_grasp
-    from drake_push.planning.static_grasp import plan_static_grasp
-    from drake_push.plant.hand import preshape_for_aperture
-    from drake_push.scenario.resolve import load_world
-    from drake_push.station import add_station
-    from drake_push.systems.plan_source import GraspPlanSource, PlanarPoseSource
-    from drake_push.viz.meshcat_replay import get_meshcat, write_replay
-
     start = time.perf_counter()
     world = load_world(scenario)
     target = world.scenario.task.grasp_target

@@ -47,15 +47,33 @@ import time
 from pathlib import Path
 
 import numpy as np
+from pydrake.geometry import Role
 from pydrake.math import RigidTransform
+from pydrake.multibody.tree import BodyIndex
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
 
 from drake_push.core.errors import InputError
-from drake_push.core.robot_facts import PUSH_PRESHAPE, WAM_HOME, Preshape
+from drake_push.core.robot_facts import (
+    PUSH_PRESHAPE,
+    WAM_HOME,
+    WAM_POSITION_LOWER,
+    WAM_POSITION_UPPER,
+    Preshape,
+)
 from drake_push.core.world import Support, WorldModel, WorldObject
 from drake_push.planning.search.execution import PlacementSurface, SearchRun, run_search
 from drake_push.planning.search.geometry import CandidateGrid, ReachModel
+from drake_push.plant.contents import planar_to_transform
 from drake_push.plant.hand import preshape_for_aperture
 from drake_push.plant.kinematics import RobotPlanningModel, push_hand_pose
+from drake_push.plant.robot import set_hand
+from drake_push.plant.trajectory import robot_trajectory
+from drake_push.scenario.resolve import load_world
+from drake_push.station import add_station, connect_robot_trajectory, make_station
+from drake_push.systems.held_objects import HeldObjects, ObjectPositionsOverride
+from drake_push.viz.meshcat_replay import get_meshcat, write_replay
 
 #: A target whose label pixels cover at least this fraction of its unoccluded
 #: silhouette counts as fully visible (a few boundary pixels may go to an
@@ -250,8 +268,6 @@ class _Motion:
 
 def _full_q(model: RobotPlanningModel, q_arm: np.ndarray, pre: Preshape) -> np.ndarray:
     """The planning model's q: arm ``q_arm`` and the hand at ``pre``."""
-    from drake_push.plant.robot import set_hand
-
     plant, robot = model.plant, model.robot
     context = plant.CreateDefaultContext()
     set_hand(plant, context, robot, pre.spread, pre.proximal)
@@ -279,8 +295,6 @@ def _via(model: RobotPlanningModel, q0: np.ndarray, q1: np.ndarray, pre: Preshap
     """A configuration joining ``q0`` and ``q1`` by two collision-free joint-space
     lines: one of :data:`VIA_Q`, else one sampled around the midpoint (seeded,
     so runs repeat); None if none is found."""
-    from drake_push.core.robot_facts import WAM_POSITION_LOWER, WAM_POSITION_UPPER
-
     rng = np.random.default_rng(5)
     mid = 0.5 * (q0 + q1)
     candidates = [*VIA_Q, *(np.clip(mid + rng.normal(0.0, 0.7, 7), WAM_POSITION_LOWER, WAM_POSITION_UPPER)
@@ -419,8 +433,6 @@ def _furniture_contacts(model: RobotPlanningModel, motion: _Motion) -> list[str]
     checked at every waypoint with the hand at its preshape there. Objects are left
     out: the reach lanes are clear by construction (accessibility), and the held
     object is not in the model."""
-    from pydrake.multibody.tree import BodyIndex
-
     found: dict[str, None] = {}
     plant = model.plant
     for q, pre, phase in zip(motion.q, motion.pre, motion.phase, strict=True):
@@ -438,8 +450,6 @@ def _furniture_contacts(model: RobotPlanningModel, motion: _Motion) -> list[str]
 
 # ------------------------------------------------------------------ camera
 def _label_of(station, name: str) -> int:
-    from pydrake.geometry import Role
-
     plant, inspector = station.plant, station.scene_graph.model_inspector()
     body = plant.GetBodyByName(name)
     for g in inspector.GetGeometries(plant.GetBodyFrameIdOrThrow(body.index()), Role.kPerception):
@@ -462,8 +472,6 @@ def _rgb(station, root_context) -> np.ndarray:
 def target_silhouette(world: WorldModel, target_name: str, q_robot: np.ndarray) -> np.ndarray:
     """The target's pixels (bool image) as the scenario camera sees it with no
     other object in the scene and the robot at ``q_robot`` (arm then hand)."""
-    from drake_push.station import make_station
-
     alone = dc.replace(world, objects={target_name: world.objects[target_name]})
     diagram, station = make_station(alone, mode="kinematic")
     context = diagram.CreateDefaultContext()
@@ -474,15 +482,13 @@ def target_silhouette(world: WorldModel, target_name: str, q_robot: np.ndarray) 
 
 
 def _robot_q(plant, robot, q_arm: np.ndarray, pre: Preshape) -> np.ndarray:
-    from drake_push.plant.robot import set_hand
-
     context = plant.CreateDefaultContext()
     set_hand(plant, context, robot, pre.spread, pre.proximal)
     return np.concatenate([q_arm, plant.GetPositions(context, robot.hand)])
 
 
 def _save_png(image: np.ndarray, path: Path) -> str:
-    from PIL import Image
+    from PIL import Image  # Pillow only when an image is saved
 
     path.parent.mkdir(parents=True, exist_ok=True)
     Image.fromarray(image).save(path)
@@ -502,16 +508,6 @@ def run_search_demo(scenario: str | Path, html: str | Path, meshcat=None, *, alg
     removed objects go to (default: see :func:`placement_support`).
     ``max_removals`` cuts the run short (for tests).
     """
-    from pydrake.systems.framework import DiagramBuilder
-    from pydrake.trajectories import PiecewisePolynomial
-
-    from drake_push.plant.contents import planar_to_transform
-    from drake_push.plant.trajectory import robot_trajectory
-    from drake_push.scenario.resolve import load_world
-    from drake_push.station import add_station, connect_robot_trajectory
-    from drake_push.systems.held_objects import HeldObjects, ObjectPositionsOverride
-    from drake_push.viz.meshcat_replay import get_meshcat, write_replay
-
     start = time.perf_counter()
     world = load_world(scenario)
     where = Path(scenario).name
@@ -579,7 +575,6 @@ def run_search_demo(scenario: str | Path, html: str | Path, meshcat=None, *, alg
     held = builder.AddNamedSystem("held_objects", HeldObjects(plant, robot, station.object_names, X_WO))
     grasped = PiecewisePolynomial.ZeroOrderHold(
         [*motion.t, motion.t[-1] + 1.0], np.array([[*motion.held, -1]], float))
-    from pydrake.systems.primitives import TrajectorySource
 
     grasp_source = builder.AddNamedSystem("grasp_source", TrajectorySource(grasped))
     builder.Connect(builder.GetSubsystemByName("plan_source").get_output_port(),

@@ -13,8 +13,16 @@ import time
 from pathlib import Path
 
 import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
 
 from drake_push.core.errors import InputError
+from drake_push.core.robot_facts import WAM_HOME
+from drake_push.planning.straight_push import plan_straight_push
+from drake_push.plant.trajectory import robot_trajectory
+from drake_push.scenario.resolve import load_world
+from drake_push.station import add_station, connect_robot_trajectory, fix_static_objects
+from drake_push.viz.meshcat_replay import get_meshcat, write_replay
 
 #: Seconds for the joint-space move from home to the start of the push.
 APPROACH_S = 2.0
@@ -43,16 +51,6 @@ class DemoResult:
 
 def run_demo(scenario_path: str | Path, html_path: str | Path, meshcat=None) -> DemoResult:
     """Plan the scenario's push, run the diagram while recording Meshcat, write the replay."""
-    from pydrake.systems.analysis import Simulator
-    from pydrake.systems.framework import DiagramBuilder
-
-    from drake_push.core.robot_facts import WAM_HOME
-    from drake_push.planning.straight_push import plan_straight_push
-    from drake_push.plant.trajectory import robot_trajectory
-    from drake_push.scenario.resolve import load_world
-    from drake_push.station import add_station, connect_robot_trajectory, fix_static_objects
-    from drake_push.viz.meshcat_replay import get_meshcat, write_replay
-
     start = time.perf_counter()
     world = load_world(scenario_path)
     push = world.scenario.task.push

@@ -61,7 +61,7 @@ def kernels() -> dict | None:
     global _compiled, ENABLED
     if _compiled is None and ENABLED:
         try:
-            from numba import njit
+            from numba import njit  # numba loads and compiles on first use; the numpy fallback needs none
         except ImportError:  # pragma: no cover - find_spec found a broken install
             ENABLED = False
             return None

@@ -17,6 +17,7 @@ from functools import cached_property
 
 import numpy as np
 import shapely
+from scipy.spatial import cKDTree
 
 from drake_push.core.errors import InputError
 from drake_push.estimation.observation import ContactObservationModel
@@ -50,8 +51,6 @@ class ContactManifold:
     def tree(self):
         """A k-d tree of the poses divided by :attr:`scale`, with copies shifted by
         +-2 pi near the angle seam, so that neighbourhoods wrap in theta."""
-        from scipy.spatial import cKDTree
-
         X = self.poses / self.scale
         seam = 8.0  # tree units: any query radius used below
         lo = self.poses[:, 2] < -np.pi + seam * self.theta_step

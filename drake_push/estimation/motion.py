@@ -21,6 +21,8 @@ import numpy as np
 from drake_push.core import se2
 from drake_push.core.errors import InputError
 from drake_push.estimation.geometry import ObjectOutline
+from drake_push.mechanics.pusher import Pusher
+from drake_push.mechanics.simulate import simulate_push
 
 
 @dataclass(frozen=True)
@@ -53,7 +55,7 @@ class ProcessNoise:
 class QuasiStaticMotionModel:
     """Batched quasi-static pushing of N particles by the hand.
 
-    footprint: the object's support footprint (:mod:`drake_push.mechanics.footprint`).
+    footprint: the object's support footprint (:mod:`drake_push.core.footprint`).
     outline: its outline at the hand's height.
     hand_polygons: the hand's footprint polygons in h (the pusher).
     c_range, mu_range: (low, high) of the limit-surface c (m) and of mu_c.
@@ -80,8 +82,6 @@ class QuasiStaticMotionModel:
 
     @cached_property
     def pusher(self):
-        from drake_push.mechanics.pusher import Pusher
-
         return Pusher(polygons=tuple(np.asarray(p, dtype=float) for p in self.hand_polygons),
                       name="barrett_hand")
 
@@ -92,8 +92,6 @@ class QuasiStaticMotionModel:
     def predict(self, X_WO: np.ndarray, X_WH0: np.ndarray, X_WH1: np.ndarray,
                 rng: np.random.Generator) -> np.ndarray:
         """Noise-free pushed poses (N, 3) of particles X_WO (N, 3), parameters drawn per particle."""
-        from drake_push.mechanics.simulate import simulate_push
-
         X = np.array(X_WO, dtype=float).reshape(-1, 3)
         if np.array_equal(X_WH0, X_WH1):
             return X

@@ -18,12 +18,17 @@ import numpy as np
 
 from drake_push.core import se2
 from drake_push.core.errors import InputError
+from drake_push.core.objects import object_type
+from drake_push.core.robot_facts import Preshape
 from drake_push.estimation.filters import Belief, ManifoldParticleFilter, ParticleFilter
 from drake_push.estimation.geometry import ObjectOutline, PolygonSet
 from drake_push.estimation.manifold import ContactManifold, build_contact_manifold
 from drake_push.estimation.motion import ProcessNoise, QuasiStaticMotionModel
 from drake_push.estimation.observation import ContactObservationModel, SensorNoise
 from drake_push.estimation.sensors import SensorLayout, make_sensor_layout
+from drake_push.mechanics.limit_surface import limit_surface
+from drake_push.mechanics.simulate import simulate_push
+from drake_push.plant.hand import hand_footprint
 
 
 @dataclass(frozen=True)
@@ -72,11 +77,6 @@ class EstimationModels:
 @lru_cache(maxsize=32)
 def build_models(config: EstimationConfig = EstimationConfig()) -> EstimationModels:
     """Sensor layout, observation, motion model and contact manifold of ``config`` (cached)."""
-    from drake_push.core.objects import object_type
-    from drake_push.core.robot_facts import Preshape
-    from drake_push.mechanics.limit_surface import limit_surface
-    from drake_push.plant.hand import hand_footprint
-
     otype = object_type(config.object_type)
     band = (-config.palm_height, otype.height - config.palm_height)
     hand = hand_footprint(Preshape(config.spread, config.proximal), band)
@@ -142,8 +142,6 @@ def touching_pose(models: EstimationModels, y: float, theta: float, gap: float) 
 def run_trial(models: EstimationModels, trial: TrialConfig, seed: int,
               filters: tuple[str, ...] = ("pf", "mpf"), keep_beliefs: bool = False) -> TrialResult:
     """Push once with a random true object and parameters; run each filter on the readings."""
-    from drake_push.mechanics.simulate import simulate_push
-
     rng = np.random.default_rng(seed)
     T = trial.steps
     times = np.arange(T + 1) / trial.rate_hz

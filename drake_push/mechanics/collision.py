@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drake_push.mechanics.footprint import Circle, Footprint
+from drake_push.core.footprint import Circle, Footprint
 from drake_push.mechanics.pusher import Pusher
 
 _TINY = 1e-12

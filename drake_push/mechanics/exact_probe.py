@@ -33,9 +33,9 @@ import math
 import numpy as np
 
 from drake_push.core.errors import InputError
+from drake_push.core.footprint import Footprint
 from drake_push.mechanics import kernels
 from drake_push.mechanics.collision import ObjectShape
-from drake_push.mechanics.footprint import Footprint
 from drake_push.mechanics.limit_surface import Pressure, pressure_samples
 from drake_push.mechanics.simulate import _per_sample
 

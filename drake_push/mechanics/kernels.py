@@ -59,7 +59,7 @@ def jit(namespace: dict, names: tuple[str, ...], inline: tuple[str, ...] = ()) -
     if not ENABLED:
         return False
     try:
-        from numba import njit
+        from numba import njit  # numba loads and compiles on first use; the numpy fallback needs none
     except ImportError:  # pragma: no cover - find_spec found a broken install
         ENABLED = False
         return False

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from drake_push.core.errors import InputError
-from drake_push.mechanics.footprint import Footprint
+from drake_push.core.footprint import Footprint
 
 #: Named pressure distributions accepted by :func:`limit_surface`.
 PRESSURES = ("uniform", "rim", "centre")

@@ -16,9 +16,9 @@ from functools import lru_cache
 import numpy as np
 
 from drake_push.core.errors import InputError
+from drake_push.core.footprint import Footprint
 from drake_push.mechanics import hand_kernel, kernels
 from drake_push.mechanics.collision import ObjectShape, PusherShape, find_contacts
-from drake_push.mechanics.footprint import Footprint
 from drake_push.mechanics.lcp import solve_step
 from drake_push.mechanics.limit_surface import Pressure, limit_surface
 from drake_push.mechanics.pusher import Pusher

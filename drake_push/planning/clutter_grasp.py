@@ -58,6 +58,7 @@ from drake_push.core.uncertainty import Gaussian
 from drake_push.core.world import WorldModel
 from drake_push.planning.push_grasp import to_frame
 from drake_push.plant.hand import hand_footprint
+from drake_push.plant.kinematics import RobotPlanningModel, push_hand_pose
 
 PLANNERS = ("clutter", "push", "static")
 #: Default pose uncertainty of every object (thesis ch. 3: 1 cm, 0.1 rad) and samples per object.
@@ -709,8 +710,6 @@ class ClutterScene:
     @property
     def arm(self):
         if self._arm is None:
-            from drake_push.plant.kinematics import RobotPlanningModel
-
             self._arm = RobotPlanningModel(self.world, self.preshape)
             plant = self._arm.plant
             robot = [*plant.GetBodyIndices(self._arm.robot.arm), *plant.GetBodyIndices(self._arm.robot.hand)]
@@ -722,8 +721,6 @@ class ClutterScene:
         and arm collision checks in Drake at the waypoints and between them: (ok, stage, reason,
         X_WH waypoints, q). The objects the hand moves (and the target) are left out of the
         collision check: the hand is meant to touch them."""
-        from drake_push.plant.kinematics import push_hand_pose
-
         z = self.objects[0].z + self.push_height
         u = np.array([math.cos(ev.X_Wh_start[2]), math.sin(ev.X_Wh_start[2])])
         pre = ev.X_Wh_start[:2] - ARM_APPROACH * u

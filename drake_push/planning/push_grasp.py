@@ -44,12 +44,25 @@ import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
 
-from drake_push.capture.region import CaptureRegion, RegionSpec, capture_region, signed_area
+from drake_push.capture.geometry import object_convex_parts, x_contact
+from drake_push.capture.grasp import GraspZone
+from drake_push.capture.region import (
+    START_GAP,
+    CaptureRegion,
+    RegionSpec,
+    _grasp_criterion,
+    capture_region,
+    signed_area,
+    simulate_captures,
+)
 from drake_push.core.errors import InputError
-from drake_push.core.robot_facts import Preshape
+from drake_push.core.robot_facts import WAM_HOME, Preshape
 from drake_push.core.uncertainty import object_samples
 from drake_push.core.world import WorldModel, place
-from drake_push.plant.hand import hand_footprint
+from drake_push.mechanics.limit_surface import limit_surface
+from drake_push.mechanics.pusher import Pusher
+from drake_push.mechanics.simulate import simulate_push, straight_path
+from drake_push.plant.hand import aperture, hand_footprint
 from drake_push.plant.kinematics import RobotPlanningModel, push_hand_pose
 
 #: Palm-centre height above the support while pushing (m).
@@ -414,7 +427,6 @@ class GraspPlanner:
         self.object_polygons = {p: hand_footprint(p, band).polygons for p in self.preshapes}
         self.full_polygons = {p: hand_footprint(p, (-push_height, 0.3)).polygons for p in self.preshapes}
         self.swept = {p: SweptHand(polys) for p, polys in self.full_polygons.items()}
-        from drake_push.plant.hand import aperture
 
         self.apertures = {p: aperture(p) for p in self.preshapes}
         self.models: dict[Preshape, RobotPlanningModel] = {}
@@ -462,8 +474,6 @@ class GraspPlanner:
         """IK seeds: the shoulder turned toward the hand's start with the elbow above the
         table (what a push over a table top needs), the home pose, then the upper arm
         rolled with the elbow bent high (pushes close to the table's edge)."""
-        from drake_push.core.robot_facts import WAM_HOME
-
         base = np.asarray(self.world.scenario.robot.base.xyz[:2], dtype=float)
         yaw = math.atan2(X_Wh0[1] - base[1], X_Wh0[0] - base[0])
         return [np.array([yaw, 0.3, 0.0, 1.6, 0.0, -0.3, 0.0]), WAM_HOME,
@@ -893,9 +903,6 @@ def predict_motion(planner: GraspPlanner, scene: GraspScene, plan: GraspPlan, st
                    every: float = 0.01, samples: int | None = None) -> np.ndarray:
     """The goal samples pushed along the plan by the batched quasi-static simulator
     (worst-case parameters of the capture region): (n, k, 3) X_WO every ``every`` m of push."""
-    from drake_push.mechanics.pusher import Pusher
-    from drake_push.mechanics.simulate import simulate_push, straight_path
-
     region = planner.regions[plan.preshape]
     pressure, mu = region.params[-1]
     goal = scene.goal_samples if samples is None else scene.goal_samples[:samples]
@@ -936,12 +943,6 @@ def execute_plans(planner: GraspPlanner, scene: GraspScene, plans: list[GraspPla
     succeeds when the grasp criterion holds at the end of the hand's motion, the hand
     did not start on it, and its conservative sweep misses every obstacle.
     Plans of the same preshape are simulated in one batch."""
-    from drake_push.capture.geometry import object_convex_parts, x_contact
-    from drake_push.capture.grasp import GraspZone
-    from drake_push.capture.region import START_GAP, RegionSpec, _grasp_criterion, simulate_captures
-    from drake_push.mechanics.limit_surface import limit_surface
-    from drake_push.mechanics.pusher import Pusher
-
     otype = scene.target_type
     footprint = otype.footprint()
     parts = object_convex_parts(otype)

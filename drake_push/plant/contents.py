@@ -8,9 +8,8 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
 from drake_push.core.objects import SdfShape, furniture_sdf, furniture_type, object_sdf, single_body_sdf
-from drake_push.core.world import WorldModel
+from drake_push.core.world import Pose3, WorldModel
 from drake_push.plant.robot import WamBh280, add_wam_bh280
-from drake_push.scenario.schema import Pose3
 
 OBSTACLE_RGBA = (0.5, 0.5, 0.55, 1.0)
 

@@ -10,8 +10,10 @@ from functools import lru_cache
 
 import numpy as np
 import trimesh
-from pydrake.geometry import Box, Capsule, Cylinder, Sphere
+from pydrake.geometry import Box, Capsule, Cylinder, SceneGraph, Sphere
 from pydrake.multibody.plant import MultibodyPlant
+from scipy.spatial import ConvexHull, QhullError
+from trimesh.intersections import slice_mesh_plane
 
 from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import (
@@ -29,7 +31,6 @@ from drake_push.plant.robot import make_parser
 def _hand_plant() -> tuple[MultibodyPlant, object]:
     """A plant holding just the hand, its mount face welded at the world origin."""
     plant = MultibodyPlant(0.0)
-    from pydrake.geometry import SceneGraph
 
     scene_graph = SceneGraph()
     plant.RegisterAsSourceForSceneGraph(scene_graph)
@@ -106,8 +107,6 @@ def _shape_mesh(shape) -> trimesh.Trimesh:
 
 @lru_cache(maxsize=256)
 def _footprint_cached(spread: float, proximal: float, lo: float, hi: float) -> HandFootprint:
-    from trimesh.intersections import slice_mesh_plane
-
     plant, scene_graph, hand = _hand_plant()
     context = plant.CreateDefaultContext()
     _set_hand_only(plant, context, hand, Preshape(spread, proximal))
@@ -137,8 +136,6 @@ def _footprint_cached(spread: float, proximal: float, lo: float, hi: float) -> H
 
 
 def _convex_hull(points: np.ndarray) -> np.ndarray | None:
-    from scipy.spatial import ConvexHull, QhullError
-
     try:
         hull = ConvexHull(points)
     except QhullError:

@@ -20,6 +20,7 @@ from drake_push.core.robot_facts import (
     WAM_POSITION_UPPER,
     Preshape,
 )
+from drake_push.plant.contents import add_plant_contents
 from drake_push.plant.robot import WamBh280, set_hand
 
 
@@ -60,8 +61,6 @@ class RobotPlanningModel:
     """
 
     def __init__(self, world, preshape: Preshape = OPEN_HAND, include_objects: bool = True) -> None:
-        from drake_push.plant.contents import add_plant_contents
-
         builder = RobotDiagramBuilder(time_step=0.0)
         self.robot: WamBh280 = add_plant_contents(builder.plant(), world, weld_objects=True,
                                                   include_objects=include_objects)

@@ -6,13 +6,13 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame, ModelInstanceIndex
-from pydrake.systems.framework import Context
 
 from drake_push import MODELS_DIR
 from drake_push.core.robot_facts import (
@@ -30,6 +30,9 @@ from drake_push.core.robot_facts import (
     X_FLANGE_HANDBASE,
     hand_positions,
 )
+
+if TYPE_CHECKING:  # a type hint only: the plant layer needs no Drake systems
+    from pydrake.systems.framework import Context
 
 
 def make_parser(plant: MultibodyPlant, model_name_prefix: str = "") -> Parser:

@@ -1,6 +1,7 @@
 """Resolve a scenario into the world model: supports, boxes, placed objects, validity checks."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import shapely
@@ -16,7 +17,7 @@ from drake_push.core.world import (
     _check_no_interpenetration,
     place,
 )
-from drake_push.scenario.schema import Scenario
+from drake_push.scenario.schema import Scenario, load_scenario
 
 
 def build_world(scenario: Scenario, where: str = "<scenario>") -> WorldModel:
@@ -94,8 +95,4 @@ def _find_support(name: str | None, pose: np.ndarray, supports: dict[str, Suppor
 
 def load_world(path) -> WorldModel:
     """Load a scenario file and resolve it (every error is an InputError naming the file)."""
-    from pathlib import Path
-
-    from drake_push.scenario.schema import load_scenario
-
     return build_world(load_scenario(path), Path(path).name)

@@ -17,8 +17,11 @@ import typing
 from pathlib import Path
 
 import yaml
+from pydrake.common.yaml import yaml_load_typed
 
 from drake_push.core.errors import InputError
+from drake_push.core.world import CameraConfig, Pose3
+from drake_push.planning.straight_push import PushTask
 
 
 @dc.dataclass
@@ -28,14 +31,6 @@ class PlanarPose:
     x: float = 0.0
     y: float = 0.0
     theta_deg: float = 0.0
-
-
-@dc.dataclass
-class Pose3:
-    """A 3-D pose: position in metres, roll-pitch-yaw in degrees (Drake's RollPitchYaw)."""
-
-    xyz: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 0.0])
-    rpy_deg: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 0.0])
 
 
 @dc.dataclass
@@ -83,30 +78,6 @@ class ObstacleConfig:
     size: list[float] = dc.field(default_factory=lambda: [0.1, 0.1, 0.1])
     center: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 0.0])
     yaw_deg: float = 0.0
-
-
-@dc.dataclass
-class CameraConfig:
-    """A pinhole camera; its frame C follows Drake's convention (+z out of the lens, +y down)."""
-
-    pose: Pose3 = dc.field(default_factory=Pose3)
-    #: A point (m, world) to aim at; when given it sets the orientation (image up = world up).
-    look_at: list[float] | None = None
-    width: int = 640
-    height: int = 480
-    fov_y_deg: float = 45.0
-
-
-@dc.dataclass
-class PushTask:
-    """A straight push of the hand toward an object (the foundation's kinematic demo)."""
-
-    target: str = ""
-    approach_deg: float = 0.0  # world direction of the push
-    distance: float = 0.2  # m, travelled by the hand
-    standoff: float = 0.10  # m, gap between palm and target at the start
-    height: float = 0.06  # m, palm-centre height above the support
-    speed: float = 0.1  # m/s
 
 
 @dc.dataclass
@@ -161,8 +132,6 @@ def load_scenario(path: str | Path) -> Scenario:
 
 def loads_scenario(text: str, where: str = "<scenario>") -> Scenario:
     """Like :func:`load_scenario`, from a YAML string."""
-    from pydrake.common.yaml import yaml_load_typed
-
     try:
         raw = yaml.safe_load(text)
     except yaml.YAMLError as exc:

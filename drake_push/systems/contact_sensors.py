@@ -11,6 +11,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
 from drake_push.core import se2
+from drake_push.core.robot_facts import HAND_FRAME_NAME
 from drake_push.estimation.geometry import ObjectOutline, signed_distances
 from drake_push.estimation.observation import SensorNoise
 from drake_push.estimation.sensors import SensorLayout, region_of
@@ -55,7 +56,6 @@ class ContactSensors(LeafSystem):
                  rate_hz: float = 25.0, contact_distance: float = 0.002,
                  noise: SensorNoise | None = None, seed: int = 0) -> None:
         super().__init__()
-        from drake_push.core.robot_facts import HAND_FRAME_NAME
 
         self._plant = plant
         self._layout = layout

@@ -7,6 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.common.value import AbstractValue
+from pydrake.geometry import Box, Cylinder, Rgba
+from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
 from drake_push.estimation.filters import Belief, ParticleFilter, UpdateInfo
@@ -113,7 +115,6 @@ class ParticleCloudVisualizer(LeafSystem):
     def __init__(self, meshcat, outline, n_particles: int, z: float, height: float, period: float,
                  n_draw: int = 60, path: str = "/particles") -> None:
         super().__init__()
-        from pydrake.geometry import Box, Cylinder, Rgba
 
         self._meshcat = meshcat
         self._z = float(z)
@@ -133,8 +134,6 @@ class ParticleCloudVisualizer(LeafSystem):
         self.DeclarePeriodicPublishEvent(period, 0.0, self._publish)
 
     def _publish(self, context: Context) -> None:
-        from pydrake.math import RigidTransform, RotationMatrix
-
         t = context.get_time()
         X = np.asarray(self._particles.Eval(context)).reshape(-1, 3)
         for i in range(self._n_draw):

@@ -11,7 +11,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
 from drake_push.core.errors import InputError
-from drake_push.mechanics.footprint import Footprint
+from drake_push.core.footprint import Footprint
 from drake_push.mechanics.limit_surface import Pressure, limit_surface
 from drake_push.mechanics.pusher import Pusher
 from drake_push.mechanics.simulate import simulate_push

@@ -20,8 +20,30 @@ import math
 import time
 
 import numpy as np
+from pydrake.geometry import AddContactMaterial, Box, ProximityProperties, SceneGraph
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlant, MultibodyPlantConfig
+from pydrake.multibody.tree import (
+    FixedOffsetFrame,
+    PdControllerGains,
+    PrismaticJoint,
+    SpatialInertia,
+    UnitInertia,
+)
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
 
+from drake_push.capture.grasp import GraspZone
 from drake_push.capture.region import DEFAULT_PROXIMAL, PUSH_HEIGHT, region_for
+from drake_push.core.objects import object_sdf, object_type
+from drake_push.core.robot_facts import BH_URL, HAND_FRAME_NAME, Preshape, hand_positions
+from drake_push.plant.hand import hand_footprint
+from drake_push.plant.kinematics import push_hand_pose
+from drake_push.plant.robot import make_parser
+from drake_push.runner import run_cases
 from drake_push.viz.capture_plot import plot_validation
 
 #: Push speed (m/s): slow enough to be quasi-static for these masses and frictions.
@@ -48,12 +70,6 @@ class Trial:
 
 def hand_shapes(spread: float, proximal: float):
     """(shape, X_HG, name) of every collision geometry of the hand at the preshape, in frame H."""
-    from pydrake.geometry import SceneGraph
-    from pydrake.multibody.plant import MultibodyPlant
-
-    from drake_push.core.robot_facts import BH_URL, HAND_FRAME_NAME, hand_positions
-    from drake_push.plant.robot import make_parser
-
     plant = MultibodyPlant(0.0)
     scene_graph = SceneGraph()
     plant.RegisterAsSourceForSceneGraph(scene_graph)
@@ -84,22 +100,6 @@ def hand_friction_for(mu_c: float, mu_object: float) -> float:
 
 def run_trial(trial: Trial) -> dict:
     """Simulate one push in Drake; returns the final pose in h and whether it was grasped."""
-    from pydrake.geometry import AddContactMaterial, Box, ProximityProperties
-    from pydrake.math import RigidTransform, RotationMatrix
-    from pydrake.multibody.parsing import Parser
-    from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlantConfig
-    from pydrake.multibody.tree import PdControllerGains, PrismaticJoint, SpatialInertia, UnitInertia
-    from pydrake.systems.analysis import Simulator
-    from pydrake.systems.framework import DiagramBuilder
-    from pydrake.systems.primitives import TrajectorySource
-    from pydrake.trajectories import PiecewisePolynomial
-
-    from drake_push.capture.grasp import GraspZone
-    from drake_push.core.objects import object_sdf, object_type
-    from drake_push.core.robot_facts import Preshape
-    from drake_push.plant.hand import hand_footprint
-    from drake_push.plant.kinematics import push_hand_pose
-
     otype = object_type(trial.object_name)
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=trial.time_step,
@@ -153,15 +153,11 @@ def run_trial(trial: Trial) -> dict:
 
 
 def _fixed_frame(plant, X_WF):
-    from pydrake.multibody.tree import FixedOffsetFrame
-
     return FixedOffsetFrame("push_start", plant.world_frame(), X_WF)
 
 
 def validation_trials(object_name: str, distance: float, proximal: float, seed: int,
                       xs: np.ndarray, ys: np.ndarray, push_height: float = PUSH_HEIGHT):
-    from drake_push.core.objects import object_type
-
     otype = object_type(object_name)
     rng = np.random.default_rng(seed)
     trials = []
@@ -176,9 +172,6 @@ def validate_capture(object_name: str = "juice_bottle", distance: float = 0.1,
                      proximal: float = DEFAULT_PROXIMAL, seed: int = 0, workers: int = 1,
                      dask: str | None = None, x_range=(0.12, 0.17), y_half: float = 0.15,
                      plot: str | None = None) -> dict:
-    from drake_push.core.objects import object_type
-    from drake_push.runner import run_cases
-
     t0 = time.perf_counter()
     region = region_for(object_name, proximal)
     xs = np.round(np.arange(x_range[0], x_range[1] + 1e-9, 0.01), 4)

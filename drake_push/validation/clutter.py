@@ -8,8 +8,23 @@ import time
 from pathlib import Path
 
 import numpy as np
+from pydrake.math import RollPitchYaw
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
 
 from drake_push.core.errors import InputError
+from drake_push.core.robot_facts import Preshape
+from drake_push.planning.clutter_grasp import ARM_APPROACH, ClutterScene, plan
+from drake_push.planning.push_grasp import to_frame
+from drake_push.plant.robot import set_hand
+from drake_push.plant.trajectory import robot_trajectory
+from drake_push.runner import run_cases
+from drake_push.scenario.resolve import load_world
+from drake_push.station import add_station, connect_robot_trajectory
+from drake_push.validation.clutter_scenes import N_VALIDATION, write_scene
+from drake_push.viz.meshcat_replay import write_replay
 
 #: Hand speed along the push (m/s): slow, so that Drake's dynamics stay near quasi-static.
 SPEED = 0.08
@@ -30,7 +45,6 @@ HOLD_S = 0.3
 CLOSED_PROXIMAL = 1.35
 
 
-N_VALIDATION = 10
 
 
 @dc.dataclass
@@ -49,9 +63,6 @@ class Execution:
 def execution_of(scene, grasp, speed: float = SPEED) -> Execution:
     """The timed motion of an accepted :class:`~drake_push.planning.clutter_grasp.ClutterGrasp`:
     from ``ARM_APPROACH`` behind the start pose through the push, along its IK waypoints."""
-    from drake_push.core.robot_facts import Preshape
-    from drake_push.planning.clutter_grasp import ARM_APPROACH
-
     ev = grasp.evaluation
     q, back = grasp.q_arm, ARM_APPROACH  # the planner's checked path: the approach, then the push
     s = np.linspace(0.0, ARM_APPROACH + ev.push_distance, len(q))
@@ -95,8 +106,6 @@ def _hand_planar(plant, context, robot) -> np.ndarray:
 
 
 def _object_planar(plant, context, name: str) -> np.ndarray:
-    from pydrake.math import RollPitchYaw
-
     X = plant.GetBodyByName(name).EvalPoseInWorld(context)
     return np.array([*X.translation()[:2], RollPitchYaw(X.rotation()).yaw_angle()])
 
@@ -106,16 +115,6 @@ def simulate_execution(scene, execution: Execution, meshcat=None, html: str | Pa
     """Run ``execution`` in the station (``physics``: Drake's contact simulation; ``kinematic``: the
     predicted object motion), optionally recording Meshcat. In physics mode, returns the target's
     grasp criterion at the end of the push and each obstacle's distance from its predicted final pose."""
-    from pydrake.systems.analysis import Simulator
-    from pydrake.systems.framework import DiagramBuilder
-    from pydrake.systems.primitives import TrajectorySource
-    from pydrake.trajectories import PiecewisePolynomial
-
-    from drake_push.planning.push_grasp import to_frame
-    from drake_push.plant.robot import set_hand
-    from drake_push.plant.trajectory import robot_trajectory
-    from drake_push.station import add_station, connect_robot_trajectory
-
     world = scene.world
     if time_step is not None:
         world.scenario.simulation.time_step = time_step
@@ -162,8 +161,6 @@ def simulate_execution(scene, execution: Execution, meshcat=None, html: str | Pa
     if meshcat is not None:
         meshcat.StopRecording()
         if html is not None:
-            from drake_push.viz.meshcat_replay import write_replay
-
             out["html"] = str(write_replay(meshcat, html))
     return out
 
@@ -177,9 +174,6 @@ class _ValidationCase:
 
 
 def _validate_scene(case: _ValidationCase) -> dict | None:
-    from drake_push.planning.clutter_grasp import ClutterScene, plan
-    from drake_push.scenario.resolve import load_world
-
     world = load_world(case.path)
     scene = ClutterScene(world, "target", seed=case.seed)
     grasp = plan(scene, "clutter")
@@ -204,9 +198,6 @@ def validate_clutter(n: int = N_VALIDATION, seed: int = 0, scenes_dir: str | Pat
     ``target_grasped``: the grasp criterion on the simulated target and hand at the end of the push;
     obstacle errors: distance (mm) of every obstacle's simulated final position from its predicted one
     (rim-pressure prediction of the nominal pose)."""
-    from drake_push.bench.clutter import write_scene
-    from drake_push.runner import run_cases
-
     if n < 1:
         raise InputError(f"--scenes must be >= 1, got {n}")
     rows: list[dict] = []

@@ -21,8 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from drake_push.core.errors import InputError
+from drake_push.core.footprint import Ellipse, Footprint, Polygon
 from drake_push.mechanics.exact_probe import probe_push_exact
-from drake_push.mechanics.footprint import Ellipse, Footprint, Polygon
 from drake_push.mechanics.pusher import Pusher
 from drake_push.mechanics.simulate import simulate_push
 

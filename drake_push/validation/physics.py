@@ -39,10 +39,12 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
+from shapely import affinity
 
-from drake_push.mechanics.footprint import Circle, Footprint, Rectangle
+from drake_push.core.footprint import Circle, Footprint, Rectangle
 from drake_push.mechanics.pusher import Pusher
 from drake_push.mechanics.simulate import simulate_push, straight_path
+from drake_push.viz.tables import format_table
 
 #: Pusher-object and object-table friction of every case.
 MU_C, MU_S = 0.5, 0.4
@@ -99,8 +101,6 @@ def cases(quick: bool = False) -> list[Case]:
 def _start_poses(case: Case) -> tuple[np.ndarray, np.ndarray]:
     """Pusher start X_WH0 (3,) and object pose X_WO (3,): the object at the origin
     rotated by ``angle``, the pusher on the line y = ``offset`` and 3 mm clear of it."""
-    from shapely import affinity
-
     X_WO = np.array([0.0, 0.0, case.angle])
     obj = affinity.rotate(case.footprint.polygon, case.angle, origin=(0, 0), use_radians=True)
     tool = case.pusher.geometry
@@ -241,8 +241,6 @@ def run_physics_check(quick: bool = False) -> dict:
 
 
 def format_result(result: dict) -> str:
-    from drake_push.viz.tables import format_table
-
     cols = ["case", "drake_disp_mm", "drake_rot_deg", "ours_rot_deg", "pos_diff_mm",
             "ori_diff_deg", "pos_diff_centre_mm", "ori_diff_centre_deg", "drake_s", "ours_s"]
     return (format_table(result["cases"], cols)

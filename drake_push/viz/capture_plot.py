@@ -7,23 +7,22 @@ import time
 from pathlib import Path
 
 import numpy as np
+from shapely.geometry import Polygon
 
-from drake_push.capture.region import DEFAULT_PROXIMAL, region_for, region_outline
+from drake_push.capture.region import DEFAULT_PROXIMAL, region_for, region_outline, theta_period
 from drake_push.core.errors import InputError
+from drake_push.core.objects import object_type
+from drake_push.core.robot_facts import Preshape
+from drake_push.plant.hand import hand_footprint
 
 
 def plot_capture(object_name: str, distances: list[float], path: str | Path, box: str = "poptart_box",
                  proximal: float = DEFAULT_PROXIMAL) -> dict:
-    import matplotlib
+    import matplotlib  # matplotlib loads only when a figure is drawn
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from shapely.geometry import Polygon
+    import matplotlib.pyplot as plt  # matplotlib loads only when a figure is drawn
 
-    from drake_push.capture.region import theta_period
-    from drake_push.core.objects import object_type
-    from drake_push.core.robot_facts import Preshape
-    from drake_push.plant.hand import hand_footprint
 
     if not distances or any(not (0 < d <= 1.0) for d in distances):
         raise InputError(f"--distances must be in (0, 1] m, got {distances}")
@@ -89,13 +88,11 @@ def plot_capture(object_name: str, distances: list[float], path: str | Path, box
 
 
 def plot_validation(region, trials, pred, ok, distance, path) -> str:
-    import matplotlib
+    import matplotlib  # matplotlib loads only when a figure is drawn
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # matplotlib loads only when a figure is drawn
 
-    from drake_push.core.robot_facts import Preshape
-    from drake_push.plant.hand import hand_footprint
 
     fig, ax = plt.subplots(figsize=(6, 6))
     hand = hand_footprint(Preshape(region.spec.spread, region.spec.proximal), region.spec.band)

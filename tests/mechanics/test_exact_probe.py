@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from drake_push.core.errors import InputError
+from drake_push.core.footprint import Circle, Ellipse, Rectangle
 from drake_push.mechanics import kernels
 from drake_push.mechanics.exact_probe import DEFAULT_N_QUAD, probe_push_exact
-from drake_push.mechanics.footprint import Circle, Ellipse, Rectangle
 from drake_push.mechanics.pusher import Pusher
 from drake_push.mechanics.simulate import simulate_push
 

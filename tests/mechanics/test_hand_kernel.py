@@ -28,8 +28,8 @@ import numpy as np
 import pytest
 
 from drake_push.core import robot_facts as robot
+from drake_push.core.footprint import Circle, Ellipse, Polygon, Rectangle
 from drake_push.mechanics import kernels
-from drake_push.mechanics.footprint import Circle, Ellipse, Polygon, Rectangle
 from drake_push.mechanics.pusher import Pusher
 from drake_push.mechanics.simulate import line_path, simulate_push, straight_path
 

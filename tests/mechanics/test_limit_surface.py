@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from drake_push.core.errors import InputError
-from drake_push.mechanics.footprint import Circle, Ellipse, Polygon, Rectangle
+from drake_push.core.footprint import Circle, Ellipse, Polygon, Rectangle
 from drake_push.mechanics.limit_surface import (
     limit_surface,
     pressure_samples,

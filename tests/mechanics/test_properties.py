@@ -6,7 +6,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from drake_push.core.errors import InputError
-from drake_push.mechanics.footprint import Circle, Ellipse, Polygon, Rectangle
+from drake_push.core.footprint import Circle, Ellipse, Polygon, Rectangle
 from drake_push.mechanics.limit_surface import limit_surface
 from drake_push.mechanics.pusher import Pusher
 from drake_push.mechanics.simulate import simulate_push, straight_path

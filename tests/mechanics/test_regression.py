@@ -20,9 +20,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from drake_push.core.footprint import Circle, Ellipse, Polygon, Rectangle
 from drake_push.mechanics import kernels
 from drake_push.mechanics import simulate as sim
-from drake_push.mechanics.footprint import Circle, Ellipse, Polygon, Rectangle
 from drake_push.mechanics.pusher import Pusher
 from drake_push.mechanics.simulate import line_path, simulate_push, straight_path
 

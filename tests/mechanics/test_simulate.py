@@ -2,8 +2,8 @@ import numpy as np
 import pytest
 
 from drake_push.core.errors import InputError
+from drake_push.core.footprint import Circle, Ellipse, Polygon, Rectangle
 from drake_push.mechanics.contact import push_twist
-from drake_push.mechanics.footprint import Circle, Ellipse, Polygon, Rectangle
 from drake_push.mechanics.limit_surface import limit_surface
 from drake_push.mechanics.pusher import Pusher
 from drake_push.mechanics.simulate import line_path, simulate_push, straight_path

@@ -6,7 +6,7 @@ from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_push.core.errors import InputError
-from drake_push.mechanics.footprint import Circle, Rectangle
+from drake_push.core.footprint import Circle, Rectangle
 from drake_push.mechanics.pusher import Pusher
 from drake_push.mechanics.simulate import simulate_push, straight_path
 from drake_push.systems.quasi_static_pusher import PushedObject, QuasiStaticPusher

@@ -28,10 +28,11 @@ from collections.abc import Iterable
 
 import numpy as np
 import shapely
+import trimesh
 
 from drake_push.core.errors import InputError
 from drake_push.core.objects import ObjectType
-from drake_push.core.world import WorldModel, WorldObject
+from drake_push.core.world import CameraConfig, WorldModel, WorldObject
 from drake_push.planning.search.geometry import (
     CandidateGrid,
     ReachModel,
@@ -47,7 +48,6 @@ from drake_push.planning.search.geometry import (
     segment_hits,
 )
 from drake_push.planning.search.planners import solve
-from drake_push.scenario.schema import CameraConfig
 
 
 @dc.dataclass(frozen=True)
@@ -90,8 +90,6 @@ class SearchRun:
 # ------------------------------------------------------------- visibility
 def _world_mesh(world: WorldModel, skip: str | None = None):
     """Mesh of every object (but ``skip``) and furniture; owners index list(world.objects)."""
-    import trimesh
-
     names = list(world.objects)
     meshes, owners = [], []
     for i, name in enumerate(names):

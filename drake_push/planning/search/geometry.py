@@ -47,12 +47,12 @@ from collections.abc import Sequence
 import numpy as np
 import shapely
 import trimesh
+from pydrake.math import RollPitchYaw, RotationMatrix
 
 from drake_push.core.errors import InputError
 from drake_push.core.objects import ObjectType
-from drake_push.core.world import Box, WorldModel
+from drake_push.core.world import Box, CameraConfig, Pose3, WorldModel
 from drake_push.planning.search.problem import SearchProblem
-from drake_push.scenario.schema import CameraConfig, Pose3
 
 #: Gap between the support and the lowest sampled target points (m): points on
 #: the support itself would graze the support's own board.
@@ -74,9 +74,9 @@ def ray_backend(requested: str | None = None) -> str:
 
 def _intersector(mesh: trimesh.Trimesh, backend: str):
     if backend == "embree":
-        from trimesh.ray.ray_pyembree import RayMeshIntersector
+        from trimesh.ray.ray_pyembree import RayMeshIntersector  # the Embree backend is optional
     else:
-        from trimesh.ray.ray_triangle import RayMeshIntersector
+        from trimesh.ray.ray_triangle import RayMeshIntersector  # the other backend of the same name
     return RayMeshIntersector(mesh)
 
 
@@ -140,8 +140,6 @@ def look_at_camera(p_WC: Sequence[float], p_WT: Sequence[float], width: int = 64
                    height: int = 480, fov_y_deg: float = 60.0) -> CameraConfig:
     """A camera at p_WC aimed at p_WT (the scenario's ``look_at``; the station
     renders the same view)."""
-    from pydrake.math import RollPitchYaw, RotationMatrix
-
     R = _look_at_rotation(np.asarray(p_WC, float), np.asarray(p_WT, float))
     rpy = RollPitchYaw(RotationMatrix(R)).vector()
     return CameraConfig(pose=Pose3(list(map(float, p_WC)), np.degrees(rpy).tolist()),
@@ -151,8 +149,6 @@ def look_at_camera(p_WC: Sequence[float], p_WT: Sequence[float], width: int = 64
 
 def camera_frame(camera: CameraConfig) -> tuple[np.ndarray, np.ndarray]:
     """(R_WC, p_WC) of a camera config (its ``look_at`` point, if given, sets R_WC)."""
-    from pydrake.math import RollPitchYaw
-
     p_WC = np.asarray(camera.pose.xyz, float)
     if getattr(camera, "look_at", None) is not None:
         return _look_at_rotation(p_WC, np.asarray(camera.look_at, float)), p_WC

@@ -5,7 +5,7 @@ import pytest
 import trimesh
 
 from drake_push.core.errors import InputError
-from drake_push.mechanics.footprint import Circle, Ellipse, MeshSection, Polygon, Rectangle
+from drake_push.core.footprint import Circle, Ellipse, MeshSection, Polygon, Rectangle
 
 L_SHAPE = [[0, 0], [0.1, 0], [0.1, 0.03], [0.03, 0.03], [0.03, 0.08], [0, 0.08]]
 

@@ -44,7 +44,7 @@ def test_replay_renders_the_scene(demo_replay):
         assert canvases >= 1, "no Meshcat canvas in the page"
         time.sleep(3)  # let the scene load and draw
         # Kept in out/ (ignored by git) so a person can look at what the test saw.
-        shot = Path(__file__).resolve().parents[1] / "out" / "browser_test_replay.png"
+        shot = Path(__file__).resolve().parents[2] / "out" / "browser_test_replay.png"
         shot.parent.mkdir(exist_ok=True)
         browser.save_screenshot(str(shot))
     finally:

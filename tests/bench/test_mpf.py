@@ -1,11 +1,7 @@
-"""The mpf benchmark on a tiny configuration, its CLI errors, and the MPF demo diagram."""
+"""The mpf benchmark on a tiny configuration and its CLI errors."""
 
-import dataclasses as dc
-
-import numpy as np
 import pytest
 
-from drake_push import DIAGRAMS_DIR
 from drake_push.bench.mpf import BenchConfig, run_benchmark
 from drake_push.cli import main
 
@@ -35,19 +31,6 @@ def test_benchmark_json_shape(tmp_path):
 def test_bad_options_are_input_errors(argv, capsys):
     assert main(argv) == 2
     assert "drake-push: error:" in capsys.readouterr().err
-
-
-def test_mpf_demo_tracks_the_pushed_box(tmp_path):
-    from drake_push.demos.mpf import run_mpf_demo
-
-    html = tmp_path / "mpf.html"
-    r = run_mpf_demo(DIAGRAMS_DIR / "mpf_push.yaml", html, n_particles=100)
-    assert html.stat().st_size > 10_000
-    assert r.updates > 50 and r.contact_updates > 20
-    # The box was pushed about 7 cm; the estimate ends within a centimetre of it.
-    assert np.hypot(*(np.array(r.final_true_pose[:2]) - [0.78, 0.01])) > 0.05
-    assert r.final_error_mm < 10.0
-    assert dc.asdict(r)["mode"] == "kinematic"
 
 
 def test_pf_growth_is_paired_over_runs():

@@ -27,7 +27,7 @@ from drake_push.core import robot_facts as rm
 from drake_push.core.errors import InputError
 from drake_push.plant import robot as rp
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(__file__).resolve().parents[2]
 
 # Spong DH table of the WAM: (a, alpha, d), joints 1..7.
 PUBLISHED_DH = [

@@ -1,10 +1,9 @@
-import json
+"""Pushes in Drake's contact simulation against our model."""
 
 import numpy as np
 import pytest
 
-from drake_push.cli import main
-from drake_push.mechanics.footprint import Circle
+from drake_push.core.footprint import Circle
 from drake_push.mechanics.pusher import Pusher
 from drake_push.validation.physics import Case, _start_poses, cases, run_case
 
@@ -27,13 +26,3 @@ def test_a_probe_push_agrees_with_drake():
     assert r["pos_diff_mm"] < 8 and r["ori_diff_deg"] < 10
     assert r["drake_over_ours"] > 1
     assert np.isfinite(r["drake_final"]).all()
-
-
-@pytest.mark.slow
-def test_bench_json_keys(capsys):
-    assert main(["bench", "mechanics", "--quick", "--json"]) == 0
-    r = json.loads(capsys.readouterr().out)
-    assert set(r["pose_steps_per_s"]) == {"probe", "hand"}
-    assert set(r["pose_steps_per_s"]["probe"]) == {"1", "100", "1000"}
-    assert r["hand_push_10k_s"] > 0
-    assert r["drake_over_ours"]["per_push_in_batch_of_1000"] > r["drake_over_ours"]["single_push"]

@@ -261,6 +261,8 @@ class MeshSection(Footprint):
     def from_trimesh(cls, mesh, height: float) -> MeshSection:
         """Section of ``mesh`` (a ``trimesh.Trimesh`` in frame O, z up) at ``height``
         metres above its lowest point; holes and several parts are kept."""
+        from trimesh.intersections import mesh_plane  # trimesh loads only for mesh outlines (CLI start-up)
+
         h = float(height)
         if not math.isfinite(h) or h < 0:
             raise InputError(f"MeshSection height must be >= 0 m, got {height!r}")
@@ -270,7 +272,6 @@ class MeshSection(Footprint):
         # A cut exactly at a horizontal face is ill-posed; nudge it inside.
         eps = 1e-7 * max(z1 - z0, 1e-9)
         z = min(max(z0 + h, z0 + eps), z1 - eps)
-        from trimesh.intersections import mesh_plane
 
         segments = mesh_plane(mesh, plane_normal=[0, 0, 1], plane_origin=[0, 0, z])
         if len(segments) == 0:

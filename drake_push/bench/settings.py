@@ -1,0 +1,16 @@
+"""The benchmarks' sizes and categories, in a module of their own so that the command line can show
+them as defaults without loading the benchmarks."""
+
+CLUTTER = ("none", "medium", "high")
+
+SIGMAS = (1, 2, 3, 4)
+
+SCENES_PER_CATEGORY = 10
+
+N_SCENES = 100
+
+SIZES = (4, 6, 8, 10, 12)
+
+SCENES = 400
+
+QUICK_SCENES = 12
