@@ -44,8 +44,8 @@ from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 from pydrake.systems.sensors import CameraInfo, RgbdSensor
 
 from drake_push.core.robot_facts import HAND_ACTUATED_JOINT_NAMES
-from drake_push.core.world import WorldModel
-from drake_push.plant.contents import add_plant_contents, pose3_to_transform
+from drake_push.core.world import WorldModel, pose3_to_transform
+from drake_push.plant.contents import add_plant_contents
 from drake_push.plant.robot import WamBh280
 from drake_push.systems.gravity_compensation import GravityCompensation
 from drake_push.systems.plant_positions import PlantPositionsAssembler

@@ -1,7 +1,12 @@
-"""Planar poses (x, y, theta) as arrays (..., 3): composition, inverse, angle wrapping.
+"""SE(2): planar poses (x, y, theta) as arrays (..., 3), the one module for planar pose math.
 
 X_AB composes as X_AC = X_AB * X_BC, like Drake's RigidTransform, but batched
-over leading dimensions so that particle sets need no Python loops.
+over leading dimensions so that particle sets, uncertainty samples and grids
+need no Python loops. Angles are wrapped to [-pi, pi). Planar poses are named
+like Drake's (``X_WO``: object frame O in the world plane W; ``X_Wh``: the
+planar hand frame h); 3-D poses are :class:`pydrake.math.RigidTransform`, and
+:func:`to_transform` / :func:`from_transform` convert between the two (a
+planar frame at height z, rotated about the world's z axis).
 """
 
 from __future__ import annotations
@@ -9,6 +14,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from pydrake.math import RigidTransform, RotationMatrix
 
 
 def wrap(theta: np.ndarray | float) -> np.ndarray:
@@ -92,3 +98,24 @@ def transform_points(X_AB: np.ndarray, p_B: np.ndarray) -> np.ndarray:
     c, s = np.cos(X[..., 2]), np.sin(X[..., 2])
     x, y = p_B[..., 0], p_B[..., 1]
     return np.stack([c * x - s * y + X[..., 0], s * x + c * y + X[..., 1]], -1)
+
+
+def rotate(theta: np.ndarray | float, v: np.ndarray) -> np.ndarray:
+    """Vectors v (..., 2) rotated by theta (broadcast over leading dimensions)."""
+    v = np.asarray(v, dtype=float)
+    c, s = np.cos(theta), np.sin(theta)
+    return np.stack([c * v[..., 0] - s * v[..., 1], s * v[..., 0] + c * v[..., 1]], -1)
+
+
+def to_transform(X_AB: np.ndarray, z: float = 0.0) -> RigidTransform:
+    """The RigidTransform of the planar pose X_AB = (x, y, theta) at height z (a rotation about z)."""
+    X = np.asarray(X_AB, dtype=float)
+    return RigidTransform(RotationMatrix.MakeZRotation(float(X[2])), [float(X[0]), float(X[1]), float(z)])
+
+
+def from_transform(X_AB: RigidTransform, axis: int = 0) -> np.ndarray:
+    """The planar pose (x, y, theta) of a 3-D pose: its position's x, y and the heading, in the
+    plane, of the frame's axis ``axis`` (0: x; 2: z, e.g. the palm normal of the hand frame H)."""
+    R = X_AB.rotation().matrix()
+    p = X_AB.translation()
+    return np.array([p[0], p[1], math.atan2(R[1, axis], R[0, axis])])

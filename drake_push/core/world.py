@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import shapely
+from pydrake.math import RigidTransform, RollPitchYaw
 from shapely import affinity
 from shapely.geometry.base import BaseGeometry
 
@@ -25,6 +26,11 @@ class Pose3:
 
     xyz: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 0.0])
     rpy_deg: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 0.0])
+
+def pose3_to_transform(pose: Pose3) -> RigidTransform:
+    """The RigidTransform of a scenario pose (roll-pitch-yaw in degrees)."""
+    rpy = RollPitchYaw(*np.radians(pose.rpy_deg))
+    return RigidTransform(rpy, np.asarray(pose.xyz, dtype=float))
 
 
 @dc.dataclass
@@ -110,10 +116,14 @@ class WorldObject:
 
 @dc.dataclass
 class WorldModel:
+    """A scenario resolved: objects, supports, immovable boxes, and where the robot stands."""
+
     scenario: "Scenario"
     objects: dict[str, WorldObject]
     supports: dict[str, Support]
     boxes: list[Box]  # furniture boards and obstacles: everything immovable
+    #: Pose of the WAM's base mounting face in the world.
+    X_WB: RigidTransform = dc.field(default_factory=RigidTransform)
 
     def object(self, name: str) -> WorldObject:
         if name not in self.objects:

@@ -3,12 +3,12 @@
 import math
 
 import numpy as np
-from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
 from drake_push.core.objects import SdfShape, furniture_sdf, furniture_type, object_sdf, single_body_sdf
-from drake_push.core.world import Pose3, WorldModel
+from drake_push.core.world import WorldModel
 from drake_push.plant.robot import WamBh280, add_wam_bh280
 
 OBSTACLE_RGBA = (0.5, 0.5, 0.55, 1.0)
@@ -16,10 +16,6 @@ OBSTACLE_RGBA = (0.5, 0.5, 0.55, 1.0)
 
 PEDESTAL_RGBA = (0.3, 0.3, 0.32, 1.0)
 
-
-def pose3_to_transform(pose: Pose3) -> RigidTransform:
-    rpy = RollPitchYaw(*np.radians(pose.rpy_deg))
-    return RigidTransform(rpy, np.asarray(pose.xyz, dtype=float))
 
 
 def planar_to_transform(pose: np.ndarray, z: float) -> RigidTransform:
@@ -37,7 +33,7 @@ def add_plant_contents(
     welded at their pose).
     """
     scenario = world.scenario
-    X_WB = pose3_to_transform(scenario.robot.base)
+    X_WB = world.X_WB
     robot = add_wam_bh280(plant, X_WB)
     parser = Parser(plant)
     if X_WB.translation()[2] > 0.01:  # a pedestal from the floor up to the mounting face

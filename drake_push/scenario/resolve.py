@@ -16,6 +16,7 @@ from drake_push.core.world import (
     WorldObject,
     _check_no_interpenetration,
     place,
+    pose3_to_transform,
 )
 from drake_push.scenario.schema import Scenario, load_scenario
 
@@ -65,7 +66,7 @@ def build_world(scenario: Scenario, where: str = "<scenario>") -> WorldModel:
         objects[o.name] = WorldObject(o.name, otype, pose, support, u.sigma_xy, u.sigma_theta,
                                       u.samples, o.movable)
     _check_no_interpenetration(objects, boxes, where)
-    return WorldModel(scenario, objects, supports, boxes)
+    return WorldModel(scenario, objects, supports, boxes, pose3_to_transform(scenario.robot.base))
 
 
 def _find_support(name: str | None, pose: np.ndarray, supports: dict[str, Support], where: str) -> Support:

@@ -8,9 +8,9 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
 from pydrake.systems.framework import DiagramBuilder
 
+from drake_push.core import footprint as fp
 from drake_push.core.errors import InputError
 from drake_push.core.objects import furniture_sdf, furniture_types, object_sdf, object_type, object_types
-from drake_push.core import footprint as fp
 
 REQUIRED = {"juice_bottle", "soda_can", "poptart_box", "large_box", "dumbbell", "salt_shaker", "battery_pack"}
 
