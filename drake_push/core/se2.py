@@ -92,6 +92,23 @@ def relative(X_WA: np.ndarray, X_WB: np.ndarray) -> np.ndarray:
     return out
 
 
+def compose_unwrapped(X_AB: np.ndarray, X_BC: np.ndarray) -> np.ndarray:
+    """X_AC = X_AB * X_BC with theta_AC = theta_AB + theta_BC, not wrapped: for angles that
+    accumulate (the simulator's poses), where a wrap would add a rounding at every step."""
+    X_AB, X_BC = np.asarray(X_AB, dtype=float), np.asarray(X_BC, dtype=float)
+    X_BC = np.broadcast_to(X_BC, np.broadcast_shapes(X_AB.shape, X_BC.shape))
+    c, s = np.cos(X_AB[..., 2]), np.sin(X_AB[..., 2])
+    return np.stack([X_AB[..., 0] + c * X_BC[..., 0] - s * X_BC[..., 1],
+                     X_AB[..., 1] + s * X_BC[..., 0] + c * X_BC[..., 1], X_AB[..., 2] + X_BC[..., 2]], -1)
+
+
+def inverse_unwrapped(X_AB: np.ndarray) -> np.ndarray:
+    """X_BA with theta_BA = -theta_AB, not wrapped (see :func:`compose_unwrapped`)."""
+    X = np.asarray(X_AB, dtype=float)
+    c, s = np.cos(X[..., 2]), np.sin(X[..., 2])
+    return np.stack([-(c * X[..., 0] + s * X[..., 1]), s * X[..., 0] - c * X[..., 1], -X[..., 2]], -1)
+
+
 def transform_points(X_AB: np.ndarray, p_B: np.ndarray) -> np.ndarray:
     """p_A for points p_B (..., K, 2) under poses X_AB (..., 3)."""
     X = np.asarray(X_AB, dtype=float)[..., None, :]

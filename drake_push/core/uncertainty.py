@@ -20,16 +20,12 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from drake_push.core import se2
 from drake_push.core.errors import InputError
 
 
 def _rng(seed: int | np.random.Generator | None) -> np.random.Generator:
     return seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
-
-
-def wrap_angle(theta: np.ndarray | float) -> np.ndarray:
-    """Angles wrapped to [-pi, pi)."""
-    return (np.asarray(theta) + np.pi) % (2 * np.pi) - np.pi
 
 
 def _mean3(mean: Sequence[float]) -> np.ndarray:
@@ -80,13 +76,13 @@ class Gaussian:
         out = np.asarray(self.mean) + z * self.sigmas
         if self.include_mean:
             out[0] = self.mean
-        out[:, 2] = wrap_angle(out[:, 2])
+        out[:, 2] = se2.wrap(out[:, 2])
         return out
 
     def contains(self, poses: np.ndarray, k: float) -> np.ndarray:
         """(N,) whether each pose is within k standard deviations per coordinate (zero sigmas: exact)."""
         d = np.asarray(poses, dtype=float).reshape(-1, 3) - np.asarray(self.mean)
-        d[:, 2] = wrap_angle(d[:, 2])
+        d[:, 2] = se2.wrap(d[:, 2])
         lim = k * self.sigmas + 1e-12
         return np.all(np.abs(d) <= lim, axis=1)
 
@@ -109,7 +105,7 @@ class UniformBox:
         n = _count(n)
         h = np.asarray(self.half_extents)
         out = np.asarray(self.mean) + _rng(seed).uniform(-1.0, 1.0, (n, 3)) * h
-        out[:, 2] = wrap_angle(out[:, 2])
+        out[:, 2] = se2.wrap(out[:, 2])
         return out
 
 

@@ -54,6 +54,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
+from drake_push.core import se2
 from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import (
     PUSH_PRESHAPE,
@@ -65,7 +66,6 @@ from drake_push.core.robot_facts import (
 from drake_push.core.world import Support, WorldModel, WorldObject
 from drake_push.planning.search.execution import PlacementSurface, SearchRun, run_search
 from drake_push.planning.search.geometry import CandidateGrid, ReachModel
-from drake_push.plant.contents import planar_to_transform
 from drake_push.plant.hand import preshape_for_aperture
 from drake_push.plant.kinematics import RobotPlanningModel, push_hand_pose
 from drake_push.plant.robot import set_hand
@@ -571,7 +571,7 @@ def run_search_demo(scenario: str | Path, html: str | Path, meshcat=None, *, alg
     plant, robot = station.plant, station.robot
     trajectory = robot_trajectory(plant, robot, motion.t, np.array(motion.q), motion.pre)
     connect_robot_trajectory(builder, station, trajectory)
-    X_WO = [planar_to_transform(world.objects[n].pose, world.objects[n].z) for n in station.object_names]
+    X_WO = [se2.to_transform(world.objects[n].pose, world.objects[n].z) for n in station.object_names]
     held = builder.AddNamedSystem("held_objects", HeldObjects(plant, robot, station.object_names, X_WO))
     grasped = PiecewisePolynomial.ZeroOrderHold(
         [*motion.t, motion.t[-1] + 1.0], np.array([[*motion.held, -1]], float))

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
+from drake_push.core import se2
 from drake_push.core.errors import InputError
 
 _TINY = 1e-12
@@ -168,9 +169,7 @@ def pair_signed_distances(outline: ObjectOutline, X: np.ndarray, polygons: Polyg
             d[far] = _point_segment_distance(q[far], PV[far], Pe, Pvalid[far])[:, 0]
         return d - outline.radius
     OV = outline.vertices
-    c, si = np.cos(X[n, 2])[:, None], np.sin(X[n, 2])[:, None]
-    ov = np.stack([c * OV[:, 0] - si * OV[:, 1] + X[n, 0, None],
-                   si * OV[:, 0] + c * OV[:, 1] + X[n, 1, None]], -1)  # (L, V, 2)
+    ov = se2.transform_points(X[n], OV)  # (L, V, 2)
     # Separating axes, in two stages so that far pairs drop out early: polygon normals against
     # object vertices, then object normals against polygon vertices. The largest separation is
     # the overlap depth when negative and a lower bound of the distance otherwise.

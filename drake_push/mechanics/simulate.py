@@ -15,6 +15,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from drake_push.core import se2
 from drake_push.core.errors import InputError
 from drake_push.core.footprint import Footprint
 from drake_push.mechanics import hand_kernel, kernels
@@ -90,19 +91,6 @@ def line_path(p_start: np.ndarray, p_end: np.ndarray, step: float = 1e-3,
     S = max(1, math.ceil(L / step)) if L > 0 else 0
     s = np.linspace(0.0, 1.0, S + 1)[:, None]
     return np.column_stack([a + s * d, np.full(S + 1, th)])
-
-
-def _se2_inv(X: np.ndarray) -> np.ndarray:
-    c, s = np.cos(X[..., 2]), np.sin(X[..., 2])
-    return np.stack([-(c * X[..., 0] + s * X[..., 1]), s * X[..., 0] - c * X[..., 1],
-                     -X[..., 2]], -1)
-
-
-def _se2_mul(A: np.ndarray, B: np.ndarray) -> np.ndarray:
-    B = np.broadcast_to(B, np.broadcast_shapes(np.shape(A), np.shape(B)))
-    c, s = np.cos(A[..., 2]), np.sin(A[..., 2])
-    return np.stack([A[..., 0] + c * B[..., 0] - s * B[..., 1],
-                     A[..., 1] + s * B[..., 0] + c * B[..., 1], A[..., 2] + B[..., 2]], -1)
 
 
 def _plain(a: np.ndarray) -> np.ndarray:
@@ -182,7 +170,7 @@ def simulate_push(
 
     # Substeps: no pusher point moves more than max_step per internal step.
     seg = X_WH[1:] - X_WH[:-1]
-    seg[:, 2] = (seg[:, 2] + np.pi) % (2 * np.pi) - np.pi  # the short way round
+    seg[:, 2] = se2.wrap(seg[:, 2])  # the short way round
     move = np.hypot(seg[:, 0], seg[:, 1]) + np.abs(seg[:, 2]) * R_push
     move_max = float(move.max(initial=0.0))
     n_sub = max(1, math.ceil(move_max / max_step - 1e-9))
@@ -234,12 +222,12 @@ def simulate_push(
     frac = np.arange(n_sub + 1) / n_sub
     A_sub = X_WH[:-1, None, :] + seg[:, None, :] * frac[None, :-1, None]  # (S, n_sub, 3)
     B_sub = X_WH[:-1, None, :] + seg[:, None, :] * frac[None, 1:, None]
-    delta = _se2_mul(_se2_inv(A_sub), B_sub).reshape(-1, 3)
+    delta = se2.compose_unwrapped(se2.inverse_unwrapped(A_sub), B_sub).reshape(-1, 3)
     # Whether each substep repeats the previous one's relative motion.
     repeat = np.zeros(len(delta), dtype=bool)
     repeat[1:] = np.all(np.abs(delta[1:] - delta[:-1]) <= 1e-12, axis=1)
     repeat = repeat.reshape(S, n_sub)
-    carry_motion = _se2_mul(B_sub, _se2_inv(A_sub))
+    carry_motion = se2.compose_unwrapped(B_sub, se2.inverse_unwrapped(A_sub))
     for k in range(S):
         for j in range(n_sub):
             a, b = A_sub[k, j], B_sub[k, j]
@@ -247,14 +235,14 @@ def simulate_push(
                 carried[:] = False
             if carried.any():
                 ci = np.flatnonzero(carried)
-                X[ci] = _se2_mul(np.broadcast_to(carry_motion[k, j], (ci.size, 3)), X[ci])
+                X[ci] = se2.compose_unwrapped(np.broadcast_to(carry_motion[k, j], (ci.size, 3)), X[ci])
                 n_contacts[ci, k] = np.maximum(n_contacts[ci, k], carried_load[ci])
             near = np.flatnonzero(~jammed & ~carried
                                   & (np.hypot(X[:, 0] - a[0], X[:, 1] - a[1]) < reach))
             if near.size == 0:
                 continue
-            X_OW = _se2_inv(X[near])
-            X_OH0 = _se2_mul(X_OW, a)
+            X_OW = se2.inverse_unwrapped(X[near])
+            X_OH0 = se2.compose_unwrapped(X_OW, a)
             cts = find_contacts(shape, pshape, X_OH0, margin)
             if cts.sample.size == 0:
                 continue
@@ -262,7 +250,7 @@ def simulate_push(
                 pen = np.zeros(near.size)
                 np.maximum.at(pen, cts.sample, -cts.gap)
                 max_pen[near] = np.maximum(max_pen[near], pen)
-            X_rel = _se2_mul(_se2_mul(X_OW, b), _se2_inv(X_OH0))
+            X_rel = se2.compose_unwrapped(se2.compose_unwrapped(X_OW, b), se2.inverse_unwrapped(X_OH0))
             step = _solve_contacts(cts, X_rel, near, mu, cs, p_OC, max_sweeps, nms_dist)
             idx, V, loaded, jam, rigid = step
             carried[idx] = rigid & ~jam
@@ -278,7 +266,7 @@ def simulate_push(
             first[idx_ok[newly]] = k
         poses[:, k + 1] = X
     if S > 0:  # overlap left after the last step
-        X_OH = _se2_mul(_se2_inv(X), X_WH[-1])
+        X_OH = se2.compose_unwrapped(se2.inverse_unwrapped(X), X_WH[-1])
         cts = find_contacts(shape, pshape, X_OH, 0.0)
         np.maximum.at(max_pen, cts.sample, -cts.gap)
     return PushResult(poses, X_WH, n_contacts, first, jammed, jam_step, max_pen)
@@ -339,16 +327,14 @@ def _solve_contacts(cts, X_rel, near, mu, cs, p_OC, max_sweeps, nms_dist):
             r, n, src, gap, active, K = _merge_patches(r, n, src, gap, active, nms_dist)
         local = uniq[rows]  # indices into ``near``
         Xr = X_rel[local]
-        cr, sr = np.cos(Xr[:, 2])[:, None], np.sin(Xr[:, 2])[:, None]
-        dpx = cr * src[..., 0] - sr * src[..., 1] + Xr[:, 0, None] - src[..., 0]
-        dpy = sr * src[..., 0] + cr * src[..., 1] + Xr[:, 1, None] - src[..., 1]
+        # The source points' motion under the relative motion X_rel (in O).
+        dp = se2.transform_points(Xr, src) - src
+        dpx, dpy = dp[..., 0], dp[..., 1]
         bn = gap - (n[..., 0] * dpx + n[..., 1] * dpy)
         bt = -(-n[..., 1] * dpx + n[..., 0] * dpy)
         idx = near[local]
         # The object carried rigidly by the pusher, as a twist at C in O.
-        cr1, sr1 = np.cos(Xr[:, 2]), np.sin(Xr[:, 2])
-        V_rigid = np.column_stack([cr1 * p_OC[0] - sr1 * p_OC[1] + Xr[:, 0] - p_OC[0],
-                                   sr1 * p_OC[0] + cr1 * p_OC[1] + Xr[:, 1] - p_OC[1], Xr[:, 2]])
+        V_rigid = np.column_stack([se2.transform_points(Xr, p_OC[None])[:, 0] - p_OC, Xr[:, 2]])
         sol = solve_step(r, n, bn, bt, active, mu[idx], cs[idx], max_sweeps,
                          V_rigid=V_rigid, gap=gap)
         idx_all.append(idx)
@@ -426,13 +412,6 @@ def _limit_surface(footprint: Footprint, pressure: Pressure):
     if isinstance(pressure, str):
         return _cached_limit_surface(footprint, pressure)
     return limit_surface(footprint, pressure)
-
-
-def _apply_each(X: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """Apply per-sample poses X (M, 3) to points p (M, K, 2)."""
-    c, s = np.cos(X[:, 2])[:, None], np.sin(X[:, 2])[:, None]
-    x, y = p[..., 0], p[..., 1]
-    return np.stack([c * x - s * y + X[:, 0, None], s * x + c * y + X[:, 1, None]], -1)
 
 
 def _integrate(X: np.ndarray, V: np.ndarray, p_OC: np.ndarray) -> np.ndarray:

@@ -7,6 +7,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
+from drake_push.core import se2
 from drake_push.core.objects import SdfShape, furniture_sdf, furniture_type, object_sdf, single_body_sdf
 from drake_push.core.world import WorldModel
 from drake_push.plant.robot import WamBh280, add_wam_bh280
@@ -16,11 +17,6 @@ OBSTACLE_RGBA = (0.5, 0.5, 0.55, 1.0)
 
 PEDESTAL_RGBA = (0.3, 0.3, 0.32, 1.0)
 
-
-
-def planar_to_transform(pose: np.ndarray, z: float) -> RigidTransform:
-    """X_WO of an object frame O at planar pose (x, y, theta) standing at height z."""
-    return RigidTransform(RotationMatrix.MakeZRotation(float(pose[2])), [pose[0], pose[1], z])
 
 
 def add_plant_contents(
@@ -45,7 +41,7 @@ def add_plant_contents(
         plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("robot_pedestal", pedestal), X_WP)
     for f in scenario.furniture:
         (instance,) = parser.AddModelsFromString(furniture_sdf(furniture_type(f.type), f.name), "sdf")
-        X_WF = planar_to_transform(np.array([f.pose.x, f.pose.y, math.radians(f.pose.theta_deg)]), 0.0)
+        X_WF = se2.to_transform(np.array([f.pose.x, f.pose.y, math.radians(f.pose.theta_deg)]))
         plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(f.name, instance), X_WF)
     for ob in scenario.obstacles:
         box_sdf = single_body_sdf(ob.name, [SdfShape("box", "box", tuple(ob.size))], OBSTACLE_RGBA, mass=10.0)
@@ -55,7 +51,7 @@ def add_plant_contents(
     for obj in world.objects.values() if include_objects else ():
         (instance,) = parser.AddModelsFromString(object_sdf(obj.type, obj.name), "sdf")
         body = plant.GetBodyByName(obj.name, instance)
-        X_WO = planar_to_transform(obj.pose, obj.z)
+        X_WO = se2.to_transform(obj.pose, obj.z)
         if obj.movable and not weld_objects:
             plant.SetDefaultFloatingBaseBodyPose(body, X_WO)
         else:

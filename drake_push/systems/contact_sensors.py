@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.geometry import QueryObject
@@ -15,14 +13,6 @@ from drake_push.core.robot_facts import HAND_FRAME_NAME
 from drake_push.estimation.geometry import ObjectOutline, signed_distances
 from drake_push.estimation.observation import SensorNoise
 from drake_push.estimation.sensors import SensorLayout, region_of
-
-
-def planar_hand_pose(X_WH) -> np.ndarray:
-    """Planar pose (x, y, theta) of the hand frame h from the 3-D X_WH: h's +x is H's +z
-    (the push direction), projected on the world plane."""
-    R = X_WH.rotation().matrix()
-    p = X_WH.translation()
-    return np.array([p[0], p[1], math.atan2(R[1, 2], R[0, 2])])
 
 
 class ContactSensors(LeafSystem):
@@ -94,7 +84,7 @@ class ContactSensors(LeafSystem):
         """The noise-free readings (S,) bool for the scene in ``query``."""
         inspector = query.inspector()
         X_WH = self._X_WH(query)
-        X_Wh = planar_hand_pose(X_WH)
+        X_Wh = se2.from_transform(X_WH, axis=2)
         out = np.zeros(self._layout.size, dtype=bool)
         for pair in query.ComputeSignedDistancePairwiseClosestPoints(self._eps):
             if pair.distance >= self._eps:
@@ -118,10 +108,8 @@ class ContactSensors(LeafSystem):
 
     def _patches_near(self, region: str, query: QueryObject, obj: str, X_Wh: np.ndarray) -> np.ndarray:
         frame, outline = self._object_frames[obj]
-        X_WO = query.GetPoseInWorld(frame)
-        R = X_WO.rotation().matrix()
-        X_WO2 = np.array([*X_WO.translation()[:2], math.atan2(R[1, 0], R[0, 0])])
-        d = self._layout.patch_minimum(signed_distances(outline, se2.relative(X_Wh, X_WO2)[None],
+        X_WO = se2.from_transform(query.GetPoseInWorld(frame))
+        d = self._layout.patch_minimum(signed_distances(outline, se2.relative(X_Wh, X_WO)[None],
                                                         self._layout.piece_set, 2 * self._eps))[0]
         r = self._layout.regions.index(region)
         idx = np.arange(r * self._layout.patches, (r + 1) * self._layout.patches)
@@ -139,4 +127,4 @@ class ContactSensors(LeafSystem):
         output.SetFromVector(context.get_discrete_state_vector().value())
 
     def _output_hand_pose(self, context: Context, output: BasicVector) -> None:
-        output.SetFromVector(planar_hand_pose(self._X_WH(self._query.Eval(context))))
+        output.SetFromVector(se2.from_transform(self._X_WH(self._query.Eval(context)), axis=2))

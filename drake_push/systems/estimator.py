@@ -8,18 +8,19 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.geometry import Box, Cylinder, Rgba
-from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
+from drake_push.core import se2
 from drake_push.estimation.filters import Belief, ParticleFilter, UpdateInfo
 
 
 @dataclass
 class EstimatorState:
-    """The estimator's abstract state: belief, the hand pose at the last update, updates done."""
+    """The estimator's abstract state: belief, the planar hand pose X_Wh at the last update,
+    updates done."""
 
     belief: Belief
-    X_WH_last: np.ndarray | None
+    X_Wh_last: np.ndarray | None
     updates: int
     info: UpdateInfo | None = None
 
@@ -76,13 +77,13 @@ class ContactPoseEstimator(LeafSystem):
 
     def _update(self, context: Context, state) -> None:
         current = self.state(context)
-        X_WH = np.array(self._hand.Eval(context), dtype=float)
+        X_Wh = np.array(self._hand.Eval(context), dtype=float)
         z = np.asarray(self._contacts.Eval(context)) > 0.5
         rng = np.random.default_rng([self._seed, current.updates])
-        X_WH0 = X_WH if current.X_WH_last is None else current.X_WH_last
-        belief, info = self._filter.update(current.belief, X_WH0, X_WH, z, rng)
+        X_Wh0 = X_Wh if current.X_Wh_last is None else current.X_Wh_last
+        belief, info = self._filter.update(current.belief, X_Wh0, X_Wh, z, rng)
         state.get_mutable_abstract_state(self._state).set_value(
-            EstimatorState(belief, X_WH, current.updates + 1, info))
+            EstimatorState(belief, X_Wh, current.updates + 1, info))
 
     def _output_particles(self, context: Context, output: BasicVector) -> None:
         output.SetFromVector(self.state(context).belief.particles.reshape(-1))
@@ -135,10 +136,9 @@ class ParticleCloudVisualizer(LeafSystem):
 
     def _publish(self, context: Context) -> None:
         t = context.get_time()
-        X = np.asarray(self._particles.Eval(context)).reshape(-1, 3)
+        X_WO = np.asarray(self._particles.Eval(context)).reshape(-1, 3)
         for i in range(self._n_draw):
-            pose = RigidTransform(RotationMatrix.MakeZRotation(X[i, 2]), [X[i, 0], X[i, 1], self._z + 0.001])
-            self._meshcat.SetTransform(f"{self._path}/p{i}", pose, t)
-        m = np.asarray(self._mean.Eval(context))
-        pose = RigidTransform(RotationMatrix.MakeZRotation(m[2]), [m[0], m[1], self._z + self._height / 2])
-        self._meshcat.SetTransform(f"{self._path}/mean", pose, t)
+            self._meshcat.SetTransform(f"{self._path}/p{i}", se2.to_transform(X_WO[i], self._z + 0.001), t)
+        X_WO_mean = np.asarray(self._mean.Eval(context))
+        X_W_mean = se2.to_transform(X_WO_mean, self._z + self._height / 2)
+        self._meshcat.SetTransform(f"{self._path}/mean", X_W_mean, t)

@@ -3,10 +3,12 @@ and the objects' planar poses."""
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import BodyIndex, ModelInstanceIndex
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
+
+from drake_push.core import se2
 
 
 class PlantPositionsAssembler(LeafSystem):
@@ -69,7 +71,6 @@ class PlantPositionsAssembler(LeafSystem):
             offset += n
         if self._bodies:
             poses = np.asarray(self.get_input_port(1).Eval(context)).reshape(-1, 3)
-            for body, (x, y, theta), z in zip(self._bodies, poses, self._heights, strict=True):
-                X_WO = RigidTransform(RotationMatrix.MakeZRotation(theta), [x, y, z])
-                self._plant.SetFreeBodyPose(self._scratch, body, X_WO)
+            for body, X_WO, z in zip(self._bodies, poses, self._heights, strict=True):
+                self._plant.SetFreeBodyPose(self._scratch, body, se2.to_transform(X_WO, z))
         output.SetFromVector(self._plant.GetPositions(self._scratch))

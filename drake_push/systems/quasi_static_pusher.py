@@ -7,9 +7,10 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.math import RigidTransform
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
+from drake_push.core import se2
 from drake_push.core.errors import InputError
 from drake_push.core.footprint import Footprint
 from drake_push.mechanics.limit_surface import Pressure, limit_surface
@@ -134,6 +135,4 @@ class QuasiStaticPusher(LeafSystem):
     def _calc_transforms(self, context: Context, output: AbstractValue) -> None:
         x = context.get_discrete_state(self._state).get_value()
         output.set_value([
-            RigidTransform(RotationMatrix.MakeZRotation(x[3 * i + 2]),
-                           [x[3 * i], x[3 * i + 1], o.z])
-            for i, o in enumerate(self._objects)])
+            se2.to_transform(x[3 * i:3 * i + 3], o.z) for i, o in enumerate(self._objects)])

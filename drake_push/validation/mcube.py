@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from drake_push.core import se2
 from drake_push.core.errors import InputError
 from drake_push.core.footprint import Ellipse, Footprint, Polygon
 from drake_push.mechanics.exact_probe import probe_push_exact
@@ -33,11 +34,6 @@ STEP = 1e-3
 
 ERROR_KEYS = ("pos_err_mm", "ori_err_deg", "zhou_quadratic_pos_err_mm",
               "zhou_quadratic_ori_err_deg", "zhou_poly4_pos_err_mm", "zhou_poly4_ori_err_deg")
-
-
-def wrap(a: np.ndarray) -> np.ndarray:
-    """Angles to [-pi, pi)."""
-    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
 
 
 def footprint_from_shape(shape: dict) -> Footprint:
@@ -106,10 +102,9 @@ def simulate_group(footprint: Footprint, pusher: Pusher, g: Group,
     d = g.tip_end - g.tip_start
     L = np.hypot(d[:, 0], d[:, 1])
     th = np.arctan2(d[:, 1], d[:, 0])
-    c, s = np.cos(th), np.sin(th)
-    rel = g.init_pose[:, :2] - g.tip_start
-    X_PO = np.column_stack([c * rel[:, 0] + s * rel[:, 1], -s * rel[:, 0] + c * rel[:, 1],
-                            g.init_pose[:, 2] - th])
+    X_WP = np.column_stack([g.tip_start, th])
+    # X_PO = X_WP^-1 X_WO, its angle left unwrapped as measured minus th.
+    X_PO = np.column_stack([se2.rotate(-th, g.init_pose[:, :2] - g.tip_start), g.init_pose[:, 2] - th])
     n_steps = max(1, int(np.ceil(L.max() / STEP)))
     path = np.column_stack([np.arange(n_steps + 1) * STEP, np.zeros(n_steps + 1),
                             np.zeros(n_steps + 1)])
@@ -125,14 +120,12 @@ def simulate_group(footprint: Footprint, pusher: Pusher, g: Group,
     w = (u - i0)[:, None]
     rows = np.arange(len(L))
     P = (1 - w) * poses[rows, i0] + w * poses[rows, i0 + 1]
-    xw = g.tip_start[:, 0] + c * P[:, 0] - s * P[:, 1]
-    yw = g.tip_start[:, 1] + s * P[:, 0] + c * P[:, 1]
-    return np.column_stack([xw, yw, P[:, 2] + th])
+    return se2.compose_unwrapped(X_WP, P)  # X_WO
 
 
 def _errors(pred: np.ndarray, truth: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     pos = 1000.0 * np.hypot(*(pred[:, :2] - truth[:, :2]).T)
-    ori = np.degrees(np.abs(wrap(pred[:, 2] - truth[:, 2])))
+    ori = np.degrees(np.abs(se2.wrap(pred[:, 2] - truth[:, 2])))
     return pos, ori
 
 

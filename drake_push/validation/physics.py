@@ -41,6 +41,7 @@ from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 from shapely import affinity
 
+from drake_push.core import se2
 from drake_push.core.footprint import Circle, Footprint, Rectangle
 from drake_push.mechanics.pusher import Pusher
 from drake_push.mechanics.simulate import simulate_push, straight_path
@@ -212,8 +213,7 @@ def drake(case: Case, time_step: float = 2e-3) -> tuple[np.ndarray, float]:
 
 def _diff(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
     d = a - b
-    return 1000 * float(np.hypot(d[0], d[1])), math.degrees(abs((d[2] + math.pi) % (2 * math.pi)
-                                                                 - math.pi))
+    return 1000 * float(np.hypot(d[0], d[1])), math.degrees(abs(float(se2.wrap(d[2]))))
 
 
 def run_case(case: Case) -> dict:

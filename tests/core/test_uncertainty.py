@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from drake_push.core import se2
 from drake_push.core.errors import InputError
 from drake_push.core.uncertainty import (
     SIGMA_LEVELS,
@@ -11,7 +12,6 @@ from drake_push.core.uncertainty import (
     UniformBox,
     object_samples,
     sigma_level,
-    wrap_angle,
 )
 
 
@@ -45,7 +45,7 @@ def test_zero_sigma_is_the_mean_and_angles_wrap():
     np.testing.assert_allclose(s, [[1.0, 2.0, 3.1]] * 3)
     th = Gaussian((0, 0, np.pi), 0, 1.0).sample(1000, 0)[:, 2]
     assert th.min() >= -np.pi and th.max() < np.pi
-    assert wrap_angle(3 * np.pi) == pytest.approx(-np.pi)
+    assert se2.wrap(3 * np.pi) == pytest.approx(-np.pi)
 
 
 def test_uniform_box_bounds():

@@ -11,6 +11,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
 
 from drake_push import DIAGRAMS_DIR
+from drake_push.core import se2
 from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import WAM_HOME
 from drake_push.demos.search import (
@@ -21,7 +22,7 @@ from drake_push.demos.search import (
     target_silhouette,
 )
 from drake_push.planning.search.execution import run_search
-from drake_push.plant.contents import add_plant_contents, planar_to_transform
+from drake_push.plant.contents import add_plant_contents
 from drake_push.scenario.resolve import load_world
 from drake_push.systems.held_objects import HeldObjects, ObjectPositionsOverride
 
@@ -56,7 +57,7 @@ def _X_WH(plant, robot, q):
 def test_held_object_follows_the_hand_and_stays_where_released(world, plant_and_robot):
     plant, robot = plant_and_robot
     names = list(world.objects)
-    X0 = [planar_to_transform(world.objects[n].pose, world.objects[n].z) for n in names]
+    X0 = [se2.to_transform(world.objects[n].pose, world.objects[n].z) for n in names]
     dut = HeldObjects(plant, robot, names, X0)
     context = dut.CreateDefaultContext()
     values = dut.AllocateDiscreteVariables()

@@ -11,7 +11,7 @@ from drake_push.core.footprint import Ellipse
 from drake_push.mechanics import kernels
 from drake_push.mechanics.pusher import Pusher
 from drake_push.mechanics.simulate import line_path, simulate_push
-from drake_push.validation.mcube import STEP, validate, wrap
+from drake_push.validation.mcube import STEP, validate
 
 SHARED = Path(os.environ.get("DRAKE_PUSH_SHARED", Path(__file__).resolve().parents[3] / "shared"))
 MCUBE = SHARED / "data" / "mcube_push"
@@ -57,11 +57,6 @@ def test_validate_reproduces_its_own_world_frame_simulations(tmp_path):
                                    "ori_err_deg", "zhou_quadratic_pos_err_mm",
                                    "zhou_quadratic_ori_err_deg", "zhou_poly4_pos_err_mm",
                                    "zhou_poly4_ori_err_deg"}
-
-
-def test_wrap_compares_angles_mod_two_pi():
-    assert wrap(2 * np.pi + 0.1) == pytest.approx(0.1)
-    assert abs(wrap(np.pi - 1e-9 - (-np.pi + 1e-9))) < 1e-8
 
 
 def test_cli_rejects_a_directory_that_is_not_mcube(tmp_path, capsys):
