@@ -16,10 +16,8 @@ import time
 from pathlib import Path
 
 import numpy as np
-from pydrake.common.value import AbstractValue
-from pydrake.geometry import QueryObject
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
+from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource, VectorLogSink
 from pydrake.trajectories import PiecewisePolynomial
 
@@ -34,6 +32,7 @@ from drake_push.scenario.resolve import load_world
 from drake_push.station import add_station, connect_robot_trajectory
 from drake_push.systems.contact_sensors import ContactSensors
 from drake_push.systems.estimator import ContactPoseEstimator, ParticleCloudVisualizer
+from drake_push.systems.planar_pose import FramePlanarPose
 from drake_push.systems.quasi_static_pusher import PushedObject, QuasiStaticPusher
 from drake_push.viz.meshcat_replay import get_meshcat, write_replay
 
@@ -60,21 +59,6 @@ class MpfDemoResult:
     mean_error_mm: float
     final_rmse_mm: float
     wall_s: float
-
-
-class _PlanarPose(LeafSystem):
-    """The planar pose of one body frame, from the QueryObject (for logging the truth)."""
-
-    def __init__(self, frame_id) -> None:
-        super().__init__()
-        self._frame = frame_id
-        self._query = self.DeclareAbstractInputPort("query_object", AbstractValue.Make(QueryObject()))
-        self.DeclareVectorOutputPort("pose", BasicVector(3), self._calc)
-
-    def _calc(self, context, output) -> None:
-        X = self._query.Eval(context).GetPoseInWorld(self._frame)
-        R = X.rotation().matrix()
-        output.SetFromVector([*X.translation()[:2], np.arctan2(R[1, 0], R[0, 0])])
 
 
 def run_mpf_demo(scenario: str | Path, html: str | Path, meshcat=None, filter_name: str = "mpf",
@@ -144,10 +128,10 @@ def run_mpf_demo(scenario: str | Path, html: str | Path, meshcat=None, filter_na
     builder.Connect(estimator.GetOutputPort("mean_pose"), cloud.GetInputPort("mean_pose"))
     body = station.plant.GetBodyByName(target.name)
     frame_id = station.plant.GetBodyFrameIdOrThrow(body.index())
-    truth = builder.AddNamedSystem("true_pose", _PlanarPose(frame_id))
+    truth = builder.AddNamedSystem("true_pose", FramePlanarPose(frame_id))
     builder.Connect(station.query_object_output, truth.GetInputPort("query_object"))
     logs = {}
-    ports = (("truth", truth.GetOutputPort("pose")), ("mean", estimator.GetOutputPort("mean_pose")),
+    ports = (("truth", truth.GetOutputPort("X_WF")), ("mean", estimator.GetOutputPort("mean_pose")),
              ("contacts", sensors.GetOutputPort("contacts")))
     for key, port in ports:
         sink = builder.AddNamedSystem(f"log_{key}", VectorLogSink(port.size(), 1.0 / rate_hz))

@@ -115,9 +115,9 @@ class _Conventional:
 
 def systematic_resample(weights: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
     """Indices (n,) drawn by systematic resampling (low variance, O(n)), sorted."""
-    k = kernels.kernels()
-    if k is not None:
-        return k["systematic_kernel"](np.ascontiguousarray(weights, dtype=float), int(n), float(rng.random()))
+    kernel = kernels.compiled(kernels.systematic_kernel)
+    if kernel is not None:
+        return kernel(np.ascontiguousarray(weights, dtype=float), int(n), float(rng.random()))
     c = np.cumsum(weights)
     c[-1] = 1.0
     return np.searchsorted(c, (rng.random() + np.arange(n)) / n)
@@ -125,22 +125,22 @@ def systematic_resample(weights: np.ndarray, n: int, rng: np.random.Generator) -
 
 def _relative(X_WA: np.ndarray, X_WB: np.ndarray) -> np.ndarray:
     """se2.relative of one pose and many, compiled where numba is."""
-    k = kernels.kernels()
-    return se2.relative(X_WA, X_WB) if k is None else k["frame_kernel"](X_WA, X_WB, True)
+    kernel = kernels.compiled(kernels.frame_kernel)
+    return se2.relative(X_WA, X_WB) if kernel is None else kernel(X_WA, X_WB, True)
 
 
 def _compose(X_AB: np.ndarray, X_BC: np.ndarray) -> np.ndarray:
     """se2.compose of one pose and many, compiled where numba is."""
-    k = kernels.kernels()
-    return se2.compose(X_AB, X_BC) if k is None else k["frame_kernel"](X_AB, X_BC, False)
+    kernel = kernels.compiled(kernels.frame_kernel)
+    return se2.compose(X_AB, X_BC) if kernel is None else kernel(X_AB, X_BC, False)
 
 
 def _weigh(prior_w: np.ndarray, ll: np.ndarray, best: float) -> tuple[np.ndarray, float, float, float]:
     """(posterior weights, effective sample size, prior mass within 1 of the best
     log-likelihood ``best``, largest ll); the prior where every particle is infeasible."""
-    k = kernels.kernels()
-    if k is not None:
-        return k["weigh_kernel"](prior_w, ll, best)
+    kernel = kernels.compiled(kernels.weigh_kernel)
+    if kernel is not None:
+        return kernel(prior_w, ll, best)
     w = _normalise(np.log(prior_w) + ll)
     if w is None:
         w = prior_w
@@ -210,9 +210,9 @@ class ParticleFilter:
         leaves duplicates next to each other (sorted indices), and they share one parameter
         draw. Returns (pushed distinct (U, 3), their summed weights (U,), inverse (N,))."""
         X = belief.particles
-        k = kernels.kernels()
-        if k is not None:
-            starts, inverse, w = k["runs_kernel"](X, belief.weights)
+        kernel = kernels.compiled(kernels.runs_kernel)
+        if kernel is not None:
+            starts, inverse, w = kernel(X, belief.weights)
         else:
             new = np.empty(len(X), dtype=bool)
             new[0] = True
@@ -349,8 +349,8 @@ class ManifoldParticleFilter(ParticleFilter):
         prior_w their weights.
         """
         m = self.manifold
-        k = kernels.kernels()
-        if k is None:
+        kernel = kernels.compiled(kernels.dual_kernel)
+        if kernel is None:
             return self._dual_numpy(z, n, prior_H, prior_w, h, rng)
         g = m.grid
         key = z.tobytes()
@@ -359,7 +359,7 @@ class ManifoldParticleFilter(ParticleFilter):
             if len(self._pattern_ll) > 256:
                 self._pattern_ll.clear()
             pattern_ll = self._pattern_ll[key] = m.pattern_log_likelihoods(z, self.observation)
-        drawn, n_cand = k["dual_kernel"](
+        drawn, n_cand = kernel(
             np.ascontiguousarray(prior_H), np.ascontiguousarray(prior_w, dtype=float), h, self.cut,
             g.n_theta, g.theta_step, g.x0, g.y0, g.cell, g.nx, g.ny, g.cell_starts, g.cell_x, g.cell_y,
             g.cell_order, pattern_ll, m.pattern_index, int(n), float(rng.random()), g.dens)

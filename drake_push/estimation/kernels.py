@@ -23,56 +23,21 @@ their numpy code, which the tests compare these kernels against.
 
 from __future__ import annotations
 
-import importlib.util
 import itertools
 import math
 
 import numpy as np
 
-HAVE_NUMBA = importlib.util.find_spec("numba") is not None
+from drake_push.mechanics.jit import HAVE_NUMBA, F, LazyKernels
+
 #: Whether callers use the kernels (tests switch this off to check the numpy path).
 ENABLED = HAVE_NUMBA
-_JITTED = (
-    "_object_frame",
-    "_seg_dist2",
-    "_rect_separation",
-    "_box_point2",
-    "_rect_distance",
-    "_exact_distance",
-    "_piece_distance",
-    "_far",
-    "_pose_patch_min",
-    "patch_distances_kernel",
-    "contact_ll_kernel",
-    "contact_ll_rect_kernel",
-    "noise_kernel",
-    "hand_distance_kernel",
-    "dual_kernel",
-    "weigh_kernel",
-    "systematic_kernel",
-    "frame_kernel",
-    "runs_kernel",
-)
-_compiled: dict | None = None
 
 
-def kernels() -> dict | None:
-    """The compiled kernels by name, or None where numba cannot be used."""
-    global _compiled, ENABLED
-    if _compiled is None and ENABLED:
-        try:
-            from numba import njit  # numba loads and compiles on first use; the numpy fallback needs none
-        except ImportError:  # pragma: no cover - find_spec found a broken install
-            ENABLED = False
-            return None
-        g = globals()
-        for name in _JITTED:  # callees first: callers resolve them at compile time
-            # Helpers inline: a call passing arrays costs reference counting on each of them,
-            # which measured more than the arithmetic of a polygon pair.
-            inline = "always" if name.startswith("_") else "never"
-            g[name] = njit(cache=True, error_model="numpy", inline=inline)(g[name])
-        _compiled = {name: g[name] for name in _JITTED}
-    return _compiled if ENABLED else None
+def compiled(fn: F) -> F | None:
+    """The compiled kernel ``fn`` of this module (e.g. ``compiled(hand_distance_kernel)``), or
+    None where numba cannot be used or the kernels are switched off."""
+    return _KERNELS.compiled(fn) if ENABLED else None
 
 
 _TINY = 1e-12
@@ -856,3 +821,15 @@ def outline_arrays(outline) -> tuple:
         1.0 / L2,
         _rectangle(v),
     )
+
+
+#: Callees first: callers resolve them at compile time. The helpers (underscored) inline: a
+#: call passing arrays costs reference counting on each of them, which measured more than the
+#: arithmetic of a polygon pair.
+_HELPERS = (_object_frame, _seg_dist2, _rect_separation, _box_point2, _rect_distance, _exact_distance,
+            _piece_distance, _far, _pose_patch_min)
+_KERNELS = LazyKernels(
+    globals(), (*_HELPERS, patch_distances_kernel, contact_ll_kernel, contact_ll_rect_kernel,
+                noise_kernel, hand_distance_kernel, dual_kernel, weigh_kernel, systematic_kernel,
+                frame_kernel, runs_kernel),
+    inline=_HELPERS)

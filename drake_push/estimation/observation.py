@@ -93,11 +93,11 @@ class ContactObservationModel:
         """(N, S) signed distances to the patches: exact below 2 x the contact distance,
         otherwise a lower bound of at least that."""
         cutoff = 2 * self.contact_distance
-        k = kernels.kernels()
-        if k is not None:
+        kernel = kernels.compiled(kernels.patch_distances_kernel)
+        if kernel is not None:
             outline, pieces, patch, _, _ = self._arrays
             X = np.ascontiguousarray(X_HO, dtype=float).reshape(-1, 3)
-            return k["patch_distances_kernel"](X, *outline, *pieces, *patch, self.size, cutoff)
+            return kernel(X, *outline, *pieces, *patch, self.size, cutoff)
         d = signed_distances(self.outline, X_HO, self.layout.piece_set, cutoff)
         return self.layout.patch_minimum(d)
 
@@ -107,11 +107,11 @@ class ContactObservationModel:
 
     def hand_distance(self, X_HO: np.ndarray, cutoff: float = 0.01) -> np.ndarray:
         """(N,) signed distance from the object to the whole hand (exact below ``cutoff``)."""
-        k = kernels.kernels()
-        if k is not None:
+        kernel = kernels.compiled(kernels.hand_distance_kernel)
+        if kernel is not None:
             outline, _, _, hand, _ = self._arrays
             X = np.ascontiguousarray(X_HO, dtype=float).reshape(-1, 3)
-            return k["hand_distance_kernel"](X, *outline, *hand, float(cutoff))
+            return kernel(X, *outline, *hand, float(cutoff))
         return signed_distances(self.outline, X_HO, self.hand, cutoff).min(axis=1)
 
     @cached_property
@@ -161,12 +161,12 @@ class ContactObservationModel:
         """(X_WO, log p(z | X_WO)) for X_WO = pushed[inverse] + eps * std (angles wrapped): the
         filters' noisy propagated particles and their likelihood."""
         z = np.asarray(z, dtype=bool)
-        k = kernels.kernels()
-        if k is None:
+        kernel = kernels.compiled(kernels.noise_kernel)
+        if kernel is None:
             X = pushed[inverse] + eps * std
             X[:, 2] = se2.wrap(X[:, 2])
             return X, self.log_likelihood_at(z, X_WH, X)
-        X = k["noise_kernel"](pushed, np.ascontiguousarray(inverse, dtype=np.int64), eps,
+        X = kernel(pushed, np.ascontiguousarray(inverse, dtype=np.int64), eps,
                               np.asarray(std, dtype=float))
         return X, self.log_likelihood_at(z, X_WH, X)
 
@@ -176,14 +176,14 @@ class ContactObservationModel:
         z = np.asarray(z, dtype=bool)
         if z.shape != (self.size,):
             raise InputError(f"contact reading must have {self.size} entries, got shape {z.shape}")
-        k = kernels.kernels()
-        if k is not None:
-            outline, pieces, _, _, levels = self._arrays
-            # A rectangular object (a box) has its own kernel: see kernels.contact_ll_rect_kernel.
-            name = "contact_ll_rect_kernel" if outline[-1][6] != 0.0 else "contact_ll_kernel"
-            ll = k[name](np.ascontiguousarray(X), np.asarray(X_WH, dtype=float), *outline, *pieces,
-                         *levels, self.contact_distance, self.contact_distance, self.penetration_tol, z,
-                         self._sum_log_rates)
+        outline, pieces, _, _, levels = self._arrays
+        # A rectangular object (a box) has its own kernel: see kernels.contact_ll_rect_kernel.
+        kernel = kernels.compiled(kernels.contact_ll_rect_kernel if outline[-1][6] != 0.0
+                                  else kernels.contact_ll_kernel)
+        if kernel is not None:
+            ll = kernel(np.ascontiguousarray(X), np.asarray(X_WH, dtype=float), *outline, *pieces,
+                        *levels, self.contact_distance, self.contact_distance, self.penetration_tol, z,
+                        self._sum_log_rates)
             return self._impossible_to_inf(ll)
         if X_WH is not _IDENTITY:
             X = se2.relative(X_WH, X)

@@ -36,15 +36,10 @@ from drake_push.core.errors import InputError
 from drake_push.core.footprint import Footprint
 from drake_push.mechanics import kernels
 from drake_push.mechanics.collision import ObjectShape
+from drake_push.mechanics.jit import LazyKernels
 from drake_push.mechanics.limit_surface import Pressure, pressure_samples
 from drake_push.mechanics.simulate import _per_sample
 
-_JITTED = ("_friction", "_rotation", "_step", "exact_probe_push")
-#: None inlined: each call passes arrays (a reference count each) but then runs
-#: a loop over the quadrature, and inlining _rotation's and _friction's several
-#: call sites tripled the first compile (5 -> 16 s) for no measurable speed.
-_INLINED: tuple[str, ...] = ()
-_kernel = None
 #: Longest probe step (m); longer path segments are subdivided.
 MAX_STEP = 1e-3
 #: Pressure quadrature points of ``probe_push_exact`` (full MCube set, mean errors
@@ -276,10 +271,8 @@ def probe_push_exact(
     centre follows ``p_WP`` (S + 1, 2), with the exact limit surface of
     ``pressure`` (about ``n_quad`` quadrature points; DEFAULT_N_QUAD is
     converged on MCube). Segments longer than 1 mm are subdivided, as in simulate_push."""
-    global _kernel
-    if _kernel is None and kernels.jit(globals(), _JITTED, _INLINED):
-        _kernel = exact_probe_push
-    if _kernel is None or not kernels.ENABLED:
+    kernel = _KERNELS.compiled(exact_probe_push) if kernels.ENABLED else None
+    if kernel is None:
         raise InputError("the exact limit surface needs numba (pip install numba)")
     if not (math.isfinite(radius) and radius > 0):
         raise InputError(f"probe radius must be positive, got {radius}")
@@ -306,7 +299,15 @@ def probe_push_exact(
     shape = ObjectShape.from_footprint(footprint)
     step = float(np.hypot(*np.diff(path, axis=0).T).max(initial=0.0))
     poses = np.empty((len(X0), len(path), 3))
-    _kernel(path, X0, np.ascontiguousarray(pts - p_OC), np.ascontiguousarray(wts),
+    kernel(path, X0, np.ascontiguousarray(pts - p_OC), np.ascontiguousarray(wts),
             float(p_OC[0]), float(p_OC[1]), float(radius), shape.a, shape.b, shape.is_circle,
             float(shape.bounding_radius), mu, 2.0 * step + 1e-4, poses)
     return poses if len(keep) == len(poses[0]) else np.ascontiguousarray(poses[:, keep])
+
+
+#: Compiled on first use after the shared helpers, its cache emptied when they change. None
+#: inlined: each call passes arrays (a reference count each) but then runs a loop over the
+#: quadrature, and inlining _rotation's and _friction's several call sites tripled the first
+#: compile (5 -> 16 s) for no measurable speed.
+_KERNELS = LazyKernels(globals(), (_friction, _rotation, _step, exact_probe_push),
+                       after=(kernels.HELPERS,), guard=kernels.HELPER_FILES)

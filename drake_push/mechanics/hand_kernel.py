@@ -22,11 +22,11 @@ step is solved exactly, to ~1e-6 where Gauss-Seidel iterates (both stop at a
 twist change <= 1e-4 of the step, possibly a sweep apart), and a batched
 numpy run to within that batch's own spread (tests/mechanics/test_hand_kernel.py,
 docs/mechanics.md). For speed, the per-step functions that take arrays are
-inlined where that pays for its compile time (``_INLINED``: numba
+inlined where that pays for its compile time (``inline`` of :data:`_KERNELS`: numba
 reference-counts array arguments at every call)
 and the cosines and sines of an angle already seen are reused (cos(-th) =
 cos th exactly: no result changes). Helpers shared with the probe kernel live
-in :mod:`kernels`, which also compiles this module lazily (``kernels.jit``).
+in :mod:`kernels`; this module is compiled lazily after them (:data:`_KERNELS`).
 """
 
 from __future__ import annotations
@@ -36,27 +36,16 @@ import math
 import numpy as np
 
 from drake_push.mechanics import kernels
+from drake_push.mechanics.jit import LazyKernels
 from drake_push.mechanics.lcp import _LEFT, _PAIRS, _SEP, _STICK
 
 #: The mode pairs of lcp._solve_two, in its order (a compile-time constant).
 _PAIR_MODES = np.array(_PAIRS, dtype=np.int64)
-_JITTED = ("_insert", "_candidates", "_merge", "_det3", "_try_rigid", "_lu_solve4", "_solve_two",
-           "_gauss_seidel", "_solve", "hand_push")
-
-
-#: Called once or more per sample-step with arrays: inlined (kernels.jit).
-#: Not _candidates: it has two call sites, and inlining both made the first
-#: compile 23 s instead of 14 s for 4% more pose-steps/s (docs/mechanics.md).
-_INLINED = ("_insert", "_merge", "_solve")
-_kernel = None
 
 
 def hand_kernel():
     """The compiled :func:`hand_push`, or None where numba cannot be used."""
-    global _kernel
-    if _kernel is None and kernels.jit(globals(), _JITTED, _INLINED):
-        _kernel = hand_push
-    return _kernel if kernels.ENABLED else None
+    return _KERNELS.compiled(hand_push) if kernels.ENABLED else None
 
 
 def _insert(buf, cnt, cap, px, py, nx, ny, gap, sx, sy):
@@ -620,3 +609,13 @@ def hand_push(X_WH, seg, n_sub, X0, mu, cs, geom, pts, obj_a, obj_b, is_circle, 
                                            0.0, buf)
             if found > 0 and -gmin > max_pen[i]:
                 max_pen[i] = -gmin
+
+
+#: Compiled on first use after the shared helpers, its cache emptied when they change.
+#: Inlined: those called once or more per sample-step with arrays. Not _candidates: it
+#: has two call sites, and inlining both made the first compile 23 s instead of 14 s for
+#: 4% more pose-steps/s (docs/mechanics.md).
+_KERNELS = LazyKernels(
+    globals(), (_insert, _candidates, _merge, _det3, _try_rigid, _lu_solve4, _solve_two, _gauss_seidel,
+                _solve, hand_push),
+    inline=(_insert, _merge, _solve), after=(kernels.HELPERS,), guard=kernels.HELPER_FILES)

@@ -13,100 +13,32 @@ order and is bit-identical to the numpy path (tests/mechanics/test_regression.py
 
 The helpers below (SE(2) product and inverse, the one-contact block solve,
 the exact SE(2) integration, a circle against the object outline) are the
-one copy both kernels use. :func:`jit` compiles them and a kernel module's
-own functions lazily, with ``cache=True``: numba is imported only by the
-first push that uses a kernel. ``HAVE_NUMBA`` is False where numba is not
-installed, and ``ENABLED`` (tests switch it off) selects the numpy path.
+one copy both kernels use (:data:`HELPERS`, compiled lazily by
+:class:`drake_push.mechanics.jit.LazyKernels` before any kernel that calls
+them): numba is imported only by the first push that uses a kernel.
+``HAVE_NUMBA`` is False where numba is not installed, and ``ENABLED`` (tests
+switch it off) selects the numpy path.
 """
 
 from __future__ import annotations
 
-import contextlib
-import hashlib
-import importlib.util
 import math
 from pathlib import Path
 
 import numpy as np
 
-#: numba is installed. It is imported, and the kernels compiled (or loaded
-#: from their cache), on the first push that uses one: importing numba costs
-#: ~0.5 s, which every command importing the simulator would otherwise pay.
-HAVE_NUMBA = importlib.util.find_spec("numba") is not None
+from drake_push.mechanics.jit import HAVE_NUMBA, LazyKernels
+
 #: Whether callers use the kernels (tests switch this off to check the numpy path).
 ENABLED = HAVE_NUMBA
-#: Scalar helpers shared by every kernel (this module's and hand_kernel's),
-#: callees first: a jitted function resolves its callees when it is compiled.
-_SHARED = ("_closest", "_inv", "_mul_cs", "_mul", "_block", "_integrate_cs", "_integrate")
-#: Shared helpers taking arrays, inlined into the kernels (see :func:`jit`).
-_INLINE = ("_closest",)
-_compiled: dict[str, object] = {}
-
-
-def jit(namespace: dict, names: tuple[str, ...], inline: tuple[str, ...] = ()) -> bool:
-    """Replace ``namespace[name]`` by its compiled version for each of ``names``
-    (once; the shared helpers first). Returns False where numba cannot be used.
-    Functions named in ``inline`` (and the shared ``_INLINE``) are inlined into
-    their callers: a call that passes arrays costs reference counting, which
-    for the small per-step functions was most of their time.
-
-    numba's on-disk cache (``cache=True``) keys each function on its own
-    file's contents only, so a kernel module compiled against these helpers
-    would keep running old helper code after this file changed:
-    :func:`_flush_if_helpers_changed` empties such a module's cache then.
-    """
-    global ENABLED
-    if not ENABLED:
-        return False
-    try:
-        from numba import njit  # numba loads and compiles on first use; the numpy fallback needs none
-    except ImportError:  # pragma: no cover - find_spec found a broken install
-        ENABLED = False
-        return False
-    todo = [(globals(), n) for n in _SHARED] + [(namespace, n) for n in names]
-    for ns, name in todo:
-        key = f"{ns['__name__']}.{name}"
-        if key not in _compiled:
-            how = "always" if name in inline or (ns is globals() and name in _INLINE) else "never"
-            _compiled[key] = ns[name] = njit(cache=True, error_model="numpy",
-                                             inline=how)(ns[name])
-    if namespace is not globals():
-        _flush_if_helpers_changed(namespace, names)
-    return True
-
-
-def _flush_if_helpers_changed(namespace: dict, names: tuple[str, ...]) -> None:
-    """Empty the on-disk cache of ``namespace``'s kernels when this file (the
-    helpers they inline) or lcp.py differs from the one they were cached with."""
-    caches = [c for c in (getattr(namespace[n], "_cache", None) for n in names)
-              if hasattr(c, "flush") and hasattr(c, "cache_path")]
-    if not caches:
-        return
-    module = namespace["__name__"].rsplit(".", 1)[-1]
-    marker = Path(caches[0].cache_path) / f"{module}.helpers.sha256"
-    # The helpers here and lcp.py's mode constants, which the hand kernel freezes in.
-    here = Path(__file__)
-    digest = hashlib.sha256(here.read_bytes() + (here.parent / "lcp.py").read_bytes()).hexdigest()
-    try:
-        if marker.read_text() == digest:
-            return
-    except OSError:
-        pass
-    for c in caches:
-        c.flush()
-    with contextlib.suppress(OSError):  # a read-only cache: numba does not cache either
-        marker.write_text(digest)
-
-
-_probe = None
+#: The code that kernel modules compiled against :data:`HELPERS` freeze in: these
+#: helpers and lcp.py's mode constants (their caches are emptied when it changes).
+HELPER_FILES = (Path(__file__), Path(__file__).parent / "lcp.py")
 
 
 def probe_kernel():
     """The compiled :func:`probe_push`, or None where numba cannot be used."""
-    global _probe
-    if _probe is None and jit(globals(), ("probe_push",)):
-        _probe = probe_push
-    return _probe if ENABLED else None
+    return _PROBE.compiled(probe_push) if ENABLED else None
 
 
 _TINY = 1e-12
@@ -310,3 +242,10 @@ def probe_push(X_WH, seg, n_sub, X0, mu, cs, p_OC, circle, obj_a, obj_b, is_circ
             if found and -gap > max_pen[i]:
                 max_pen[i] = -gap
 
+
+
+#: Scalar helpers shared by every kernel (this module's and hand_kernel's, exact_probe's),
+#: callees first. _closest takes arrays and is inlined (see jit.LazyKernels).
+HELPERS = LazyKernels(globals(), (_closest, _inv, _mul_cs, _mul, _block, _integrate_cs, _integrate),
+                      inline=(_closest,))
+_PROBE = LazyKernels(globals(), (probe_push,), after=(HELPERS,))

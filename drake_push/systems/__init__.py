@@ -1,2 +1,29 @@
 """Drake LeafSystems: thin adapters of the pure modules (mechanics, planners,
-estimators) with named ports, wired into diagrams by :mod:`drake_push.station`."""
+estimators) with named ports, wired into diagrams by :mod:`drake_push.station`.
+Every system of the package lives here; each documents its ports (and units)
+in a ``.. pydrake_system::`` block."""
+
+from drake_push.systems.contact_sensors import ContactSensors
+from drake_push.systems.estimator import ContactPoseEstimator, EstimatorState, ParticleCloudVisualizer
+from drake_push.systems.gravity_compensation import GravityCompensation
+from drake_push.systems.held_objects import HeldObjects, ObjectPositionsOverride
+from drake_push.systems.plan_source import GraspPlanSource, PlanarPoseSource
+from drake_push.systems.planar_pose import FramePlanarPose
+from drake_push.systems.plant_positions import PlantPositionsAssembler
+from drake_push.systems.quasi_static_pusher import PushedObject, QuasiStaticPusher
+
+__all__ = [
+    "ContactPoseEstimator",
+    "ContactSensors",
+    "EstimatorState",
+    "FramePlanarPose",
+    "GraspPlanSource",
+    "GravityCompensation",
+    "HeldObjects",
+    "ObjectPositionsOverride",
+    "ParticleCloudVisualizer",
+    "PlanarPoseSource",
+    "PlantPositionsAssembler",
+    "PushedObject",
+    "QuasiStaticPusher",
+]

@@ -159,7 +159,7 @@ def test_filters_run_without_numba(models, numpy_path):
     from drake_push.estimation.trial import TrialConfig, run_trial
 
     with numpy_path:
-        assert kernels.kernels() is None
+        assert kernels.compiled(kernels.systematic_kernel) is None
         r = run_trial(models, TrialConfig(distance=0.02, n_particles=100), 0)
     for f in ("pf", "mpf"):
         assert np.isfinite(r.rmse[f]).all()

@@ -187,10 +187,13 @@ def test_prepared_shapes_are_cached_per_footprint_and_pusher():
 
 
 def test_a_kernel_module_cache_is_emptied_when_the_shared_helpers_change(tmp_path, monkeypatch):
-    # numba keys a cached function on its own file only; kernels.jit keeps a
-    # hash of kernels.py beside the cache of each module compiled against it.
+    # numba keys a cached function on its own file only; a LazyKernels with a guard keeps a
+    # hash of the guard files (kernels.py, lcp.py) beside the cache of the module compiled
+    # against them.
     import importlib
     import sys
+
+    from drake_push.mechanics.jit import LazyKernels
 
     (tmp_path / "helper_user_mod.py").write_text(
         "from drake_push.mechanics import kernels\n\n\n"
@@ -198,14 +201,16 @@ def test_a_kernel_module_cache_is_emptied_when_the_shared_helpers_change(tmp_pat
     monkeypatch.syspath_prepend(str(tmp_path))
     mod = importlib.import_module("helper_user_mod")
     try:
-        assert kernels.jit(vars(mod), ("f",))
-        assert mod.f(2.0) == -2.0  # compiled and cached
-        marker = Path(mod.f._cache.cache_path) / "helper_user_mod.helpers.sha256"
+        lazy = LazyKernels(vars(mod), (mod.f,), after=(kernels.HELPERS,), guard=kernels.HELPER_FILES)
+        f = lazy.compiled(mod.f)
+        assert f is mod.f and lazy.compiled(f) is f  # the module global is the compiled one
+        assert f(2.0) == -2.0  # compiled and cached
+        marker = Path(f._cache.cache_path) / "helper_user_mod.helpers.sha256"
         assert marker.is_file()
         digest = marker.read_text()
         marker.write_text("an older kernels.py")
-        kernels._flush_if_helpers_changed(vars(mod), ("f",))
+        lazy.flush_if_guard_changed()
         assert marker.read_text() == digest
-        assert mod.f._cache._cache_file._load_index() == {}  # emptied: recompiled next time
+        assert f._cache._cache_file._load_index() == {}  # emptied: recompiled next time
     finally:
         sys.modules.pop("helper_user_mod", None)
