@@ -17,7 +17,8 @@ class GravityCompensation(LeafSystem):
         output_ports:
         - actuation
 
-    Input ``plant_state``: the plant's full state [q; v]. Output ``actuation``
+    Input ``plant_state``: the plant's full state [q; v] (rad or m; rad/s or
+    m/s); only q matters. Output ``actuation``
     (N m): one value per actuator of ``instance``, in actuator order, to feed the
     plant's actuation input, where it adds to the actuators' implicit PD terms
     (so a stiff but finite PD does not sag under the arm's own weight).

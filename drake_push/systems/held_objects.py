@@ -147,7 +147,8 @@ class ObjectPositionsOverride(LeafSystem):
         output_ports:
         - plant_positions
 
-    Input ``plant_positions``: the plant's generalized positions. Input
+    Input ``plant_positions``: the plant's generalized positions (rad for joints;
+    quaternion then m for free bodies). Input
     ``object_positions`` (7 N): [qw, qx, qy, qz, x, y, z] per object of
     ``object_names`` (free bodies). Output ``plant_positions``: the input with
     those objects' positions replaced.

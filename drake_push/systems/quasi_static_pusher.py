@@ -56,7 +56,7 @@ class QuasiStaticPusher(LeafSystem):
     (1) saying whether that pose is valid. Each update pushes every object
     along the straight hand motion since the previous update.
 
-    Output ``object_poses``: the planar poses (3 N; x, y in m, theta in rad).
+    Output ``object_poses``: the planar poses X_WO stacked (3 N; x, y in m, theta in rad).
     Output ``X_WO``: a list of N RigidTransform, the objects' 3-D poses with O
     at height ``z`` of each object, for the plant or a visualizer.
     """
