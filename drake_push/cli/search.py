@@ -165,8 +165,8 @@ def _run_scene(args: argparse.Namespace) -> int:
     if args.html:
         from drake_push.demos.search import run_search_demo  # loaded on use: keeps the CLI start-up fast
 
-        demo = run_search_demo(args.scenario, args.html, algorithm=names[0] if len(names) == 1 else "cc",
-                               resolution=args.resolution, seed=args.seed)
+        demo = run_search_demo(world, args.html, algorithm=names[0] if len(names) == 1 else "cc",
+                               resolution=args.resolution, seed=args.seed, source=args.scenario)
         result["demo"] = dc.asdict(demo)
     emit(result, args.json, _solve_table)
     return 0

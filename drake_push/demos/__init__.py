@@ -5,14 +5,16 @@ from pathlib import Path
 
 from drake_push import DIAGRAMS_DIR
 from drake_push.core.errors import InputError
-from drake_push.scenario.schema import load_scenario
+from drake_push.core.world import WorldModel
+from drake_push.demos.common import scenario_name
+from drake_push.scenario.resolve import load_world
 
 #: `make demo` / `drake-push demo`: a push-grasp under pose uncertainty in high clutter.
 DEFAULT_SCENARIO = DIAGRAMS_DIR / "push_grasp_clutter.yaml"
 
 
-#: The demos a scenario can ask for with ``task.demo``: name -> "module:function". Each
-#: function takes (scenario path, html path, meshcat=None) and returns a summary (a dataclass or dict).
+#: The demos a scenario can ask for with ``task.demo``: name -> "module:function". Each function takes
+#: (world, html path, meshcat=None, *, source=scenario path) and returns a summary (dataclass or dict).
 DEMOS: dict[str, str] = {
     "straight_push": "drake_push.demos.straight_push:run_demo",
     "push_grasp": "drake_push.demos.push_grasp:run_push_grasp_demo",
@@ -22,23 +24,26 @@ DEMOS: dict[str, str] = {
 }
 
 
-def demo_for(scenario_path: str | Path) -> str:
-    """The demo a scenario runs: ``task.demo``, else inferred from what its task names."""
-    task = load_scenario(scenario_path).task
+def demo_for(world: WorldModel, source: str | Path | None = None) -> str:
+    """The demo a world's scenario runs: ``task.demo``, else inferred from what its task names.
+    ``source``: the scenario file, for naming in errors."""
+    task = world.scenario.task
+    where = scenario_name(world, source)
     if task.demo is not None:
         if task.demo not in DEMOS:
-            raise InputError(f"{Path(scenario_path).name}: task.demo: unknown demo {task.demo!r}"
-                             f" (known: {', '.join(DEMOS)})")
+            raise InputError(f"{where}: task.demo: unknown demo {task.demo!r} (known: {', '.join(DEMOS)})")
         return task.demo
     if task.grasp_target is not None:
         return "push_grasp"
     if task.push is not None:
         return "straight_push"
-    raise InputError(f"{Path(scenario_path).name}: task: names nothing to demonstrate"
+    raise InputError(f"{where}: task: names nothing to demonstrate"
                      " (give task.push, task.grasp_target or task.demo)")
 
 
-def run_any_demo(scenario_path: str | Path, html_path: str | Path):
-    """Runs the scenario's demo (see :func:`demo_for`) and returns its summary."""
-    module, function = DEMOS[demo_for(scenario_path)].split(":")
-    return getattr(importlib.import_module(module), function)(scenario_path, html_path)
+def run_any_demo(scenario_path: str | Path, html_path: str | Path, meshcat=None):
+    """Loads the scenario once, runs its demo (see :func:`demo_for`) and returns its summary."""
+    world = load_world(scenario_path)
+    module, function = DEMOS[demo_for(world, scenario_path)].split(":")
+    demo = getattr(importlib.import_module(module), function)
+    return demo(world, html_path, meshcat, source=scenario_path)

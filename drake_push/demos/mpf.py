@@ -26,16 +26,16 @@ from pydrake.trajectories import PiecewisePolynomial
 from drake_push.core import se2
 from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import WAM_HOME
+from drake_push.core.world import WorldModel
+from drake_push.demos.common import run_recorded, scenario_name, start_arm, straight_push_motion
 from drake_push.estimation.filters import Belief
 from drake_push.estimation.trial import EstimationConfig, build_models
 from drake_push.planning.straight_push import plan_straight_push
-from drake_push.plant.trajectory import robot_trajectory
-from drake_push.scenario.resolve import load_world
 from drake_push.station import add_station, connect_robot_trajectory
 from drake_push.systems.contact_sensors import ContactSensors
 from drake_push.systems.estimator import ContactPoseEstimator, ParticleCloudVisualizer
 from drake_push.systems.quasi_static_pusher import PushedObject, QuasiStaticPusher
-from drake_push.viz.meshcat_replay import get_meshcat, write_replay
+from drake_push.viz.meshcat_replay import fresh_meshcat
 
 APPROACH_S = 2.0  # s, home to the start of the push
 
@@ -77,13 +77,13 @@ class _PlanarPose(LeafSystem):
         output.SetFromVector([*X.translation()[:2], np.arctan2(R[1, 0], R[0, 0])])
 
 
-def run_mpf_demo(scenario: str | Path, html: str | Path, meshcat=None, filter_name: str = "mpf",
+def run_mpf_demo(world: WorldModel, html: str | Path, meshcat=None, filter_name: str = "mpf",
                  patches: int = 4, rate_hz: float = 25.0, n_particles: int = 300, seed: int = 0,
-                 mode: str | None = None) -> MpfDemoResult:
-    """Plan the scenario's push, run the sensing-and-estimation diagram, write the replay."""
+                 mode: str | None = None, *, source: str | Path | None = None) -> MpfDemoResult:
+    """Plan the scenario's push, run the sensing-and-estimation diagram, write the replay.
+    ``source``: the scenario file, for naming in the summary and errors."""
     start = time.perf_counter()
-    name = Path(scenario).name
-    world = load_world(scenario)
+    name = scenario_name(world, source)
     push = world.scenario.task.push
     if push is None:
         raise InputError(f"{name}: task.push: the MPF demo needs a push")
@@ -97,17 +97,12 @@ def run_mpf_demo(scenario: str | Path, html: str | Path, meshcat=None, filter_na
                               patches=patches, contact_distance=0.002, n_theta=90, spacing=0.0015)
     models = build_models(config)
 
-    meshcat = meshcat or get_meshcat()
-    meshcat.Delete()
+    meshcat = fresh_meshcat(meshcat)
     builder = DiagramBuilder()
     station = add_station(builder, world, meshcat, mode=mode)
-    approach_t = np.linspace(0.0, APPROACH_S, len(plan.approach_q), endpoint=False)
-    push_t = APPROACH_S + plan.times
-    end_t = push_t[-1] + HOLD_S
-    times = np.concatenate([approach_t, push_t, [end_t]])
-    q_arm = np.vstack([plan.approach_q, plan.q_arm, plan.q_arm[-1]])
-    trajectory = robot_trajectory(station.plant, station.robot, times, q_arm, [plan.preshape] * len(times))
-    connect_robot_trajectory(builder, station, trajectory)
+    motion = straight_push_motion(plan, APPROACH_S, HOLD_S)
+    push_t, end_t = APPROACH_S + plan.times, motion.t_end
+    connect_robot_trajectory(builder, station, motion.trajectory(station.plant, station.robot))
     if mode == "kinematic":
         # The true box: the QuasiStaticPusher system, driven by the planned planar hand path
         # (held at its start during the approach from above, where the hand is high).
@@ -156,13 +151,8 @@ def run_mpf_demo(scenario: str | Path, html: str | Path, meshcat=None, filter_na
     diagram = builder.Build()
 
     simulator = Simulator(diagram)
-    if mode == "physics":
-        plant_context = station.plant.GetMyMutableContextFromRoot(simulator.get_mutable_context())
-        station.plant.SetPositions(plant_context, station.robot.arm, WAM_HOME)
-    meshcat.StartRecording(set_visualizations_while_recording=False)
-    simulator.AdvanceTo(end_t)
-    meshcat.StopRecording()
-    out = write_replay(meshcat, html)
+    start_arm(simulator, station, WAM_HOME)
+    out = run_recorded(simulator, meshcat, end_t, html)
 
     context = simulator.get_context()
     got = {k: s.FindLog(context) for k, s in logs.items()}
@@ -174,7 +164,8 @@ def run_mpf_demo(scenario: str | Path, html: str | Path, meshcat=None, filter_na
     final_est = state.belief.mean()
     final_truth[2] = float(se2.wrap(final_truth[2]))
     return MpfDemoResult(
-        scenario=str(scenario), html=str(out), mode=mode, filter=filter_name, particles=n_particles,
+        scenario=str(source if source is not None else name), html=str(out), mode=mode,
+        filter=filter_name, particles=n_particles,
         patches=patches, rate_hz=rate_hz, updates=state.updates,
         contact_updates=int(np.sum(got["contacts"].data()[:, during].any(axis=0))),
         final_true_pose=final_truth.round(4).tolist(), final_estimate=final_est.round(4).tolist(),

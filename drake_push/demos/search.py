@@ -63,17 +63,17 @@ from drake_push.core.robot_facts import (
     Preshape,
 )
 from drake_push.core.world import Support, WorldModel, WorldObject
+from drake_push.demos.common import scenario_name
 from drake_push.planning.search.execution import PlacementSurface, SearchRun, run_search
 from drake_push.planning.search.geometry import CandidateGrid, ReachModel
 from drake_push.plant.contents import planar_to_transform
 from drake_push.plant.hand import preshape_for_aperture
 from drake_push.plant.kinematics import RobotPlanningModel, push_hand_pose
+from drake_push.plant.motion import Motion
 from drake_push.plant.robot import set_hand
-from drake_push.plant.trajectory import robot_trajectory
-from drake_push.scenario.resolve import load_world
 from drake_push.station import add_station, connect_robot_trajectory, make_station
 from drake_push.systems.held_objects import HeldObjects, ObjectPositionsOverride
-from drake_push.viz.meshcat_replay import get_meshcat, write_replay
+from drake_push.viz.meshcat_replay import fresh_meshcat, recording
 
 #: A target whose label pixels cover at least this fraction of its unoccluded
 #: silhouette counts as fully visible (a few boundary pixels may go to an
@@ -241,22 +241,36 @@ def placement_surface(support: Support, model: RobotPlanningModel, spacing: floa
 # ------------------------------------------------------------------ motion
 @dc.dataclass
 class _Motion:
-    """A growing robot trajectory: waypoint times, arm q, preshapes, grasped index,
-    and what each waypoint is for (``label``, for the collision report)."""
+    """The removals' robot motion (:class:`~drake_push.plant.motion.Motion`, each waypoint
+    labelled with what it is for, for the collision report) and the index of the object the
+    hand holds at each waypoint (-1: none); ``label`` names the waypoints being added."""
 
-    t: list[float] = dc.field(default_factory=list)
-    q: list[np.ndarray] = dc.field(default_factory=list)
-    pre: list[Preshape] = dc.field(default_factory=list)
+    robot: Motion | None = None
     held: list[int] = dc.field(default_factory=list)
-    phase: list[str] = dc.field(default_factory=list)
     label: str = "look"
 
+    @property
+    def t(self) -> list[float]:
+        return self.robot.times if self.robot else []
+
+    @property
+    def q(self) -> list[np.ndarray]:
+        return self.robot.q_arm if self.robot else []
+
+    @property
+    def pre(self) -> list[Preshape]:
+        return self.robot.preshapes if self.robot else []
+
+    @property
+    def phase(self) -> list[str]:
+        return self.robot.labels if self.robot else []
+
     def add(self, dt: float, q: np.ndarray, pre: Preshape, held: int) -> None:
-        self.t.append((self.t[-1] + dt) if self.t else 0.0)
-        self.q.append(np.asarray(q, float))
-        self.pre.append(pre)
+        if self.robot is None:
+            self.robot = Motion.start(q, pre, label=self.label)
+        else:
+            self.robot.step(dt, q, pre, self.label)
         self.held.append(held)
-        self.phase.append(self.label)
 
     def transit(self, q: np.ndarray, pre: Preshape, held: int) -> None:
         q0, q = self.q[-1], np.asarray(q, float)
@@ -496,21 +510,21 @@ def _save_png(image: np.ndarray, path: Path) -> str:
 
 
 # ------------------------------------------------------------------ the demo
-def run_search_demo(scenario: str | Path, html: str | Path, meshcat=None, *, algorithm: str = "cc",
+def run_search_demo(world: WorldModel, html: str | Path, meshcat=None, *, algorithm: str = "cc",
                     reuse_explored: bool = False, placement: str | None = None,
                     resolution: float = 0.02, max_removals: int | None = None,
-                    images: bool = True, seed: int = 0) -> SearchDemoResult:
+                    images: bool = True, seed: int = 0, source: str | Path | None = None
+                    ) -> SearchDemoResult:
     """Plan a search for ``task.search_target``, carry it out in the diagram and
     write the Meshcat replay to ``html`` (camera images beside it, ``*_camera/``).
 
     ``reuse_explored``: set objects down in explored space where thesis 5.6
     allows (else always on the placement support). ``placement``: the support
     removed objects go to (default: see :func:`placement_support`).
-    ``max_removals`` cuts the run short (for tests).
+    ``max_removals`` cuts the run short (for tests). ``source``: the scenario file, for naming.
     """
     start = time.perf_counter()
-    world = load_world(scenario)
-    where = Path(scenario).name
+    where = scenario_name(world, source)
     camera = world.scenario.camera
     target_name = world.scenario.task.search_target
     if camera is None:
@@ -564,13 +578,11 @@ def run_search_demo(scenario: str | Path, html: str | Path, meshcat=None, *, alg
     planning_s = time.perf_counter() - start
 
     # --- the diagram: station + plan source + held objects (3-D poses into the plant's q)
-    meshcat = meshcat or get_meshcat()
-    meshcat.Delete()
+    meshcat = fresh_meshcat(meshcat)
     builder = DiagramBuilder()
     station = add_station(builder, world, meshcat, mode="kinematic")
     plant, robot = station.plant, station.robot
-    trajectory = robot_trajectory(plant, robot, motion.t, np.array(motion.q), motion.pre)
-    connect_robot_trajectory(builder, station, trajectory)
+    connect_robot_trajectory(builder, station, motion.robot.trajectory(plant, robot))
     X_WO = [planar_to_transform(world.objects[n].pose, world.objects[n].z) for n in station.object_names]
     held = builder.AddNamedSystem("held_objects", HeldObjects(plant, robot, station.object_names, X_WO))
     grasped = PiecewisePolynomial.ZeroOrderHold(
@@ -605,7 +617,6 @@ def run_search_demo(scenario: str | Path, html: str | Path, meshcat=None, *, alg
     held_context = held.GetMyMutableContextFromRoot(context)
     held_values = held.AllocateDiscreteVariables()
     frame_dt = world.scenario.simulation.publish_period
-    meshcat.StartRecording(set_visualizations_while_recording=False)
 
     def play_to(t_end: float) -> None:
         # Kinematic playback: nothing is integrated, so step time by hand; update
@@ -626,20 +637,20 @@ def run_search_demo(scenario: str | Path, html: str | Path, meshcat=None, *, alg
         path = _save_png(_rgb(station, context), image_dir / f"look_{k:02d}.png") if images else None
         return fraction, seen, path
 
-    initial_fraction, _, _ = look(looks[0], 0)
-    out_steps: list[SearchDemoStep] = []
-    found = initial_fraction >= VISIBLE_FRACTION
-    for k, step in enumerate(done if not found else [], start=1):
-        fraction, seen, path = look(looks[k], k)
-        # the hand keeps its orientation, so the object keeps its yaw wherever it goes
-        placed_at = [*map(float, step.placed_at[:2]), float(world.objects[step.removed].pose[2])]
-        out_steps.append(SearchDemoStep(step.removed, step.placement, placed_at, list(step.revealed),
-                                        step.elapsed, fraction, step.found, seen, float(looks[k]), path))
-        if fraction >= VISIBLE_FRACTION:
-            found = True
-            break
-    meshcat.StopRecording()
-    out = write_replay(meshcat, html)
+    with recording(meshcat, html) as replay:
+        initial_fraction, _, _ = look(looks[0], 0)
+        out_steps: list[SearchDemoStep] = []
+        found = initial_fraction >= VISIBLE_FRACTION
+        for k, step in enumerate(done if not found else [], start=1):
+            fraction, seen, path = look(looks[k], k)
+            # the hand keeps its orientation, so the object keeps its yaw wherever it goes
+            placed_at = [*map(float, step.placed_at[:2]), float(world.objects[step.removed].pose[2])]
+            out_steps.append(SearchDemoStep(step.removed, step.placement, placed_at, list(step.revealed),
+                                            step.elapsed, fraction, step.found, seen, float(looks[k]), path))
+            if fraction >= VISIBLE_FRACTION:
+                found = True
+                break
+    out = replay.path
     # where the scene graph (so Meshcat and the camera) has each object at the end
     query = station.query_object_output.Eval(station.scene_graph.GetMyContextFromRoot(context))
     final = {n: query.GetPoseInWorld(plant.GetBodyFrameIdOrThrow(plant.GetBodyByName(n).index()))
@@ -648,7 +659,8 @@ def run_search_demo(scenario: str | Path, html: str | Path, meshcat=None, *, alg
         failure = run.failure or ("the plan ran out before the camera saw the target whole"
                                   if max_removals is None or len(done) < max_removals else None)
     return SearchDemoResult(
-        scenario=str(scenario), html=str(out), target=target_name, algorithm=algorithm, found=found,
+        scenario=str(source if source is not None else where), html=str(out), target=target_name,
+        algorithm=algorithm, found=found,
         removals=len(out_steps), removed=[s.removed for s in out_steps], replans=run.replans,
         initially_hidden=list(run.initially_hidden),
         search_time=out_steps[-1].elapsed if out_steps else 0.0,

@@ -18,11 +18,11 @@ from pydrake.systems.framework import DiagramBuilder
 
 from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import WAM_HOME
+from drake_push.core.world import WorldModel
+from drake_push.demos.common import run_recorded, scenario_name, start_arm, straight_push_motion
 from drake_push.planning.straight_push import plan_straight_push
-from drake_push.plant.trajectory import robot_trajectory
-from drake_push.scenario.resolve import load_world
 from drake_push.station import add_station, connect_robot_trajectory, fix_static_objects
-from drake_push.viz.meshcat_replay import get_meshcat, write_replay
+from drake_push.viz.meshcat_replay import fresh_meshcat
 
 #: Seconds for the joint-space move from home to the start of the push.
 APPROACH_S = 2.0
@@ -49,45 +49,34 @@ class DemoResult:
     object_displacement_mm: dict[str, float]
 
 
-def run_demo(scenario_path: str | Path, html_path: str | Path, meshcat=None) -> DemoResult:
-    """Plan the scenario's push, run the diagram while recording Meshcat, write the replay."""
+def run_demo(world: WorldModel, html_path: str | Path, meshcat=None, *, source: str | Path | None = None
+             ) -> DemoResult:
+    """Plan the scenario's push, run the diagram while recording Meshcat, write the replay.
+    ``source``: the scenario file, for naming in the summary and errors."""
     start = time.perf_counter()
-    world = load_world(scenario_path)
+    where = scenario_name(world, source)
     push = world.scenario.task.push
     if push is None:
-        raise InputError(f"{Path(scenario_path).name}: task.push: this scenario has no push to demonstrate")
+        raise InputError(f"{where}: task.push: this scenario has no push to demonstrate")
     plan = plan_straight_push(world, push)
     if not plan.success:
-        raise InputError(f"{Path(scenario_path).name}: no feasible push: {plan.reason}")
+        raise InputError(f"{where}: no feasible push: {plan.reason}")
 
-    meshcat = meshcat or get_meshcat()
-    meshcat.Delete()
+    meshcat = fresh_meshcat(meshcat)
     builder = DiagramBuilder()
     mode = world.scenario.simulation.object_mode
     station = add_station(builder, world, meshcat, mode=mode)
-    approach_t = np.linspace(0.0, APPROACH_S, len(plan.approach_q), endpoint=False)
-    times = np.concatenate([approach_t, APPROACH_S + plan.times, [APPROACH_S + plan.times[-1] + HOLD_S]])
-    q_arm = np.vstack([plan.approach_q, plan.q_arm, plan.q_arm[-1]])
-    preshapes = [plan.preshape] * len(times)
-    trajectory = robot_trajectory(station.plant, station.robot, times, q_arm, preshapes)
-    connect_robot_trajectory(builder, station, trajectory)
+    motion = straight_push_motion(plan, APPROACH_S, HOLD_S)
+    connect_robot_trajectory(builder, station, motion.trajectory(station.plant, station.robot))
     if mode == "kinematic":
         fix_static_objects(builder, station)
-    diagram = builder.Build()
-
-    simulator = Simulator(diagram)
-    if mode == "physics":  # start the arm where the trajectory starts
-        context = simulator.get_mutable_context()
-        plant_context = station.plant.GetMyMutableContextFromRoot(context)
-        station.plant.SetPositions(plant_context, station.robot.arm, WAM_HOME)
-    meshcat.StartRecording(set_visualizations_while_recording=False)
-    simulator.AdvanceTo(times[-1])
-    meshcat.StopRecording()
-    out = write_replay(meshcat, html_path)
+    simulator = Simulator(builder.Build())
+    start_arm(simulator, station, WAM_HOME)
+    out = run_recorded(simulator, meshcat, motion.t_end, html_path)
     moved = _displacements_mm(station, simulator.get_context())
     return DemoResult(
-        scenario=str(scenario_path), html=str(out), success=True, reason="",
-        sim_seconds=float(times[-1]), planning_s=plan.planning_s, wall_s=time.perf_counter() - start,
+        scenario=str(source if source is not None else where), html=str(out), success=True, reason="",
+        sim_seconds=float(motion.t_end), planning_s=plan.planning_s, wall_s=time.perf_counter() - start,
         path_steps=len(plan.q_arm),
         contacts_at_end=sorted({f"{a}-{b}" for a, b in plan.contacts_at_end}),
         objects=len(world.objects), mode=mode, object_displacement_mm=moved,

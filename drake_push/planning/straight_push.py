@@ -17,6 +17,7 @@ from pydrake.math import RigidTransform
 from drake_push.core.robot_facts import PUSH_PRESHAPE, WAM_HOME, Preshape
 from drake_push.core.world import WorldModel
 from drake_push.plant.kinematics import RobotPlanningModel, push_hand_pose
+from drake_push.plant.motion import approach_from_above
 
 
 @dc.dataclass
@@ -90,21 +91,13 @@ def plan_straight_push(
 
 def _plan_approach(plan: StraightPushPlan, model: RobotPlanningModel, X_start: RigidTransform,
                    lift: float, q_home: np.ndarray, step: float) -> None:
-    """Home -> above the start (joint space) -> down to the start (straight line)."""
-    X_above = RigidTransform(X_start.rotation(), X_start.translation() + np.array([0.0, 0.0, lift]))
-    down = model.straight_path(X_above, [0.0, 0.0, -1.0], lift, step=2 * step, q_seed=plan.q_arm[0])
-    if not down.success:
-        plan.success, plan.reason = False, f"approach from above: {down.reason}"
+    """Home -> above the start (joint space, checked) -> down to the start (straight line)."""
+    approach = approach_from_above(model, q_home, X_start, plan.q_arm[0], lifts=(lift,), step=2 * step,
+                                   transfer_step=0.05, check=True)
+    if not approach.success:
+        plan.success, plan.reason = False, approach.reason
         return
-    # Join the descent to the push's first configuration exactly.
-    descent = np.vstack([down.q[:-1], plan.q_arm[:1]])
-    n = max(2, int(np.ceil(np.max(np.abs(descent[0] - q_home)) / 0.05)) + 1)
-    transfer = np.linspace(q_home, descent[0], n)
-    ok, bad = model.path_collision_free(np.vstack([transfer, descent]))
-    if not ok:
-        plan.success, plan.reason = False, f"approach collides (segment {bad} of the move from home)"
-        return
-    plan.approach_q = np.vstack([transfer, descent[1:-1]])
+    plan.approach_q = approach.q
 
 
 def _rotate(v: np.ndarray, angle: float) -> np.ndarray:

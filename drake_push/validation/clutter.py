@@ -18,13 +18,13 @@ from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import Preshape
 from drake_push.planning.clutter_grasp import ARM_APPROACH, ClutterScene, plan
 from drake_push.planning.push_grasp import to_frame
+from drake_push.plant.motion import Motion
 from drake_push.plant.robot import set_hand
-from drake_push.plant.trajectory import robot_trajectory
 from drake_push.runner import run_cases
 from drake_push.scenario.resolve import load_world
 from drake_push.station import add_station, connect_robot_trajectory
 from drake_push.validation.clutter_scenes import N_VALIDATION, write_scene
-from drake_push.viz.meshcat_replay import write_replay
+from drake_push.viz.meshcat_replay import recording
 
 #: Hand speed along the push (m/s): slow, so that Drake's dynamics stay near quasi-static.
 SPEED = 0.08
@@ -51,13 +51,19 @@ CLOSED_PROXIMAL = 1.35
 class Execution:
     """A grasp turned into a timed robot motion, with the predicted object poses over time."""
 
-    times: np.ndarray  # (N,) s
-    q_arm: np.ndarray  # (N, 7) rad
-    preshapes: list
+    motion: Motion  # the robot's waypoints, preshapes and times
     push_end_s: float  # time at which the hand has stopped pushing and settled (before closing)
     object_times: np.ndarray  # (K,) s
     object_poses: dict[str, np.ndarray]  # name -> (K, 3) X_WO predicted (nominal, first pressure variant)
     hand_end: np.ndarray  # planned planar hand pose at the end of the push
+
+    @property
+    def times(self) -> np.ndarray:
+        return np.asarray(self.motion.times)
+
+    @property
+    def q_arm(self) -> np.ndarray:
+        return np.array(self.motion.q_arm)
 
 
 def execution_of(scene, grasp, speed: float = SPEED) -> Execution:
@@ -65,36 +71,24 @@ def execution_of(scene, grasp, speed: float = SPEED) -> Execution:
     from ``ARM_APPROACH`` behind the start pose through the push, along its IK waypoints."""
     ev = grasp.evaluation
     q, back = grasp.q_arm, ARM_APPROACH  # the planner's checked path: the approach, then the push
-    s = np.linspace(0.0, ARM_APPROACH + ev.push_distance, len(q))
-    t = s / speed
-    t_push = float(t[-1])
-    # settle, close the fingers, hold
-    times = np.concatenate([t, [t_push + SETTLE_S, t_push + SETTLE_S + CLOSE_S,
-                                t_push + SETTLE_S + CLOSE_S + HOLD_S]])
-    q_all = np.vstack([q, q[-1], q[-1], q[-1]])
-    closed = Preshape(scene.preshape.spread, CLOSED_PROXIMAL)
-    preshapes = [scene.preshape] * (len(q) + 1) + [closed, closed]
+    motion = Motion.start(q[0], scene.preshape, label="approach")
+    motion.joints(q[1:], distance=ARM_APPROACH + ev.push_distance, speed=speed, label="push")
+    motion.hold(SETTLE_S, label="settle")
+    push_end = motion.t_end
+    motion.hold(CLOSE_S, Preshape(scene.preshape.spread, CLOSED_PROXIMAL), label="close").hold(HOLD_S)
     # predicted object motion: hand travel since the start pose = s - back
-    ko = np.arange(len(scene.objects))
-    poses = {}
-    T = None
-    for i in ko:
-        name = scene.names[i]
-        if name in ev.predicted:
-            traj = ev.predicted[name][0]  # first pressure variant, nominal sample: (T, 3)
-            T = len(traj)
-            poses[name] = traj
-    T = T or 2
+    poses = {name: ev.predicted[name][0] for name in scene.names  # first pressure variant, nominal
+             if name in ev.predicted}
+    T = len(next(reversed(poses.values()))) if poses else 2
     travel = np.linspace(0.0, ev.push_distance, T)
-    obj_t = np.concatenate([[0.0], (back + travel) / speed, [times[-1]]])
+    obj_t = np.concatenate([[0.0], (back + travel) / speed, [motion.t_end]])
     out = {}
-    for i in ko:
-        name = scene.names[i]
-        if not scene.objects[i].movable:
+    for name, obj in zip(scene.names, scene.objects, strict=True):
+        if not obj.movable:
             continue
-        traj = poses.get(name, np.repeat(scene.objects[i].pose[None], T, axis=0))
+        traj = poses.get(name, np.repeat(obj.pose[None], T, axis=0))
         out[name] = np.vstack([traj[:1], traj, traj[-1:]])
-    return Execution(times, q_all, preshapes, t_push + SETTLE_S, obj_t, out, ev.X_Wh_end)
+    return Execution(motion, push_end, obj_t, out, ev.X_Wh_end)
 
 
 def _hand_planar(plant, context, robot) -> np.ndarray:
@@ -120,9 +114,7 @@ def simulate_execution(scene, execution: Execution, meshcat=None, html: str | Pa
         world.scenario.simulation.time_step = time_step
     builder = DiagramBuilder()
     station = add_station(builder, world, meshcat, mode=mode)
-    trajectory = robot_trajectory(station.plant, station.robot, execution.times, execution.q_arm,
-                                  execution.preshapes)
-    connect_robot_trajectory(builder, station, trajectory)
+    connect_robot_trajectory(builder, station, execution.motion.trajectory(station.plant, station.robot))
     if mode == "kinematic":
         cols = np.hstack([execution.object_poses[n] for n in station.object_names]).T \
             if station.object_names else np.zeros((0, len(execution.object_times)))
@@ -137,31 +129,37 @@ def simulate_execution(scene, execution: Execution, meshcat=None, html: str | Pa
         pc = plant.GetMyMutableContextFromRoot(context)
         plant.SetPositions(pc, robot.arm, execution.q_arm[0])
         set_hand(plant, pc, robot, scene.preshape.spread, scene.preshape.proximal)
-    if meshcat is not None:
-        meshcat.StartRecording(set_visualizations_while_recording=False)
-    start = time.perf_counter()
-    simulator.AdvanceTo(execution.push_end_s)
     out: dict = {}
-    if mode == "physics":
-        pc = plant.GetMyContextFromRoot(context)
-        X_h = _hand_planar(plant, pc, robot)
-        target = _object_planar(plant, pc, scene.target)
-        out["target_in_hand"] = to_frame(X_h, target[None])[0]
-        out["hand_err_mm"] = 1000 * float(np.hypot(*(X_h[:2] - execution.hand_end[:2])))
-        out["target_grasped"] = bool(scene.zone.grasped(out["target_in_hand"][None], scene.com)[0])
-        errs = {}
-        for name in station.object_names:
-            if name == scene.target:
-                continue
-            predicted = execution.object_poses[name][-1]
-            errs[name] = 1000 * float(np.hypot(*(_object_planar(plant, pc, name)[:2] - predicted[:2])))
-        out["obstacle_err_mm"] = errs
-    simulator.AdvanceTo(execution.times[-1])
-    out["sim_wall_s"] = time.perf_counter() - start
-    if meshcat is not None:
-        meshcat.StopRecording()
-        if html is not None:
-            out["html"] = str(write_replay(meshcat, html))
+    with recording(meshcat, html) as replay:
+        start = time.perf_counter()
+        simulator.AdvanceTo(execution.push_end_s)
+        if mode == "physics":
+            out.update(_grasp_outcome(scene, execution, station, context))
+        simulator.AdvanceTo(execution.motion.t_end)
+        out["sim_wall_s"] = time.perf_counter() - start
+    if replay.path is not None:
+        out["html"] = str(replay.path)
+    return out
+
+
+def _grasp_outcome(scene, execution: Execution, station, context) -> dict:
+    """The simulated grasp at the end of the push: the target in the hand frame, the hand's error
+    from its planned pose, the grasp criterion, and each obstacle's error from its prediction."""
+    plant, robot = station.plant, station.robot
+    out: dict = {}
+    pc = plant.GetMyContextFromRoot(context)
+    X_h = _hand_planar(plant, pc, robot)
+    target = _object_planar(plant, pc, scene.target)
+    out["target_in_hand"] = to_frame(X_h, target[None])[0]
+    out["hand_err_mm"] = 1000 * float(np.hypot(*(X_h[:2] - execution.hand_end[:2])))
+    out["target_grasped"] = bool(scene.zone.grasped(out["target_in_hand"][None], scene.com)[0])
+    errs = {}
+    for name in station.object_names:
+        if name == scene.target:
+            continue
+        predicted = execution.object_poses[name][-1]
+        errs[name] = 1000 * float(np.hypot(*(_object_planar(plant, pc, name)[:2] - predicted[:2])))
+    out["obstacle_err_mm"] = errs
     return out
 
 

@@ -47,8 +47,9 @@ def test_demo_cli_prints_one_json_object(tmp_path):
 def test_physics_demo_pushes_the_target(tmp_path):
     from drake_push import DIAGRAMS_DIR
     from drake_push.demos.straight_push import run_demo
+    from drake_push.scenario.resolve import load_world
 
-    result = run_demo(DIAGRAMS_DIR / "table_push_physics.yaml", tmp_path / "physics.html")
+    result = run_demo(load_world(DIAGRAMS_DIR / "table_push_physics.yaml"), tmp_path / "physics.html")
     assert result.mode == "physics"
     moved = result.object_displacement_mm
     # The palm travels 100 mm past first contact: the bottle goes most of that way ...
@@ -62,13 +63,14 @@ def test_unreachable_push_is_an_input_error(tmp_path):
 
     from drake_push.core.errors import InputError
     from drake_push.demos.straight_push import run_demo
+    from drake_push.scenario.resolve import load_world
 
     far = tmp_path / "far.yaml"
     far.write_text("furniture:\n  - {name: table, type: table, pose: {x: 0.85, y: 0}}\n"
                    "objects:\n  - {name: a, type: soda_can, pose: {x: 1.22, y: 0.6}}\n"
                    "task: {push: {target: a, approach_deg: 90}}\n")
-    with pytest.raises(InputError, match="no feasible push: start pose unreachable"):
-        run_demo(far, tmp_path / "far.html")
+    with pytest.raises(InputError, match=r"far\.yaml: no feasible push: start pose unreachable"):
+        run_demo(load_world(far), tmp_path / "far.html", source=far)
 
 
 def test_scenarios_pick_their_demo(tmp_path):
@@ -76,16 +78,36 @@ def test_scenarios_pick_their_demo(tmp_path):
 
     from drake_push import DIAGRAMS_DIR
     from drake_push.core.errors import InputError
-    from drake_push.demos import DEFAULT_SCENARIO, DEMOS, demo_for
+    from drake_push.demos import DEFAULT_SCENARIO, DEMOS, demo_for, run_any_demo
+    from drake_push.scenario.resolve import load_world
 
-    assert demo_for(DIAGRAMS_DIR / "table_push.yaml") == "straight_push"
-    assert demo_for(DEFAULT_SCENARIO) == "push_grasp"  # issue 7: the default `make demo`
+    assert demo_for(load_world(DIAGRAMS_DIR / "table_push.yaml")) == "straight_push"
+    assert demo_for(load_world(DEFAULT_SCENARIO)) == "push_grasp"  # issue 7: the default `make demo`
     for path in DIAGRAMS_DIR.glob("*.yaml"):
-        assert demo_for(path) in DEMOS
+        assert demo_for(load_world(path)) in DEMOS
     odd = tmp_path / "odd.yaml"
     odd.write_text("task: {demo: juggling}\n")
-    with pytest.raises(InputError, match="unknown demo 'juggling'"):
-        demo_for(odd)
+    with pytest.raises(InputError, match=r"odd\.yaml: task\.demo: unknown demo 'juggling'"):
+        demo_for(load_world(odd), odd)
+    with pytest.raises(InputError, match=r"odd\.yaml: task\.demo: unknown demo"):
+        run_any_demo(odd, tmp_path / "odd.html")
     odd.write_text("objects: []\n")
     with pytest.raises(InputError, match="names nothing to demonstrate"):
-        demo_for(odd)
+        demo_for(load_world(odd))
+
+
+def test_the_scenario_is_read_once(tmp_path, monkeypatch):
+    """The registry chooses from the loaded world and hands that world to the demo."""
+    import drake_push.demos as demos
+    from drake_push import DIAGRAMS_DIR
+    from drake_push.demos import straight_push
+
+    loads, seen = [], {}
+    real = demos.load_world
+    monkeypatch.setattr(demos, "load_world", lambda path: loads.append(path) or real(path))
+    monkeypatch.setattr(straight_push, "run_demo",
+                        lambda world, html, meshcat=None, *, source: seen.update(world=world, source=source))
+    path = DIAGRAMS_DIR / "table_push.yaml"
+    demos.run_any_demo(path, tmp_path / "x.html")
+    assert loads == [path] and seen["source"] == path
+    assert seen["world"].scenario.task.push is not None

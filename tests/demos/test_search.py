@@ -129,7 +129,7 @@ def test_placement_support_is_other_furniture(world):
 @pytest.fixture(scope="module")
 def fridge_run(tmp_path_factory):
     html = tmp_path_factory.mktemp("search") / "fridge.html"
-    return html, run_search_demo(FRIDGE, html)
+    return html, run_search_demo(load_world(FRIDGE), html, source=FRIDGE)
 
 
 def test_fridge_search_finds_the_target_after_a_replan(fridge_run, world):
@@ -207,12 +207,12 @@ def test_errors_are_one_line(tmp_path):
     bad = tmp_path / "notarget.yaml"
     bad.write_text(text)
     with pytest.raises(InputError, match="search_target"):
-        run_search_demo(bad, tmp_path / "x.html")
+        run_search_demo(load_world(bad), tmp_path / "x.html", source=bad)
     heavy = tmp_path / "heavy.yaml"
     heavy.write_text(FRIDGE.read_text().replace("name: bottle_b, type: juice_bottle",
                                                 "name: bottle_b, type: dumbbell"))
     with pytest.raises(InputError, match="cannot lift"):
-        run_search_demo(heavy, tmp_path / "y.html")
+        run_search_demo(load_world(heavy), tmp_path / "y.html", source=heavy)
 
 
 def test_search_scene_html_runs_the_diagram(tmp_path, capsys):

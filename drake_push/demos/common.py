@@ -1,0 +1,53 @@
+"""What the demos share: naming the scenario in errors, the task fields they need, the straight
+push's motion, and starting and advancing a recorded simulation."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from pydrake.geometry import Meshcat
+from pydrake.systems.analysis import Simulator
+
+from drake_push.core.errors import InputError
+from drake_push.core.world import WorldModel
+from drake_push.planning.straight_push import StraightPushPlan
+from drake_push.plant.motion import Motion
+from drake_push.station import Station
+from drake_push.viz.meshcat_replay import recording
+
+
+def scenario_name(world: WorldModel, source: str | Path | None) -> str:
+    """How errors name the scenario: its file's name, else the scenario's own name."""
+    return Path(source).name if source is not None else (world.scenario.name or "<scenario>")
+
+
+def grasp_target(world: WorldModel, where: str) -> str:
+    """The scenario's ``task.grasp_target``; an InputError if it names none."""
+    target = world.scenario.task.grasp_target
+    if target is None:
+        raise InputError(f"{where}: task.grasp_target: this scenario names no object to grasp")
+    return target
+
+
+def straight_push_motion(plan: StraightPushPlan, approach_s: float, hold_s: float) -> Motion:
+    """A planned straight push as a motion: home to the start of the push (the plan's approach,
+    evenly over ``approach_s`` s), the push at the plan's times, then ``hold_s`` s still."""
+    motion = Motion.start(plan.approach_q[0], plan.preshape, label="approach")
+    motion.joints(np.vstack([plan.approach_q[1:], plan.q_arm[:1]]), duration=approach_s, label="approach")
+    motion.joints(plan.q_arm[1:], times=plan.times[1:], label="push")
+    return motion.hold(hold_s, label="hold")
+
+
+def start_arm(simulator: Simulator, station: Station, q_arm: np.ndarray) -> None:
+    """Physics mode: the plant's arm starts at ``q_arm`` (where the plan starts), not at zero."""
+    if station.mode == "physics":
+        context = station.plant.GetMyMutableContextFromRoot(simulator.get_mutable_context())
+        station.plant.SetPositions(context, station.robot.arm, q_arm)
+
+
+def run_recorded(simulator: Simulator, meshcat: Meshcat, t_end: float, html: str | Path) -> Path:
+    """Advance ``simulator`` to ``t_end`` (s) while recording Meshcat; write the replay to ``html``."""
+    with recording(meshcat, html) as replay:
+        simulator.AdvanceTo(t_end)
+    return replay.path
