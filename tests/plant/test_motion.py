@@ -59,24 +59,26 @@ def test_hand_closing_is_a_change_of_preshape(model):
 
 
 def test_hand_line_is_ik_at_speed(model):
-    X = push_hand_pose([0.6, 0.0, 0.85], 0.0)
+    X = push_hand_pose([0.62, 0.02, 0.79], 0.0)
     seed = model.solve_ik(X, WAM_HOME)
     assert seed.success
     motion = Motion.start(seed.q, PUSH_PRESHAPE)
     path = motion.hand_line(model, X, [1.0, 0.0, 0.0], 0.05, speed=0.1, step=0.01, label="push")
     assert path.success and len(motion.times) == len(path.q)
     assert motion.t_end == pytest.approx(0.5)
-    np.testing.assert_allclose(model.hand_pose(motion.q_end).translation(), [0.65, 0.0, 0.85], atol=2e-3)
+    np.testing.assert_allclose(model.hand_pose(motion.q_end).translation(), [0.67, 0.02, 0.79], atol=2e-3)
 
 
 def test_approach_from_above_ends_at_the_first_waypoint(model):
-    X = push_hand_pose([0.6, 0.0, 0.85], 0.0)
-    first = model.solve_ik(X, WAM_HOME)
-    approach = approach_from_above(model, WAM_HOME, X, first.q, lifts=(0.15,), step=0.02,
+    X = push_hand_pose([0.665, 0.02, 0.79], 0.0)  # the start of table_push.yaml's push
+    first = model.straight_path(X, [1.0, 0.0, 0.0], 0.0)
+    assert first.success
+    q0 = first.q[0]
+    approach = approach_from_above(model, WAM_HOME, X, q0, lifts=(0.15,), step=0.02,
                                    transfer_step=0.05, check=True)
     assert approach.success, approach.reason
     np.testing.assert_array_equal(approach.transfer[0], WAM_HOME)
-    np.testing.assert_array_equal(approach.descent[-1], first.q)
+    np.testing.assert_array_equal(approach.descent[-1], q0)
     assert np.max(np.abs(np.diff(approach.transfer, axis=0))) <= 0.05 + 1e-12
     top = model.hand_pose(approach.descent[0]).translation()
     np.testing.assert_allclose(top, X.translation() + np.array([0, 0, 0.15]), atol=2e-3)
@@ -85,7 +87,7 @@ def test_approach_from_above_ends_at_the_first_waypoint(model):
     assert one.t_end == 2.0 and len(one.times) == len(approach.transfer) + len(approach.descent) - 1
     two = plan_motion(approach, PUSH_PRESHAPE, 2.0, 1.0)
     assert two.times[len(approach.transfer) - 1] == 2.0 and two.t_end == 3.0
-    np.testing.assert_array_equal(two.q_end, first.q)
+    np.testing.assert_array_equal(two.q_end, q0)
 
 
 def test_approach_falls_back_to_a_joint_move():
