@@ -15,7 +15,7 @@ objects:
   - {name: shaker, type: salt_shaker, pose: {x: 0.83, y: 0.24, theta_deg: 0}, support: shelf/shelf_1}
   - {name: battery, type: battery_pack, pose: {x: 1.02, y: -0.20, theta_deg: 70}, support: shelf/shelf_1}
 camera:
-  pose: {xyz: [0.2, -0.9, 1.3]}
+  config: {X_PB: {translation: [0.2, -0.9, 1.3]}}
   look_at: [0.95, 0.0, 0.85]
 task:
   demo: clutter_grasp

@@ -15,9 +15,9 @@ objects:
   - {name: shaker, type: salt_shaker, pose: {x: 0.83, y: 0.24, theta_deg: 0}, support: shelf/shelf_1}
   - {name: battery, type: battery_pack, pose: {x: 1.02, y: -0.20, theta_deg: 70}, support: shelf/shelf_1}
 camera:
-  pose: {xyz: [0.2, -0.9, 1.3]}
+  config: {X_PB: {translation: [0.2, -0.9, 1.3]}}
   look_at: [0.95, 0.0, 0.85]
 task:
   demo: clutter_grasp
   grasp_target: target
-simulation: {object_mode: physics, time_step: 0.002}
+simulation: {object_mode: physics, plant: {time_step: 0.002}}

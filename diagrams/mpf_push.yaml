@@ -13,7 +13,7 @@ objects:
   - {name: box, type: poptart_box, pose: {x: 0.78, y: 0.01, theta_deg: 8},
      uncertainty: {sigma_xy: 0.01, sigma_theta: 0.15, samples: 300}}
 camera:
-  pose: {xyz: [0.1, 0.0, 1.6], rpy_deg: [-135, 0, -90]}
+  config: {X_PB: {translation: [0.1, 0.0, 1.6], rotation: !Rpy {deg: [-135, 0, -90]}}}
 task:
   demo: mpf
   push: {target: box, approach_deg: 0, distance: 0.17, standoff: 0.10, height: 0.06, speed: 0.05}

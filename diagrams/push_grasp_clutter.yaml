@@ -19,6 +19,6 @@ objects:
   - {name: battery, type: battery_pack, pose: {x: 0.52, y: 0.24, theta_deg: 70}}
   - {name: big_box, type: large_box, pose: {x: 1.08, y: -0.45, theta_deg: 10}}
 camera:
-  pose: {xyz: [0.1, 0.0, 1.6], rpy_deg: [-135, 0, -90]}
+  config: {X_PB: {translation: [0.1, 0.0, 1.6], rotation: !Rpy {deg: [-135, 0, -90]}}}
 task:
   grasp_target: target

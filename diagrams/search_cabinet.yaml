@@ -17,9 +17,8 @@ objects:
   - {name: bottle_a, type: juice_bottle, support: cabinet/shelf, pose: {x: 0.82, y: 0.18, theta_deg: 0}}
   - {name: can_b, type: soda_can, support: cabinet/shelf, pose: {x: 0.84, y: -0.24, theta_deg: 0}}
 camera:
-  pose: {xyz: [0.0, 0.20, 1.05]}
+  config: {X_PB: {translation: [0.0, 0.20, 1.05]}, focal: !FovDegrees {y: 55}}
   look_at: [0.95, 0.0, 0.58]
-  fov_y_deg: 55
 task:
   demo: search
   search_target: battery

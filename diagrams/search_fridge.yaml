@@ -16,9 +16,8 @@ objects:
   - {name: bottle_b, type: juice_bottle, support: fridge/shelf, pose: {x: 0.85, y: -0.18, theta_deg: 0}}
   - {name: box_a, type: poptart_box, support: fridge/shelf, pose: {x: 0.83, y: 0.18, theta_deg: 0}}
 camera:
-  pose: {xyz: [0.0, 0.15, 1.30]}
+  config: {X_PB: {translation: [0.0, 0.15, 1.30]}, focal: !FovDegrees {y: 55}}
   look_at: [0.98, 0.0, 0.90]
-  fov_y_deg: 55
 task:
   demo: search
   search_target: shaker

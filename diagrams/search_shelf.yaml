@@ -18,9 +18,8 @@ objects:
   - {name: poptarts, type: poptart_box, support: shelf/shelf_1, pose: {x: 0.80, y: 0.28, theta_deg: 10}}
   - {name: can_b, type: soda_can, support: shelf/shelf_1, pose: {x: 0.98, y: -0.28, theta_deg: 0}}
 camera:
-  pose: {xyz: [0.0, 0.25, 1.30]}
+  config: {X_PB: {translation: [0.0, 0.25, 1.30]}, focal: !FovDegrees {y: 55}}
   look_at: [0.92, 0.0, 0.88]
-  fov_y_deg: 55
 task:
   demo: search
   search_target: shaker

@@ -15,7 +15,7 @@ objects:
   - {name: dumbbell, type: dumbbell, pose: {x: 0.68, y: -0.30, theta_deg: 90}}
   - {name: shaker, type: salt_shaker, pose: {x: 0.98, y: 0.00, theta_deg: 0}}
 camera:
-  pose: {xyz: [0.95, -1.0, 1.45]}
+  config: {X_PB: {translation: [0.95, -1.0, 1.45]}}
   look_at: [0.85, 0.0, 0.75]
 task:
   push: {target: target, approach_deg: 0, distance: 0.10, standoff: 0.10, height: 0.06, speed: 0.1}

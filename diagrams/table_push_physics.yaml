@@ -15,8 +15,8 @@ objects:
   - {name: dumbbell, type: dumbbell, pose: {x: 0.68, y: -0.30, theta_deg: 90}}
   - {name: shaker, type: salt_shaker, pose: {x: 0.98, y: 0.00, theta_deg: 0}}
 camera:
-  pose: {xyz: [0.95, -1.0, 1.45]}
+  config: {X_PB: {translation: [0.95, -1.0, 1.45]}}
   look_at: [0.85, 0.0, 0.75]
 task:
   push: {target: target, approach_deg: 0, distance: 0.20, standoff: 0.10, height: 0.06, speed: 0.1}
-simulation: {object_mode: physics, time_step: 0.002}
+simulation: {object_mode: physics, plant: {time_step: 0.002}}

@@ -18,33 +18,26 @@ with exported, named ports.
 """
 
 import dataclasses as dc
-import math
 
 import numpy as np
 from pydrake.geometry import (
-    ClippingRange,
-    ColorRenderCamera,
-    DepthRange,
-    DepthRenderCamera,
     MakeRenderEngineVtk,
     Meshcat,
     MeshcatVisualizer,
     MeshcatVisualizerParams,
-    RenderCameraCore,
     RenderEngineVtkParams,
     Role,
     SceneGraph,
 )
-from pydrake.math import RigidTransform, RotationMatrix
-from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant, MultibodyPlantConfig
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
 from pydrake.multibody.tree import JointActuatorIndex, PdControllerGains
 from pydrake.systems.framework import Diagram, DiagramBuilder, InputPort, OutputPort
 from pydrake.systems.primitives import ConstantVectorSource, MatrixGain, SharedPointerSystem, TrajectorySource
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
-from pydrake.systems.sensors import CameraInfo, RgbdSensor
+from pydrake.systems.sensors import CameraConfig, RgbdSensor
 
 from drake_push.core.robot_facts import HAND_ACTUATED_JOINT_NAMES
-from drake_push.core.world import WorldModel, pose3_to_transform
+from drake_push.core.world import Camera, WorldModel
 from drake_push.plant.contents import add_plant_contents
 from drake_push.plant.robot import WamBh280
 from drake_push.systems.gravity_compensation import GravityCompensation
@@ -55,21 +48,6 @@ ARM_GAINS = PdControllerGains(p=800.0, d=80.0)
 
 
 HAND_GAINS = PdControllerGains(p=5.0, d=0.5)
-
-
-RENDERER = "vtk"
-
-
-def camera_pose(config) -> RigidTransform:
-    """X_WC of a scenario camera, in Drake's camera convention (+z forward, +x right, +y down)."""
-    if config.look_at is None:
-        return pose3_to_transform(config.pose)
-    p_WC = np.asarray(config.pose.xyz, dtype=float)
-    z = np.asarray(config.look_at, dtype=float) - p_WC
-    z /= np.linalg.norm(z)
-    x = np.cross(z, [0.0, 0.0, 1.0])
-    x /= np.linalg.norm(x)
-    return RigidTransform(RotationMatrix(np.column_stack([x, np.cross(z, x), z])), p_WC)
 
 
 @dc.dataclass
@@ -91,7 +69,7 @@ class Station:
     hand_desired_state_input: InputPort | None = None
     visualizer: MeshcatVisualizer | None = None
     #: The scenario's camera (an RgbdSensor rendering with VTK), if it has one.
-    camera: object | None = None
+    camera: RgbdSensor | None = None
 
     @property
     def query_object_output(self) -> OutputPort:
@@ -136,8 +114,7 @@ def add_station(
         scene_graph = builder.AddNamedSystem("scene_graph", SceneGraph())
         plant.RegisterAsSourceForSceneGraph(scene_graph)
     else:
-        config = MultibodyPlantConfig(time_step=sim.time_step, discrete_contact_approximation="sap")
-        plant, scene_graph = AddMultibodyPlant(config, builder)
+        plant, scene_graph = AddMultibodyPlant(sim.plant, builder)
     robot = add_plant_contents(plant, world)
     object_names = [o.name for o in world.objects.values() if o.movable]
     if mode == "physics":
@@ -156,7 +133,7 @@ def add_station(
             builder.Connect(plant.get_state_output_port(), gravity.get_input_port())
             builder.Connect(gravity.get_output_port(), plant.get_actuation_input_port(instance))
     if world.scenario.camera is not None:
-        station.camera = _add_camera(builder, station, world.scenario.camera)
+        station.camera = _add_camera(builder, station, world.scenario.camera.config, world.camera)
     if meshcat is not None:
         params = MeshcatVisualizerParams(role=Role.kIllustration, publish_period=sim.publish_period)
         station.visualizer = MeshcatVisualizer.AddToBuilder(
@@ -166,22 +143,24 @@ def add_station(
     return station
 
 
-def _add_camera(builder: DiagramBuilder, station: Station, config):
-    """An RGB-D camera at the scenario's pose, rendered by VTK (works without a display)."""
+def _add_camera(builder: DiagramBuilder, station: Station, config: CameraConfig,
+                camera: Camera) -> RgbdSensor:
+    """An RGB-D camera made from the scenario's CameraConfig, rendered by VTK (works without
+    a display), posed where the world model's camera is (the scenario's ``look_at`` applied)."""
     scene_graph = station.scene_graph
-    if not scene_graph.HasRenderer(RENDERER):
-        scene_graph.AddRenderer(RENDERER, MakeRenderEngineVtk(RenderEngineVtkParams()))
-    info = CameraInfo(config.width, config.height, math.radians(config.fov_y_deg))
-    core = RenderCameraCore(RENDERER, info, ClippingRange(0.05, 10.0), RigidTransform())
-    sensor = RgbdSensor(
-        parent_id=scene_graph.world_frame_id(),
-        X_PB=camera_pose(config),
-        color_camera=ColorRenderCamera(core, False),
-        depth_camera=DepthRenderCamera(core, DepthRange(0.05, 10.0)),
-    )
-    camera = builder.AddNamedSystem("camera", sensor)
-    builder.Connect(scene_graph.get_query_output_port(), camera.query_object_input_port())
-    return camera
+    if not scene_graph.HasRenderer(config.renderer_name):
+        params = config.renderer_class if isinstance(config.renderer_class, RenderEngineVtkParams) \
+            else RenderEngineVtkParams()
+        params.default_clear_color = config.background.rgba[:3]
+        scene_graph.AddRenderer(config.renderer_name, MakeRenderEngineVtk(params))
+    color, depth = config.MakeCameras()
+    X_BC = config.X_BC.GetDeterministicValue()
+    X_WS = camera.X_WC if X_BC.IsExactlyIdentity() else camera.X_WC @ X_BC.inverse()  # S: sensor body
+    sensor = RgbdSensor(parent_id=scene_graph.world_frame_id(), X_PB=X_WS,
+                        color_camera=color, depth_camera=depth)
+    added = builder.AddNamedSystem("camera", sensor)
+    builder.Connect(scene_graph.get_query_output_port(), added.query_object_input_port())
+    return added
 
 
 def _add_pd_actuators(plant: MultibodyPlant, robot: WamBh280) -> None:

@@ -86,7 +86,7 @@ def test_physics_station_objects_rest_under_gravity():
           - {name: table, type: table, pose: {x: 0.85, y: 0.0, theta_deg: 0}}
         objects:
           - {name: can, type: soda_can, pose: {x: 0.8, y: 0.1, theta_deg: 0}}
-        simulation: {object_mode: physics, time_step: 0.002}
+        simulation: {object_mode: physics, plant: {time_step: 0.002}}
         """)
     world = build_world(loads_scenario(text, "physics.yaml"), "physics.yaml")
     diagram, station = make_station(world)
@@ -116,7 +116,7 @@ def test_scenario_camera_renders_the_scene(world):
     diagram.GetInputPort("robot_positions").FixValue(context, _robot_q(station, WAM_HOME))
     diagram.GetInputPort("object_poses").FixValue(context, station.initial_object_poses())
     rgb = diagram.GetOutputPort("camera_rgb_image").Eval(context)
-    camera = world.scenario.camera
+    camera = world.camera
     assert rgb.data.shape == (camera.height, camera.width, 4)
     assert np.asarray(rgb.data[..., :3], dtype=float).std() > 20  # not a blank frame
     depth = np.asarray(diagram.GetOutputPort("camera_depth_image").Eval(context).data).squeeze()

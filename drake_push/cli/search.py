@@ -134,7 +134,8 @@ def _run_scene(args: argparse.Namespace) -> int:
     names = _algorithm_names(args.algorithm)
     world = load_world(args.scenario)
     scenario = world.scenario
-    if scenario.camera is None:
+    camera = world.camera
+    if camera is None:
         raise InputError(f"{args.scenario}: no camera: object search needs one")
     target_name = scenario.task.search_target
     if target_name is None:
@@ -142,7 +143,7 @@ def _run_scene(args: argparse.Namespace) -> int:
     target = world.objects[target_name]
     others = dc.replace(world, objects={k: v for k, v in world.objects.items() if k != target_name})
     grid = CandidateGrid(resolution=args.resolution)
-    scene = search_problem(others, scenario.camera, target.type, grid)
+    scene = search_problem(others, camera, target.type, grid)
     problem = scene.problem
     if args.problem_out:
         path = Path(args.problem_out)
@@ -157,7 +158,7 @@ def _run_scene(args: argparse.Namespace) -> int:
         "algorithms": {n: solve(problem, n, args.seed).to_json() for n in names},
     }
     if args.run:
-        run = run_search(others, scenario.camera, target.type, target.pose, target.z, grid=grid,
+        run = run_search(others, camera, target.type, target.pose, target.z, grid=grid,
                          seed=args.seed)
         result["run"] = {"found": run.found, "time": run.time, "replans": run.replans,
                          "initially_hidden": list(run.initially_hidden), "failure": run.failure,

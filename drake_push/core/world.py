@@ -8,16 +8,18 @@ clearance of its support.
 """
 
 import dataclasses as dc
+import math
+from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
 import shapely
-from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from shapely import affinity
 from shapely.geometry.base import BaseGeometry
 
 from drake_push.core.errors import InputError
-from drake_push.core.objects import ObjectType
+from drake_push.core.objects import FurnitureType, ObjectType
 
 
 @dc.dataclass
@@ -27,22 +29,36 @@ class Pose3:
     xyz: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 0.0])
     rpy_deg: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 0.0])
 
+
 def pose3_to_transform(pose: Pose3) -> RigidTransform:
     """The RigidTransform of a scenario pose (roll-pitch-yaw in degrees)."""
     rpy = RollPitchYaw(*np.radians(pose.rpy_deg))
     return RigidTransform(rpy, np.asarray(pose.xyz, dtype=float))
 
 
-@dc.dataclass
-class CameraConfig:
-    """A pinhole camera; its frame C follows Drake's convention (+z out of the lens, +y down)."""
+@dc.dataclass(frozen=True)
+class Camera:
+    """The pinhole camera the planners see through (resolved from the scenario's camera).
 
-    pose: Pose3 = dc.field(default_factory=Pose3)
-    #: A point (m, world) to aim at; when given it sets the orientation (image up = world up).
-    look_at: list[float] | None = None
-    width: int = 640
-    height: int = 480
-    fov_y_deg: float = 45.0
+    Its frame C follows Drake's convention: +z out of the lens, +x right, +y down.
+    """
+
+    X_WC: RigidTransform
+    width: int = 640  # pixels
+    height: int = 480  # pixels
+    fov_y: float = math.radians(45.0)  # vertical field of view (rad)
+
+
+def look_at_transform(p_WC: Sequence[float], p_WT: Sequence[float]) -> RigidTransform:
+    """X_WC of a camera at p_WC aimed at p_WT with image rows horizontal (image up = world up)."""
+    p_WC = np.asarray(p_WC, dtype=float)
+    z = np.asarray(p_WT, dtype=float) - p_WC
+    z /= np.linalg.norm(z)
+    x = np.cross(z, [0.0, 0.0, 1.0])
+    if np.linalg.norm(x) < 1e-9:
+        raise InputError("camera: cannot look straight up or down with image rows horizontal")
+    x /= np.linalg.norm(x)
+    return RigidTransform(RotationMatrix(np.column_stack([x, np.cross(z, x), z])), p_WC)
 
 
 if TYPE_CHECKING:  # the world keeps the scenario it was resolved from; nothing here reads it
@@ -88,6 +104,15 @@ class Box:
         return (self.center_W[2] - self.size[2] / 2, self.center_W[2] + self.size[2] / 2)
 
 
+@dc.dataclass(frozen=True)
+class Furniture:
+    """A piece of furniture placed in the world (welded to it)."""
+
+    name: str
+    type: FurnitureType
+    planar_pose: np.ndarray  # (x, y, theta): the planar pose of F in W (m, m, rad)
+
+
 @dc.dataclass
 class WorldObject:
     """A movable object placed on a support."""
@@ -116,7 +141,11 @@ class WorldObject:
 
 @dc.dataclass
 class WorldModel:
-    """A scenario resolved: objects, supports, immovable boxes, and where the robot stands."""
+    """A scenario resolved: what the planners and the plant read.
+
+    ``scenario`` is the file it came from, for the station and the demos (their
+    simulation and task settings); nothing below them reads it.
+    """
 
     scenario: "Scenario"
     objects: dict[str, WorldObject]
@@ -124,6 +153,12 @@ class WorldModel:
     boxes: list[Box]  # furniture boards and obstacles: everything immovable
     #: Pose of the WAM's base mounting face in the world.
     X_WB: RigidTransform = dc.field(default_factory=RigidTransform)
+    furniture: list[Furniture] = dc.field(default_factory=list)
+    #: The scenario's immovable boxes (also in ``boxes``), welded to the world.
+    obstacles: list[Box] = dc.field(default_factory=list)
+    #: The arm's 7 joint angles at the start (rad); None: the robot's home pose.
+    initial_arm_q: np.ndarray | None = None
+    camera: Camera | None = None
 
     def object(self, name: str) -> WorldObject:
         if name not in self.objects:

@@ -511,7 +511,7 @@ def run_search_demo(scenario: str | Path, html: str | Path, meshcat=None, *, alg
     start = time.perf_counter()
     world = load_world(scenario)
     where = Path(scenario).name
-    camera = world.scenario.camera
+    camera = world.camera
     target_name = world.scenario.task.search_target
     if camera is None:
         raise InputError(f"{where}: no camera: object search needs one")
@@ -542,7 +542,7 @@ def run_search_demo(scenario: str | Path, html: str | Path, meshcat=None, *, alg
     names = [o.name for o in world.objects.values() if o.movable]
     index = {n: i for i, n in enumerate(names)}
     motion = _Motion()
-    look_q = np.asarray(world.scenario.robot.initial_arm_q or LOOK_Q, float)
+    look_q = np.asarray(world.initial_arm_q if world.initial_arm_q is not None else LOOK_Q, float)
     motion.add(0.0, look_q, PUSH_PRESHAPE, -1)
     motion.add(LOOK_S, look_q, PUSH_PRESHAPE, -1)
     looks = [motion.t[-1]]

@@ -473,7 +473,7 @@ class ClutterScene:
                 self.contact[i, j] = self.contact[j, i] = prints[i].distance(prints[j]) < CONTACT_TOL
         self.supports = [o.support.region_W for o in self.objects]
         self.geometry = _ShapeTable(self.shapes + self.boxes)
-        base = np.asarray(world.scenario.robot.base.xyz[:2], dtype=float)
+        base = np.asarray(world.X_WB.translation()[:2], dtype=float)
         p = np.asarray(obj.pose[:2])
         self.bearing = math.atan2(p[1] - base[1], p[0] - base[0])
         self.base = base

@@ -210,7 +210,7 @@ def from_frame(X_Wh: np.ndarray, pts_h: np.ndarray) -> np.ndarray:
 
 def candidate_directions(world: WorldModel, p_WO: np.ndarray, n: int = N_DIRECTIONS) -> np.ndarray:
     """n directions over [0, 2 pi), nearest the radial direction from the robot base first."""
-    base = np.asarray(world.scenario.robot.base.xyz[:2], dtype=float)
+    base = np.asarray(world.X_WB.translation()[:2], dtype=float)
     radial = math.atan2(p_WO[1] - base[1], p_WO[0] - base[0])
     k = np.arange(n)
     offsets = np.where(k % 2 == 1, (k + 1) // 2, -(k // 2)) * (2 * math.pi / n)
@@ -432,7 +432,7 @@ class GraspPlanner:
         self.models: dict[Preshape, RobotPlanningModel] = {}
         if with_arm:
             others = {k: v for k, v in world.objects.items() if k != target}
-            arm_world = WorldModel(world.scenario, others, world.supports, world.boxes)
+            arm_world = dc.replace(world, objects=others)
             self.models = {p: RobotPlanningModel(arm_world, p) for p in self.preshapes}
         self.wrist = WristReach.of(next(iter(self.models.values()))) if self.models else None
         self.setup_s = time.perf_counter() - start
@@ -461,7 +461,7 @@ class GraspPlanner:
     def reachable(self, p_W: np.ndarray, direction: np.ndarray, distance: np.ndarray, z: float | None
                   ) -> np.ndarray:
         """:meth:`within_reach` of many hand paths: starts (..., 2), directions (...), distances (...)."""
-        base = np.asarray(self.world.scenario.robot.base.xyz[:2], dtype=float)
+        base = np.asarray(self.world.X_WB.translation()[:2], dtype=float)
         u = np.stack([np.cos(direction), np.sin(direction)], -1)
         end = p_W + np.asarray(distance)[..., None] * u
         far = np.maximum(np.linalg.norm(p_W - base, axis=-1), np.linalg.norm(end - base, axis=-1))
@@ -474,7 +474,7 @@ class GraspPlanner:
         """IK seeds: the shoulder turned toward the hand's start with the elbow above the
         table (what a push over a table top needs), the home pose, then the upper arm
         rolled with the elbow bent high (pushes close to the table's edge)."""
-        base = np.asarray(self.world.scenario.robot.base.xyz[:2], dtype=float)
+        base = np.asarray(self.world.X_WB.translation()[:2], dtype=float)
         yaw = math.atan2(X_Wh0[1] - base[1], X_Wh0[0] - base[0])
         return [np.array([yaw, 0.3, 0.0, 1.6, 0.0, -0.3, 0.0]), WAM_HOME,
                 np.array([yaw, -0.2, 1.8, 2.3, 0.0, 0.75, 0.0])]

@@ -1,13 +1,11 @@
 """Populate a MultibodyPlant from a world: the robot, furniture, obstacles and objects."""
 
-import math
-
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
-from drake_push.core.objects import SdfShape, furniture_sdf, furniture_type, object_sdf, single_body_sdf
+from drake_push.core.objects import SdfShape, furniture_sdf, object_sdf, single_body_sdf
 from drake_push.core.world import WorldModel
 from drake_push.plant.robot import WamBh280, add_wam_bh280
 
@@ -32,7 +30,6 @@ def add_plant_contents(
     the scenario's objects (immovable ones, or all with ``weld_objects``, are
     welded at their pose).
     """
-    scenario = world.scenario
     X_WB = world.X_WB
     robot = add_wam_bh280(plant, X_WB)
     parser = Parser(plant)
@@ -43,14 +40,15 @@ def add_plant_contents(
             single_body_sdf("robot_pedestal", [shape], PEDESTAL_RGBA, mass=50.0), "sdf")
         X_WP = RigidTransform([*X_WB.translation()[:2], height / 2])
         plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("robot_pedestal", pedestal), X_WP)
-    for f in scenario.furniture:
-        (instance,) = parser.AddModelsFromString(furniture_sdf(furniture_type(f.type), f.name), "sdf")
-        X_WF = planar_to_transform(np.array([f.pose.x, f.pose.y, math.radians(f.pose.theta_deg)]), 0.0)
+    for f in world.furniture:
+        (instance,) = parser.AddModelsFromString(furniture_sdf(f.type, f.name), "sdf")
+        X_WF = planar_to_transform(f.planar_pose, 0.0)
         plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(f.name, instance), X_WF)
-    for ob in scenario.obstacles:
-        box_sdf = single_body_sdf(ob.name, [SdfShape("box", "box", tuple(ob.size))], OBSTACLE_RGBA, mass=10.0)
+    for ob in world.obstacles:
+        shape = SdfShape("box", "box", tuple(float(v) for v in ob.size))
+        box_sdf = single_body_sdf(ob.name, [shape], OBSTACLE_RGBA, mass=10.0)
         (instance,) = parser.AddModelsFromString(box_sdf, "sdf")
-        X_WOb = RigidTransform(RotationMatrix.MakeZRotation(math.radians(ob.yaw_deg)), ob.center)
+        X_WOb = RigidTransform(RotationMatrix.MakeZRotation(ob.yaw), ob.center_W)
         plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(ob.name, instance), X_WOb)
     for obj in world.objects.values() if include_objects else ():
         (instance,) = parser.AddModelsFromString(object_sdf(obj.type, obj.name), "sdf")

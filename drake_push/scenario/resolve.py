@@ -5,32 +5,38 @@ from pathlib import Path
 
 import numpy as np
 import shapely
+from pydrake.systems.sensors import CameraConfig
 
 from drake_push.core.errors import InputError
 from drake_push.core.objects import furniture_type, object_type
 from drake_push.core.world import (
     TOUCH_TOL,
     Box,
+    Camera,
+    Furniture,
     Support,
     WorldModel,
     WorldObject,
     _check_no_interpenetration,
+    look_at_transform,
     place,
     pose3_to_transform,
 )
-from drake_push.scenario.schema import Scenario, load_scenario
+from drake_push.scenario.schema import Scenario, SceneCamera, load_scenario
 
 
 def build_world(scenario: Scenario, where: str = "<scenario>") -> WorldModel:
     """Resolve ``scenario`` and check that its start state is physically valid."""
     supports: dict[str, Support] = {}
     boxes: list[Box] = []
+    furniture: list[Furniture] = []
     for i, f in enumerate(scenario.furniture):
         try:
             ftype = furniture_type(f.type)
         except InputError as exc:
             raise InputError(f"{where}: furniture[{i}].type: {exc}") from None
         yaw = math.radians(f.pose.theta_deg)
+        furniture.append(Furniture(f.name, ftype, np.array([f.pose.x, f.pose.y, yaw])))
         c, s = math.cos(yaw), math.sin(yaw)
         R = np.array([[c, -s], [s, c]])
         p = np.array([f.pose.x, f.pose.y])
@@ -40,8 +46,9 @@ def build_world(scenario: Scenario, where: str = "<scenario>") -> WorldModel:
         for sup in ftype.supports:
             region = place(sup.polygon(), np.array([f.pose.x, f.pose.y, yaw]))
             supports[f"{f.name}/{sup.name}"] = Support(f"{f.name}/{sup.name}", sup.z, region, sup.clearance)
-    for ob in scenario.obstacles:
-        boxes.append(Box(ob.name, np.array(ob.size), np.array(ob.center), math.radians(ob.yaw_deg)))
+    obstacles = [Box(ob.name, np.array(ob.size), np.array(ob.center), math.radians(ob.yaw_deg))
+                 for ob in scenario.obstacles]
+    boxes += obstacles
 
     objects: dict[str, WorldObject] = {}
     for i, o in enumerate(scenario.objects):
@@ -66,7 +73,30 @@ def build_world(scenario: Scenario, where: str = "<scenario>") -> WorldModel:
         objects[o.name] = WorldObject(o.name, otype, pose, support, u.sigma_xy, u.sigma_theta,
                                       u.samples, o.movable)
     _check_no_interpenetration(objects, boxes, where)
-    return WorldModel(scenario, objects, supports, boxes, pose3_to_transform(scenario.robot.base))
+    q0 = scenario.robot.initial_arm_q
+    return WorldModel(
+        scenario, objects, supports, boxes, pose3_to_transform(scenario.robot.base),
+        furniture=furniture, obstacles=obstacles,
+        initial_arm_q=np.asarray(q0, dtype=float) if q0 is not None else None,
+        camera=resolve_camera(scenario.camera) if scenario.camera is not None else None,
+    )
+
+
+def resolve_camera(camera: SceneCamera) -> Camera:
+    """The planners' pinhole camera of the scenario's camera: X_WC of its color image
+    (``X_PB`` from the world, aimed at ``look_at`` if given, then ``X_BC``), size and
+    vertical field of view."""
+    c = camera.config
+    X_WB = c.X_PB.GetDeterministicValue()
+    if camera.look_at is not None:
+        X_WB = look_at_transform(X_WB.translation(), camera.look_at)
+    X_BC = c.X_BC.GetDeterministicValue()
+    X_WC = X_WB if X_BC.IsExactlyIdentity() else X_WB @ X_BC
+    if isinstance(c.focal, CameraConfig.FovDegrees) and c.focal.y is not None:
+        fov_y = math.radians(c.focal.y)
+    else:
+        fov_y = 2.0 * math.atan(c.height / 2.0 / c.focal_y())
+    return Camera(X_WC, c.width, c.height, fov_y)
 
 
 def _find_support(name: str | None, pose: np.ndarray, supports: dict[str, Support], where: str) -> Support:

@@ -16,11 +16,15 @@ import types
 import typing
 from pathlib import Path
 
+import numpy as np
 import yaml
 from pydrake.common.yaml import yaml_load_typed
+from pydrake.geometry import RenderEngineVtkParams
+from pydrake.multibody.plant import MultibodyPlantConfig
+from pydrake.systems.sensors import CameraConfig
 
 from drake_push.core.errors import InputError
-from drake_push.core.world import CameraConfig, Pose3
+from drake_push.core.world import Pose3
 from drake_push.planning.straight_push import PushTask
 
 
@@ -46,8 +50,6 @@ class Uncertainty:
 class RobotConfig:
     base: Pose3 = dc.field(default_factory=Pose3)  # X_WB of the WAM's mounting face
     initial_arm_q: list[float] | None = None  # 7 joint angles (rad); None = the home pose
-    spread: float = 0.0  # BarrettHand spread (rad)
-    proximal: float = 0.0  # BarrettHand proximal flex (rad), all three fingers
 
 
 @dc.dataclass
@@ -81,13 +83,6 @@ class ObstacleConfig:
 
 
 @dc.dataclass
-class RegionConfig:
-    """A rectangle [x_min, x_max, y_min, y_max] in the world plane."""
-
-    bounds: list[float] = dc.field(default_factory=list)
-
-
-@dc.dataclass
 class TaskConfig:
     #: Which demo ``drake-push demo`` runs (see drake_push.demo.DEMOS); None: inferred
     #: from the task (grasp_target -> push_grasp, push -> straight_push).
@@ -95,15 +90,35 @@ class TaskConfig:
     push: PushTask | None = None
     grasp_target: str | None = None
     search_target: str | None = None
-    rearrange_goal: RegionConfig | None = None
-    negative_goal: list[RegionConfig] = dc.field(default_factory=list)
+
+
+def _default_camera() -> CameraConfig:
+    """Drake's camera defaults, but clipping and depth range 0.05-10 m for a room-sized scene."""
+    return CameraConfig(clipping_near=0.05, clipping_far=10.0, z_near=0.05, z_far=10.0)
+
+
+@dc.dataclass
+class SceneCamera:
+    """The scene's camera: Drake's :class:`CameraConfig` (size, focal, ``X_PB`` from the
+    world, renderer, ranges) and a point to aim it at."""
+
+    config: CameraConfig = dc.field(default_factory=_default_camera)
+    #: A point (m, world) to aim at; when given it sets the orientation of ``config.X_PB``
+    #: (image up = world up), of which only the translation is then used.
+    look_at: list[float] | None = None
+
+
+def _default_plant() -> MultibodyPlantConfig:
+    """Drake's plant defaults, with a 1 ms step and the SAP contact solver (physics mode)."""
+    return MultibodyPlantConfig(time_step=1e-3, discrete_contact_approximation="sap")
 
 
 @dc.dataclass
 class SimulationConfig:
-    time_step: float = 1e-3  # s, discrete MultibodyPlant step
     #: "kinematic": poses come from planner-side systems; "physics": objects are free bodies.
     object_mode: str = "kinematic"
+    #: The discrete MultibodyPlant of physics mode (Drake's config; ``AddMultibodyPlant``).
+    plant: MultibodyPlantConfig = dc.field(default_factory=_default_plant)
     publish_period: float = 1 / 30  # s, Meshcat recording rate
 
 
@@ -115,7 +130,7 @@ class Scenario:
     furniture: list[FurnitureConfig] = dc.field(default_factory=list)
     objects: list[ObjectConfig] = dc.field(default_factory=list)
     obstacles: list[ObstacleConfig] = dc.field(default_factory=list)
-    camera: CameraConfig | None = None
+    camera: SceneCamera | None = None
     task: TaskConfig = dc.field(default_factory=TaskConfig)
     simulation: SimulationConfig = dc.field(default_factory=SimulationConfig)
 
@@ -133,7 +148,7 @@ def load_scenario(path: str | Path) -> Scenario:
 def loads_scenario(text: str, where: str = "<scenario>") -> Scenario:
     """Like :func:`load_scenario`, from a YAML string."""
     try:
-        raw = yaml.safe_load(text)
+        raw = yaml.load(text, Loader=_TaggedLoader)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         at = f" at line {mark.line + 1}" if mark else ""
@@ -144,33 +159,86 @@ def loads_scenario(text: str, where: str = "<scenario>") -> Scenario:
         check_structure(raw, Scenario, "")
     except InputError as exc:
         raise InputError(f"{where}: {exc}") from None
-    scenario = yaml_load_typed(schema=Scenario, data=text, allow_yaml_with_no_schema=False)
+    try:
+        scenario = yaml_load_typed(schema=Scenario, data=text, allow_yaml_with_no_schema=False)
+    except (RuntimeError, TypeError, ValueError) as exc:  # what the structure check let through
+        raise InputError(f"{where}: {str(exc).splitlines()[0]}") from None
     check_values(scenario, where)
     return scenario
 
 
+@dc.dataclass(frozen=True)
+class _Tagged:
+    """A YAML node with a tag (``!FovDegrees {y: 45}``): Drake's way to pick a variant."""
+
+    tag: str
+    value: typing.Any
+
+
+class _TaggedLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, keeping ``!Tag`` nodes as :class:`_Tagged` values."""
+
+
+def _construct_tagged(loader: yaml.SafeLoader, suffix: str, node: yaml.Node) -> _Tagged:
+    if isinstance(node, yaml.MappingNode):
+        value = loader.construct_mapping(node, deep=True)
+    elif isinstance(node, yaml.SequenceNode):
+        value = loader.construct_sequence(node, deep=True)
+    else:
+        value = loader.construct_scalar(node)
+    return _Tagged(suffix, value)
+
+
+_TaggedLoader.add_multi_constructor("!", _construct_tagged)
+
+
+def _schema_fields(schema: typing.Any) -> dict[str, typing.Any] | None:
+    """Field name -> type of a dataclass or of a Drake config type (its ``__fields__``), else None."""
+    if dc.is_dataclass(schema):
+        return typing.get_type_hints(schema)
+    fields = getattr(schema, "__fields__", None)
+    if isinstance(schema, type) and isinstance(fields, tuple):
+        return {f.name: f.type for f in fields}
+    return None
+
+
 def check_structure(value: typing.Any, schema: typing.Any, path: str) -> None:
-    """Check raw YAML data against a dataclass schema; errors name the field path."""
+    """Check raw YAML data against a schema (our dataclasses and Drake's config types);
+    errors name the field path."""
     origin = typing.get_origin(schema)
     if origin in (typing.Union, types.UnionType):
-        options = typing.get_args(schema)
-        if value is None and type(None) in options:
+        options = [t for t in typing.get_args(schema) if t is not type(None)]
+        if value is None and len(options) < len(typing.get_args(schema)):
             return
-        schema = next(t for t in options if t is not type(None))
+        if isinstance(value, _Tagged):
+            chosen = [t for t in options if getattr(t, "__name__", "") == value.tag]
+            if not chosen:
+                names = ", ".join(f"!{getattr(t, '__name__', t)}" for t in options
+                                  if _schema_fields(t) is not None)
+                raise InputError(f"{path}: unknown tag !{value.tag} (choose from {names})")
+            check_structure(value.value, chosen[0], path)
+            return
+        # untagged: Drake takes the first alternative; a plain value may also match a primitive one
+        plain = [t for t in options if t in (float, int, str, bool, np.ndarray)]
+        schema = options[0]
+        if not isinstance(value, dict) and plain:
+            schema = plain[0]
         origin = typing.get_origin(schema)
-    if dc.is_dataclass(schema):
+    if isinstance(value, _Tagged):
+        raise InputError(f"{path}: unexpected tag !{value.tag}")
+    fields = _schema_fields(schema)
+    if fields is not None:
         if not isinstance(value, dict):
-            raise InputError(f"{path or 'scenario'}: expected a mapping of {_fields(schema)}, got {value!r}")
-        hints = typing.get_type_hints(schema)
+            raise InputError(f"{path or 'scenario'}: expected a mapping of {_fields(fields)}, got {value!r}")
         for key, item in value.items():
-            if key not in hints:
+            if key not in fields:
                 where = f"{path}: unknown field" if path else "unknown field"
-                raise InputError(f"{where} {key!r} (fields: {_fields(schema)})")
-            check_structure(item, hints[key], f"{path}.{key}" if path else key)
-    elif origin is list:
+                raise InputError(f"{where} {key!r} (fields: {_fields(fields)})")
+            check_structure(item, fields[key], f"{path}.{key}" if path else key)
+    elif origin is list or schema is np.ndarray:
         if not isinstance(value, list):
             raise InputError(f"{path}: expected a list, got {value!r}")
-        (item_type,) = typing.get_args(schema)
+        item_type = typing.get_args(schema)[0] if origin is list else float
         for i, item in enumerate(value):
             check_structure(item, item_type, f"{path}[{i}]")
     elif origin is dict:
@@ -194,8 +262,8 @@ def check_structure(value: typing.Any, schema: typing.Any, path: str) -> None:
         raise InputError(f"{path}: expected a string, got {value!r}")
 
 
-def _fields(schema) -> str:
-    return ", ".join(f.name for f in dc.fields(schema))
+def _fields(fields: dict[str, typing.Any]) -> str:
+    return ", ".join(fields)
 
 
 def check_values(s: Scenario, where: str) -> None:
@@ -232,16 +300,7 @@ def check_values(s: Scenario, where: str) -> None:
         for v in ob.size:
             positive(v, f"obstacles[{i}].size")
     if s.camera is not None:
-        length(s.camera.pose.xyz, 3, "camera.pose.xyz")
-        if s.camera.look_at is not None:
-            length(s.camera.look_at, 3, "camera.look_at")
-            d = [a - b for a, b in zip(s.camera.look_at, s.camera.pose.xyz, strict=True)]
-            if math.hypot(d[0], d[1]) < 1e-6:
-                raise InputError(f"{where}: camera.look_at: must not be straight above or below the camera")
-        positive(s.camera.width, "camera.width")
-        positive(s.camera.height, "camera.height")
-        if not 0 < s.camera.fov_y_deg < 180:
-            raise InputError(f"{where}: camera.fov_y_deg: must be in (0, 180), got {s.camera.fov_y_deg}")
+        _check_camera(s.camera, where)
     t = s.task
     if t.push is not None:
         positive(t.push.distance, "task.push.distance")
@@ -255,17 +314,61 @@ def check_values(s: Scenario, where: str) -> None:
                           ("task.search_target", t.search_target)):
         if target is not None and target not in object_names:
             raise InputError(f"{where}: {field}: no object named {target!r}")
-    for field, region in [("task.rearrange_goal", t.rearrange_goal)] + [
-        (f"task.negative_goal[{i}]", r) for i, r in enumerate(t.negative_goal)
-    ]:
-        if region is not None:
-            length(region.bounds, 4, f"{field}.bounds")
-            x0, x1, y0, y1 = region.bounds
-            if not (x1 > x0 and y1 > y0):
-                raise InputError(f"{where}: {field}.bounds: empty rectangle {region.bounds}")
-    positive(s.simulation.time_step, "simulation.time_step")
+    plant = s.simulation.plant
+    positive(plant.time_step, "simulation.plant.time_step")
+    for field, value, choices in (
+        ("discrete_contact_approximation", plant.discrete_contact_approximation, DISCRETE_APPROXIMATIONS),
+        ("contact_model", plant.contact_model, CONTACT_MODELS),
+    ):
+        if value not in choices:
+            raise InputError(f"{where}: simulation.plant.{field}: must be one of {', '.join(choices)},"
+                             f" got {value!r}")
     positive(s.simulation.publish_period, "simulation.publish_period")
     if s.simulation.object_mode not in ("kinematic", "physics"):
         raise InputError(
             f"{where}: simulation.object_mode: must be kinematic or physics, got {s.simulation.object_mode!r}"
         )
+
+
+#: MultibodyPlantConfig values Drake accepts ("" for the approximation: Drake's default solver).
+DISCRETE_APPROXIMATIONS = ("", "tamsi", "sap", "similar", "lagged")
+
+
+CONTACT_MODELS = ("point", "hydroelastic", "hydroelastic_with_fallback")
+
+
+def _check_camera(camera: SceneCamera, where: str) -> None:
+    """One-line errors for the camera values the station and the planners rely on."""
+    c = camera.config
+    field = f"{where}: camera.config"
+    for name, value in (("width", c.width), ("height", c.height)):
+        if not value > 0:
+            raise InputError(f"{field}.{name}: must be > 0, got {value}")
+    focal = c.focal
+    if isinstance(focal, CameraConfig.FovDegrees):
+        given = [(k, v) for k, v in (("x", focal.x), ("y", focal.y)) if v is not None]
+        if not given:
+            raise InputError(f"{field}.focal: give x or y (degrees)")
+        for k, v in given:
+            if not 0 < v < 180:
+                raise InputError(f"{field}.focal.{k}: must be in (0, 180) degrees, got {v}")
+    else:
+        for k, v in (("x", focal.x), ("y", focal.y)):
+            if v is not None and not v > 0:
+                raise InputError(f"{field}.focal.{k}: must be > 0 (pixels), got {v}")
+    if c.X_PB.base_frame not in (None, "world", "WorldBody"):
+        raise InputError(f"{field}.X_PB.base_frame: the scene camera is posed in the world,"
+                         f" got {c.X_PB.base_frame!r}")
+    try:
+        p_WC = c.X_PB.GetDeterministicValue().translation()
+    except RuntimeError:
+        raise InputError(f"{field}.X_PB: must be deterministic (no random distributions)") from None
+    renderer = c.renderer_class
+    if not (isinstance(renderer, RenderEngineVtkParams) or renderer in ("", "RenderEngineVtk")):
+        raise InputError(f"{field}.renderer_class: only VTK renders here (headless), got {renderer!r}")
+    if camera.look_at is not None:
+        if len(camera.look_at) != 3:
+            raise InputError(f"{where}: camera.look_at: expected 3 numbers, got {len(camera.look_at)}")
+        d = [a - b for a, b in zip(camera.look_at, p_WC, strict=True)]
+        if math.hypot(d[0], d[1]) < 1e-6:
+            raise InputError(f"{where}: camera.look_at: must not be straight above or below the camera")

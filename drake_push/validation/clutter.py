@@ -117,7 +117,7 @@ def simulate_execution(scene, execution: Execution, meshcat=None, html: str | Pa
     grasp criterion at the end of the push and each obstacle's distance from its predicted final pose."""
     world = scene.world
     if time_step is not None:
-        world.scenario.simulation.time_step = time_step
+        world.scenario.simulation.plant.time_step = time_step
     builder = DiagramBuilder()
     station = add_station(builder, world, meshcat, mode=mode)
     trajectory = robot_trajectory(station.plant, station.robot, execution.times, execution.q_arm,

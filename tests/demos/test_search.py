@@ -145,7 +145,7 @@ def test_fridge_search_finds_the_target_after_a_replan(fridge_run, world):
     model = RobotPlanningModel(world, PUSH_PRESHAPE, include_objects=False)
     surface = placement_surface(placement_support(world, world.objects["shaker"]), model)
     target = world.objects["shaker"]
-    pure = run_search(others, world.scenario.camera, target.type, target.pose, target.z,
+    pure = run_search(others, world.camera, target.type, target.pose, target.z,
                       surface=surface)
     assert result.removed == [s.removed for s in pure.steps]
     # thesis 5.7: the can behind the bottle is unseen until the bottle goes, then the plan is redone

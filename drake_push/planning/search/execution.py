@@ -32,7 +32,7 @@ import trimesh
 
 from drake_push.core.errors import InputError
 from drake_push.core.objects import ObjectType
-from drake_push.core.world import CameraConfig, WorldModel, WorldObject
+from drake_push.core.world import Camera, WorldModel, WorldObject
 from drake_push.planning.search.geometry import (
     CandidateGrid,
     ReachModel,
@@ -112,7 +112,7 @@ def _points_W(otype: ObjectType, pose: np.ndarray, z: float) -> np.ndarray:
     return pts
 
 
-def _clear(world: WorldModel, camera: CameraConfig, pts: np.ndarray, skip: str | None) -> np.ndarray:
+def _clear(world: WorldModel, camera: Camera, pts: np.ndarray, skip: str | None) -> np.ndarray:
     """Which points the camera sees (in view, no object but ``skip`` nor furniture in between)."""
     mesh, owner, n = _world_mesh(world, skip)
     _, p_WC = camera_frame(camera)
@@ -120,13 +120,13 @@ def _clear(world: WorldModel, camera: CameraConfig, pts: np.ndarray, skip: str |
     return in_view(camera, pts) & ~hits.any(axis=1) & ~furniture
 
 
-def target_visible(world: WorldModel, camera: CameraConfig, target: ObjectType,
+def target_visible(world: WorldModel, camera: Camera, target: ObjectType,
                    target_pose: np.ndarray, z: float) -> bool:
     """Is the target fully visible (every sampled point seen, as for the candidates)?"""
     return bool(_clear(world, camera, _points_W(target, np.asarray(target_pose), z), None).all())
 
 
-def seen_objects(world: WorldModel, camera: CameraConfig, names: Iterable[str]) -> set[str]:
+def seen_objects(world: WorldModel, camera: Camera, names: Iterable[str]) -> set[str]:
     """The objects of ``names`` of which the camera sees at least one sampled point."""
     out = set()
     for name in names:
@@ -151,7 +151,7 @@ def _shadows(outline: np.ndarray, height: float, poses: np.ndarray, z: float,
 
 
 def explored_placement(world: WorldModel, obj: WorldObject, scene: SceneSearch,
-                       camera: CameraConfig, target: ObjectType, remaining: list[WorldObject],
+                       camera: Camera, target: ObjectType, remaining: list[WorldObject],
                        reach: ReachModel = ReachModel(),  # noqa: B008
                        step: float = 0.03) -> np.ndarray | None:
     """The free pose in explored space nearest to ``obj`` that meets the four
@@ -209,7 +209,7 @@ def explored_placement(world: WorldModel, obj: WorldObject, scene: SceneSearch,
 # -------------------------------------------------------------- the loop
 def run_search(
     world: WorldModel,
-    camera: CameraConfig,
+    camera: Camera,
     target: ObjectType,
     target_pose: Iterable[float],
     target_z: float,

@@ -3,7 +3,7 @@ casting from a pinhole camera, accessibility by straight reaches.
 
 Input is the world model (:class:`drake_push.world.WorldModel`: objects of the
 library on named supports, furniture boards as immovable boxes) and a camera
-(:class:`drake_push.scenario.CameraConfig`, Drake's camera frame convention:
+(:class:`drake_push.core.world.Camera`, Drake's camera frame convention:
 +z out of the lens, +y down).
 
 Objects with ``movable=False`` (and objects already set down during a
@@ -47,11 +47,10 @@ from collections.abc import Sequence
 import numpy as np
 import shapely
 import trimesh
-from pydrake.math import RollPitchYaw, RotationMatrix
 
 from drake_push.core.errors import InputError
 from drake_push.core.objects import ObjectType
-from drake_push.core.world import Box, CameraConfig, Pose3, WorldModel
+from drake_push.core.world import Box, Camera, WorldModel, look_at_transform
 from drake_push.planning.search.problem import SearchProblem
 
 #: Gap between the support and the lowest sampled target points (m): points on
@@ -125,41 +124,23 @@ class SceneSearch:
 
 
 # ------------------------------------------------------------------ camera
-def _look_at_rotation(p_WC: np.ndarray, p_WT: np.ndarray) -> np.ndarray:
-    """R_WC looking from p_WC at p_WT with image rows horizontal (+z forward, +y down)."""
-    z = np.asarray(p_WT, float) - np.asarray(p_WC, float)
-    z /= np.linalg.norm(z)
-    x = np.cross(z, [0.0, 0.0, 1.0])
-    if np.linalg.norm(x) < 1e-9:
-        raise InputError("camera: cannot look straight up or down with image rows horizontal")
-    x /= np.linalg.norm(x)
-    return np.column_stack([x, np.cross(z, x), z])
-
-
 def look_at_camera(p_WC: Sequence[float], p_WT: Sequence[float], width: int = 640,
-                   height: int = 480, fov_y_deg: float = 60.0) -> CameraConfig:
-    """A camera at p_WC aimed at p_WT (the scenario's ``look_at``; the station
+                   height: int = 480, fov_y_deg: float = 60.0) -> Camera:
+    """A camera at p_WC aimed at p_WT (as the scenario's ``look_at``; the station
     renders the same view)."""
-    R = _look_at_rotation(np.asarray(p_WC, float), np.asarray(p_WT, float))
-    rpy = RollPitchYaw(RotationMatrix(R)).vector()
-    return CameraConfig(pose=Pose3(list(map(float, p_WC)), np.degrees(rpy).tolist()),
-                        look_at=list(map(float, p_WT)), width=width, height=height,
-                        fov_y_deg=fov_y_deg)
+    return Camera(look_at_transform(p_WC, p_WT), width, height, math.radians(fov_y_deg))
 
 
-def camera_frame(camera: CameraConfig) -> tuple[np.ndarray, np.ndarray]:
-    """(R_WC, p_WC) of a camera config (its ``look_at`` point, if given, sets R_WC)."""
-    p_WC = np.asarray(camera.pose.xyz, float)
-    if getattr(camera, "look_at", None) is not None:
-        return _look_at_rotation(p_WC, np.asarray(camera.look_at, float)), p_WC
-    return RollPitchYaw(np.radians(camera.pose.rpy_deg)).ToRotationMatrix().matrix(), p_WC
+def camera_frame(camera: Camera) -> tuple[np.ndarray, np.ndarray]:
+    """(R_WC, p_WC) of a camera."""
+    return camera.X_WC.rotation().matrix(), camera.X_WC.translation()
 
 
-def in_view(camera: CameraConfig, p_W: np.ndarray) -> np.ndarray:
+def in_view(camera: Camera, p_W: np.ndarray) -> np.ndarray:
     """Which points (..., 3) project inside the image of the pinhole camera."""
     R_WC, p_WC = camera_frame(camera)
     p_C = (p_W - p_WC) @ R_WC  # R_CW p = R_WC^T p, row-wise
-    tan_y = math.tan(math.radians(camera.fov_y_deg) / 2)
+    tan_y = math.tan(camera.fov_y / 2)
     tan_x = tan_y * camera.width / camera.height
     zc = p_C[..., 2]
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -333,7 +314,7 @@ def candidate_poses(world: WorldModel, target: ObjectType, grid: CandidateGrid
 # --------------------------------------------------------------- problem
 def search_problem(
     world: WorldModel,
-    camera: CameraConfig,
+    camera: Camera,
     target: ObjectType,
     grid: CandidateGrid = CandidateGrid(),
     reach: ReachModel = ReachModel(),

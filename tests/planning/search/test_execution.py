@@ -86,7 +86,7 @@ def test_explored_placement_meets_the_four_constraints(world):
     pts = _transform_planar(_target_points(TARGET), scene.poses).reshape(-1, 3)
     pts[:, 2] += Z
     mesh = object_mesh(placed)
-    hits, _ = segment_hits(mesh, np.zeros(len(mesh.faces), dtype=int), np.array(CAMERA.pose.xyz),
+    hits, _ = segment_hits(mesh, np.zeros(len(mesh.faces), dtype=int), CAMERA.X_WC.translation(),
                            pts, 1)
     assert not hits.any()  # 2. occludes no unexplored volume (checked by ray casting)
     for r in remaining:  # 3. out of the reach lanes of the objects still to move

@@ -97,7 +97,7 @@ def test_ray_backends_agree():
     rng = np.random.default_rng(0)
     pts = np.column_stack([rng.uniform(-0.4, 0.4, 500), rng.uniform(-0.7, 0.7, 500),
                            TABLE_Z + rng.uniform(0.01, 0.1, 500)])
-    origin = np.array(CAMERA.pose.xyz)
+    origin = CAMERA.X_WC.translation()
     slow = segment_hits(mesh, owner, origin, pts, 2, backend="trimesh")
     assert slow[0].any()
     if trimesh.ray.has_embree:
