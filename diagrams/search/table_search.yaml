@@ -16,8 +16,7 @@ objects:
   - {name: can, type: soda_can, pose: {x: 1.00, y: 0.45, theta_deg: 0}}
   - {name: poptarts, type: poptart_box, pose: {x: 0.70, y: -0.15, theta_deg: 30}}
 camera:
-  pose: {xyz: [-0.2, 0.0, 1.55]}
+  config: {X_PB: {translation: [-0.2, 0.0, 1.55]}, focal: !FovDegrees {y: 60}}
   look_at: [0.85, 0.0, 0.73]
-  fov_y_deg: 60
 task:
   search_target: shaker

@@ -137,12 +137,12 @@ def run_scene(case: Case) -> dict:
     problem = scene.problem
     plans = {a: solve(problem, a, seed=case.index) for a in ALGOS}
     for a, plan in plans.items():
-        if not plan.ok:
-            raise RuntimeError(f"{a} failed on scene n={case.n} #{case.index}: {plan.failure}")
+        if not plan.success:
+            raise RuntimeError(f"{a} failed on scene n={case.n} #{case.index}: {plan.reason}")
     return {
         "n": case.n,
         "expected_time": {a: p.expected_time for a, p in plans.items()},
-        "plan_s": {a: p.planning_time_s for a, p in plans.items()},
+        "plan_s": {a: p.planning_s for a, p in plans.items()},
         "largest_component": max(len(c) for c in problem.components()),
         "volumes": len(problem.volumes),
         "geometry_s": geometry_s,
@@ -222,10 +222,10 @@ def shelf_scene(n_objects: int = 40, seed: int = 0, resolution: float = 0.02) ->
         "objects": scene.problem.n,
         "volumes": len(scene.problem.volumes),
         "component_sizes": sorted(cc.stats.get("component_sizes", []), reverse=True),
-        "cc_plan_s": cc.planning_time_s,
+        "cc_plan_s": cc.planning_s,
         "cc_expected_time": cc.expected_time,
         "greedy_expected_time": greedy.expected_time,
-        "astar_failure": astar.failure,
+        "astar_failure": astar.reason if not astar.success else None,
         "geometry_s": geometry_s,
     }
 

@@ -6,6 +6,8 @@ import sys
 import textwrap
 
 import pytest
+from pydrake.multibody.plant import MultibodyPlantConfig
+from pydrake.systems.sensors import CameraConfig
 
 from drake_push import DIAGRAMS_DIR
 from drake_push.core.errors import InputError
@@ -21,7 +23,7 @@ def world_of(objects_yaml: str, extra: str = ""):
 
 
 def test_shipped_scenarios_load():
-    files = sorted(DIAGRAMS_DIR.glob("*.yaml"))
+    files = sorted(DIAGRAMS_DIR.rglob("*.yaml"))
     assert files, "no scenario files shipped"
     for path in files:
         world = build_world(loads_scenario(path.read_text(), path.name), path.name)
@@ -60,6 +62,27 @@ WALL = "obstacles:\n  - {name: wall, center: [0.6, 0.3, 0.9], size: "
         (BOTTLE + ", colour: red}", "", "unknown field 'colour'"),
         (BOTTLE + "}", "task: {grasp_target: b}\n", "task.grasp_target: no object named 'b'"),
         (BOTTLE + "}", "task: {push: {target: a, distance: 0}}\n", "task.push.distance: must be > 0"),
+        (BOTTLE + "}", "task: {rearrange_goal: {bounds: [0, 1, 0, 1]}}\n", "unknown field 'rearrange_goal'"),
+        # Drake's config types (CameraConfig, MultibodyPlantConfig) are checked field by field too
+        (BOTTLE + "}", "camera: {pose: {xyz: [0, 0, 1]}}\n",
+         "camera: unknown field 'pose' (fields: config, look_at)"),
+        (BOTTLE + "}", "camera: {config: {widht: 320}}\n", "camera.config: unknown field 'widht'"),
+        (BOTTLE + "}", "camera: {config: {width: wide}}\n", "camera.config.width: expected an integer"),
+        (BOTTLE + "}", "camera: {config: {width: 0}}\n", "camera.config.width: must be > 0"),
+        (BOTTLE + "}", "camera: {config: {focal: !Fov {y: 50}}}\n",
+         "camera.config.focal: unknown tag !Fov (choose from !FocalLength, !FovDegrees)"),
+        (BOTTLE + "}", "camera: {config: {focal: !FovDegrees {y: 190}}}\n",
+         "camera.config.focal.y: must be in (0, 180) degrees"),
+        (BOTTLE + "}", "camera: {config: {X_PB: {translation: [0, 0, x]}}}\n",
+         "camera.config.X_PB.translation[2]: expected a number"),
+        (BOTTLE + "}", "camera: {config: {X_PB: {rotation: !Rpy {degrees: [0, 0, 0]}}}}\n",
+         "camera.config.X_PB.rotation: unknown field 'degrees'"),
+        (BOTTLE + "}", "camera: {config: {X_PB: {translation: [0, 0, 2]}}, look_at: [0, 0, 0]}\n",
+         "camera.look_at: must not be straight above or below the camera"),
+        (BOTTLE + "}", "simulation: {time_step: 0.002}\n", "simulation: unknown field 'time_step'"),
+        (BOTTLE + "}", "simulation: {plant: {time_step: -1}}\n", "simulation.plant.time_step: must be > 0"),
+        (BOTTLE + "}", "simulation: {plant: {discrete_contact_approximation: fast}}\n",
+         "simulation.plant.discrete_contact_approximation: must be one of"),
     ],
 )
 def test_bad_scenarios_name_the_problem(objects, extra, message):
@@ -105,6 +128,38 @@ def test_object_taller_than_shelf_clearance_is_rejected():
         """)
     world = build_world(loads_scenario(text, "s.yaml"), "s.yaml")  # 0.25 m fits under 0.46 m
     assert world.object("a").support.name == "shelf/shelf"
+
+
+def test_world_model_has_what_planners_and_the_plant_read():
+    world = world_of(BOTTLE + "}", textwrap.dedent("""\
+        robot: {base: {xyz: [0, 0, 0.6]}, initial_arm_q: [0, 0.1, 0, 1.0, 0, 0.5, 0]}
+        obstacles:
+          - {name: wall, center: [0.6, 0.8, 0.5], size: [1.0, 0.1, 1.0], yaw_deg: 90}
+        camera:
+          config: {X_PB: {translation: [0.0, 0.2, 1.3]}, focal: !FovDegrees {y: 55}, width: 320}
+          look_at: [0.75, 0.0, 0.75]
+        """))
+    (table,) = world.furniture
+    assert table.name == "table" and table.type.name == "table" and list(table.planar_pose) == [0.75, 0, 0]
+    (wall,) = world.obstacles
+    assert wall.name == "wall" and wall.yaw == pytest.approx(math.pi / 2) and wall in world.boxes
+    assert world.initial_arm_q.tolist() == [0, 0.1, 0, 1.0, 0, 0.5, 0]
+    camera = world.camera
+    assert (camera.width, camera.height) == (320, 480) and camera.fov_y == pytest.approx(math.radians(55))
+    assert camera.X_WC.translation().tolist() == [0.0, 0.2, 1.3]
+    z_W = camera.X_WC.rotation().matrix()[:, 2]  # the optical axis points at look_at
+    d = [0.75, -0.2, -0.55]
+    assert z_W == pytest.approx([v / math.hypot(*d) for v in d])
+    assert camera.X_WC.rotation().matrix()[2, 0] == pytest.approx(0.0)  # image rows horizontal
+
+
+def test_scenario_uses_drakes_config_types():
+    s = loads_scenario("camera: {config: {X_PB: {translation: [0, 0, 1]}}}\n"
+                       "simulation: {plant: {time_step: 0.002}}\n")
+    assert isinstance(s.camera.config, CameraConfig) and isinstance(s.simulation.plant, MultibodyPlantConfig)
+    assert s.simulation.plant.time_step == 0.002
+    assert s.simulation.plant.discrete_contact_approximation == "sap"  # our default, kept on a partial config
+    assert (s.camera.config.clipping_near, s.camera.config.z_far) == (0.05, 10.0)
 
 
 def test_cli_reports_bad_scenario_in_one_line_with_exit_2(tmp_path):

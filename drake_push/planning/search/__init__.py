@@ -3,10 +3,11 @@
 * :mod:`.problem`: the abstract problem (removal times, accessibility, jointly
   occluded volumes), its JSON form, and the expected time of eq. 5.1;
 * :mod:`.greedy`, :mod:`.astar`, :mod:`.components`: the random, greedy, A*
-  and connected-components planners, behind :func:`.planners.solve`;
+  and connected-components planners, behind :func:`.planners.solve`, which returns
+  a :class:`.problem.SearchPlan` (a :class:`drake_push.planning.result.PlanResult`);
 * :mod:`.geometry`: real scenes (objects on a table, a pinhole camera) turned
   into the abstract problem by ray casting and straight reaches;
-* :mod:`.commands`: ``drake-push search solve``.
+* ``drake-push search solve`` and ``search scene`` live in :mod:`drake_push.cli.search`.
 """
 
 from drake_push.planning.search.astar import AStarLimits

@@ -59,6 +59,8 @@ DEFAULT_LIMITS = AStarLimits()
 
 @dc.dataclass(frozen=True)
 class AStarResult:
+    """A* internals (object indices, counters); :func:`~.planners.solve` returns the SearchPlan."""
+
     order: list[int] | None
     cost: float | None
     failure: str | None

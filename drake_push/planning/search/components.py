@@ -35,6 +35,9 @@ TIE_RTOL = 1e-9
 
 @dc.dataclass(frozen=True)
 class ComponentsResult:
+    """Algorithm 3 internals (object indices, component sizes); :func:`~.planners.solve`
+    returns the SearchPlan."""
+
     order: list[int] | None
     failure: str | None
     component_sizes: list[int]

@@ -257,8 +257,8 @@ def run_search(
                 return SearchRun(False, elapsed, steps, replans, initially_hidden,
                                  f"target not found: {exc}")
             result = solve(scene.problem, algorithm, seed=seed)
-            if not result.ok:
-                return SearchRun(False, elapsed, steps, replans, initially_hidden, result.failure)
+            if not result.success:
+                return SearchRun(False, elapsed, steps, replans, initially_hidden, result.reason)
             if steps:
                 replans += 1
             plan = list(result.order)

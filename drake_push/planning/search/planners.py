@@ -25,7 +25,8 @@ def solve(
     """Plan an arrangement with ``algorithm`` (one of :data:`ALGORITHMS`).
 
     ``seed`` drives ``random``; ``limits`` bound ``astar`` and the A* runs
-    inside ``cc``. A planner that gives up returns a plan with ``failure`` set.
+    inside ``cc``. A planner that gives up returns a plan with ``success`` False and
+    the ``reason``.
     """
     if algorithm not in ALGORITHMS:
         raise InputError(f"unknown algorithm {algorithm!r} (choose from {', '.join(ALGORITHMS)}, all)")
@@ -48,4 +49,5 @@ def solve(
     e = expected_time(problem, order) if order is not None else None
     elapsed = time.perf_counter() - t0
     names = tuple(problem.names[i] for i in order) if order is not None else None
-    return SearchPlan(algorithm, names, e, elapsed, failure, stats)
+    return SearchPlan(success=failure is None, reason=failure or "", planner=algorithm,
+                      timings={"total": elapsed}, order=names, expected_time=e, stats=stats)

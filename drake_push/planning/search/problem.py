@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from drake_push.core.errors import InputError
+from drake_push.planning.result import PlanResult
 
 #: Relative tolerance under which remaining probability counts as zero.
 PROB_EPS = 1e-12
@@ -316,33 +317,28 @@ def expected_times(problem: SearchProblem, orders: np.ndarray, chunk: int = 4096
 
 
 # ---------------------------------------------------------------- results
-@dc.dataclass(frozen=True)
-class SearchPlan:
-    """A planner's answer: an arrangement and its expected time, or why none.
+@dc.dataclass(kw_only=True)
+class SearchPlan(PlanResult):
+    """A search planner's answer: an arrangement and its expected time, or why none.
 
-    ``failure`` is None for a plan; otherwise ``order`` and ``expected_time``
-    are None and ``failure`` says why (an A* limit, for example).
+    ``planner`` is the algorithm. With ``success`` False, ``order`` and
+    ``expected_time`` are None and ``reason`` says why (an A* limit, for example).
+    ``stats`` holds the planner's counters (A* expansions, component sizes).
     """
 
-    algorithm: str
-    order: tuple[str, ...] | None
-    expected_time: float | None
-    planning_time_s: float
-    failure: str | None = None
+    order: tuple[str, ...] | None = None
+    expected_time: float | None = None
     stats: dict[str, Any] = dc.field(default_factory=dict)
 
-    @property
-    def ok(self) -> bool:
-        return self.failure is None
-
     def to_json(self) -> dict[str, Any]:
+        """The plan as ``search solve --json`` prints it (``failure``: the reason, if any)."""
         out: dict[str, Any] = {
             "order": list(self.order) if self.order is not None else None,
             "expected_time": self.expected_time,
-            "planning_time_s": self.planning_time_s,
+            "planning_time_s": self.planning_s,
         }
-        if self.failure is not None:
-            out["failure"] = self.failure
+        if not self.success:
+            out["failure"] = self.reason
         return out
 
 

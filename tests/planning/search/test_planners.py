@@ -58,7 +58,7 @@ def test_greedy_optimal_without_interactions():
 def test_cc_equals_astar_and_orders_are_accessible(problem):
     plans = {a: solve(problem, a, seed=1) for a in ALGORITHMS}
     for plan in plans.values():
-        assert plan.ok
+        assert plan.success
         assert problem.order_violation(plan.order) is None
         assert plan.expected_time == pytest.approx(expected_time(problem, plan.order))
     optimum = plans["astar"].expected_time
@@ -119,14 +119,14 @@ def test_astar_limits_fail_cleanly():
                for _ in range(30)]
     problem = SearchProblem.build(objects, volumes)
     too_many = solve(problem, "astar", limits=AStarLimits(max_objects=10))
-    assert not too_many.ok and too_many.order is None and "max_objects=10" in too_many.failure
+    assert not too_many.success and too_many.order is None and "max_objects=10" in too_many.reason
     memory = solve(problem, "astar", limits=AStarLimits(max_states=50))
-    assert not memory.ok and "max_states=50" in memory.failure
+    assert not memory.success and "max_states=50" in memory.reason
     slow = solve(problem, "astar", limits=AStarLimits(max_seconds=1e-9))
-    assert not slow.ok and "max_seconds" in slow.failure
+    assert not slow.success and "max_seconds" in slow.reason
     cc = solve(problem, "cc", limits=AStarLimits(max_objects=10))
-    assert not cc.ok and cc.failure.startswith("component {")
-    assert solve(problem, "greedy").ok  # greedy has no limits
+    assert not cc.success and cc.reason.startswith("component {")
+    assert solve(problem, "greedy").success  # greedy has no limits
 
 
 def test_cc_splits_independent_components_and_scales():
@@ -140,10 +140,10 @@ def test_cc_splits_independent_components_and_scales():
         volumes.append(([f"f{k}", f"b{k}"], float(rng.uniform(0.1, 1))))
     problem = SearchProblem.build(objects, volumes)
     cc = solve(problem, "cc")
-    assert cc.ok and cc.stats["component_sizes"] == [2] * 20
+    assert cc.success and cc.stats["component_sizes"] == [2] * 20
     assert problem.order_violation(cc.order) is None
-    assert cc.planning_time_s < 1.0
-    assert not solve(problem, "astar").ok  # 40 objects: past A*'s limit
+    assert cc.planning_s < 1.0
+    assert not solve(problem, "astar").success  # 40 objects: past A*'s limit
     assert cc.expected_time <= solve(problem, "greedy").expected_time + 1e-12
 
 
