@@ -2,12 +2,17 @@
 
 A scenario says what is in the world (robot base, furniture, objects with
 their planar poses and pose uncertainty, immovable obstacles, a camera) and
-what to do there (the ``task`` block, filled in by the planners' issues).
-:func:`load_scenario` checks the file's structure first, so that every error
-names the file and the field (``scene.yaml: objects[2].pose.x: ...``), then
-builds the dataclasses with ``pydrake.common.yaml.yaml_load_typed``. The
-geometric checks (interpenetration, resting on a support) live in
-:mod:`drake_push.world`, which turns a scenario into the world model.
+what to do there (the ``task`` block), and how to simulate it. Where Drake has
+a config type it is used as is, as in Drake's hardware_sim example: the camera
+is a :class:`pydrake.systems.sensors.CameraConfig` (``camera.config``; our
+``camera.look_at`` aims it) and physics mode's plant a
+:class:`pydrake.multibody.plant.MultibodyPlantConfig` (``simulation.plant``).
+:func:`load_scenario` checks the file's structure first, walking our dataclasses
+and Drake's config types (their ``__fields__``, ``!Tag`` variants), so that every
+error names the file and the field (``scene.yaml: objects[2].pose.x: ...``), then
+builds the scenario with ``pydrake.common.yaml.yaml_load_typed``. The geometric
+checks (interpenetration, resting on a support) are in
+:mod:`drake_push.scenario.resolve`, which turns a scenario into the world model.
 """
 
 import dataclasses as dc
