@@ -238,7 +238,7 @@ def _desired_state_selector(plant: MultibodyPlant, instance, offset: int, n_tota
 
 def connect_robot_trajectory(builder: DiagramBuilder, station: Station, trajectory) -> None:
     """Drives the robot along ``trajectory`` (a PiecewisePolynomial of the robot's positions
-    ``[arm, hand]``, e.g. from :func:`drake_push.robot.robot_trajectory`) in either mode:
+    ``[arm, hand]``, e.g. from :func:`drake_push.plant.trajectory.robot_trajectory`) in either mode:
     positions straight into the kinematic station, or desired states (positions and
     their time derivatives) for the PD-controlled joints of the physics station."""
     if station.mode == "kinematic":

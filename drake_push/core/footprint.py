@@ -4,7 +4,7 @@ A footprint is the region of the support plane an object presses on. The
 mechanics need three things from it: its outline (contact with the pusher),
 an area quadrature (pressure integrals for the limit surface) and a rim
 quadrature (the "pressure at the rim" distribution). Every constructor
-validates its input and raises :class:`~drake_push.errors.InputError`.
+validates its input and raises :class:`~drake_push.core.errors.InputError`.
 
 Shapes: :class:`Circle`, :class:`Ellipse`, :class:`Rectangle` (all centred on
 O), :class:`Polygon` (any simple polygon, convex or not) and

@@ -172,7 +172,7 @@ def sigma_level(index: int) -> SigmaLevel:
 
 
 def object_samples(obj, seed: int | np.random.Generator | None = 0, include_mean: bool = True) -> np.ndarray:
-    """Pose samples (n, 3) of a :class:`drake_push.world.WorldObject` from its scenario uncertainty
+    """Pose samples (n, 3) of a :class:`drake_push.core.world.WorldObject` from its scenario uncertainty
     (the pose itself when it has none)."""
     if obj.sigma_xy == 0 and obj.sigma_theta == 0:
         return np.asarray(obj.pose, dtype=float).reshape(1, 3)

@@ -1,6 +1,6 @@
 """Vectorised planar distances between an object outline and convex polygons.
 
-Everything here is in the hand's planar frame h (see :mod:`drake_push.robot`).
+Everything here is in the hand's planar frame h (see :mod:`drake_push.plant.hand`).
 The object is a convex polygon or a disk (its outline at the hand's height);
 the hand side is a set of convex polygons (sensor patches, or the whole hand
 for penetration checks). For N object poses and S polygons the signed
@@ -66,7 +66,7 @@ class ObjectOutline:
 
     @classmethod
     def from_object_type(cls, object_type) -> ObjectOutline:
-        """From a :class:`drake_push.objects.ObjectType`: a centred single cylinder is a disk,
+        """From a :class:`drake_push.core.objects.ObjectType`: a centred single cylinder is a disk,
         anything else the convex hull of its outline."""
         parts = object_type.parts
         if len(parts) == 1 and parts[0].kind == "cylinder" and list(parts[0].xy) == [0.0, 0.0]:

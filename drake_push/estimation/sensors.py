@@ -2,7 +2,7 @@
 
 Sensor regions (thesis ch. 6): the palm, the three proximal links and the
 three distal links (the strain gauges). Each region is the planar footprint
-of that link's collision geometry (:func:`drake_push.robot.hand_footprint`)
+of that link's collision geometry (:func:`drake_push.plant.hand.hand_footprint`)
 and is split into ``patches`` equal slabs along the link's long side (the
 palm across its face): the sensor's resolution. A patch reads "contact" when
 the object comes within a small distance of it.
@@ -104,7 +104,7 @@ def _split_axis(polygon: np.ndarray, region: str) -> np.ndarray:
 
 
 def make_sensor_layout(footprint, patches: int) -> SensorLayout:
-    """The sensor layout of a :class:`drake_push.robot.HandFootprint` at ``patches`` per region."""
+    """The sensor layout of a :class:`drake_push.plant.hand.HandFootprint` at ``patches`` per region."""
     if not (isinstance(patches, int | np.integer) and patches >= 1):
         raise InputError(f"sensor patches per region must be an integer >= 1, got {patches!r}")
     by_region: dict[str, list[np.ndarray]] = {}

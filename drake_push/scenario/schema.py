@@ -89,7 +89,7 @@ class ObstacleConfig:
 
 @dc.dataclass
 class TaskConfig:
-    #: Which demo ``drake-push demo`` runs (see drake_push.demo.DEMOS); None: inferred
+    #: Which demo ``drake-push demo`` runs (see drake_push.demos.DEMOS); None: inferred
     #: from the task (grasp_target -> push_grasp, push -> straight_push).
     demo: str | None = None
     push: PushTask | None = None

@@ -88,7 +88,7 @@ def cases(quick: bool = False) -> list[Case]:
            Case("box-hand-20deg", box, hand, 0.0, math.radians(20))]
     if not quick:
         # The BarrettHand's footprint at the pushing preshape, from the hand model's
-        # collision geometry (drake_push.robot.hand_footprint), extruded as prisms.
+        # collision geometry (drake_push.plant.hand.hand_footprint), extruded as prisms.
         barrett = Pusher.barrett_hand()
         out += [Case("cylinder-barrett-20mm", cyl, barrett, 0.02),
                 Case("box-barrett-15deg", box, barrett, 0.01, math.radians(15))]

@@ -1,7 +1,7 @@
 """Tests of the WAM + BH-280 models against the published numbers.
 
 The published numbers are typed in again here (not imported from
-drake_push.robot_model), so a typo in the library or the model files cannot
+drake_push.core.robot_facts), so a typo in the library or the model files cannot
 hide behind itself.
 """
 

@@ -1,7 +1,7 @@
 """From a real scene to the abstract search problem (thesis 5.2): visibility by ray
 casting from a pinhole camera, accessibility by straight reaches.
 
-Input is the world model (:class:`drake_push.world.WorldModel`: objects of the
+Input is the world model (:class:`drake_push.core.world.WorldModel`: objects of the
 library on named supports, furniture boards as immovable boxes) and a camera
 (:class:`drake_push.core.world.Camera`, Drake's camera frame convention:
 +z out of the lens, +y down).
