@@ -25,9 +25,10 @@ from pathlib import Path
 import numpy as np
 
 from drake_push.bench.settings import N_SCENES
+from drake_push.capture.region import PUSH_HEIGHT
 from drake_push.capture.trajectory_db import TrajectorySpec, trajectory_db
 from drake_push.core.errors import InputError
-from drake_push.planning.clutter_grasp import PLANNERS, PRESHAPE, PUSH_HEIGHT, ClutterScene
+from drake_push.planning.clutter_grasp import PLANNERS, PRESHAPE, ClutterScene
 from drake_push.runner import run_cases
 from drake_push.scenario.resolve import load_world
 from drake_push.validation.clutter_scenes import OBSTACLE_TYPES, TARGET_TYPES, write_scene
@@ -66,8 +67,8 @@ def run_scene(case: Case) -> dict:
             times.append(time.perf_counter() - t)
             cpu.append(time.process_time() - c)
             evs.append(ev)
-            oks.append(ev.ok)
-            if not ev.ok:
+            oks.append(ev.success)
+            if not ev.success:
                 stages[ev.stage] = stages.get(ev.stage, 0) + 1
         cum = np.cumsum(times)
         accepted = [i for i, ok in enumerate(oks) if ok]
@@ -77,12 +78,12 @@ def run_scene(case: Case) -> dict:
             for i in accepted[:case.max_arm_tries]:
                 tries += 1
                 t = time.perf_counter()
-                ok, stage, _, _, _ = scene.arm_check(evs[i])
+                arm = scene.arm_check(evs[i])
                 arm_s += time.perf_counter() - t
-                if ok:
+                if arm.success:
                     first = float(cum[i]) + arm_s
                     break
-                arm_fail[stage] = arm_fail.get(stage, 0) + 1
+                arm_fail[arm.stage] = arm_fail.get(arm.stage, 0) + 1
         elif accepted:
             first = first_planar
         out["planners"][planner] = {

@@ -42,7 +42,10 @@ from drake_push.core.objects import furniture_type, object_type
 from drake_push.core.uncertainty import sigma_level
 from drake_push.core.world import place
 from drake_push.planning import push_grasp
-from drake_push.planning.push_grasp import GraspPlanner, execute_plans, make_scene, plan_push_grasp
+from drake_push.planning.execution import execute_plans
+from drake_push.planning.grasp_candidates import N_DIRECTIONS
+from drake_push.planning.grasp_scene import make_scene
+from drake_push.planning.push_grasp import GraspPlanner, plan_push_grasp
 from drake_push.planning.static_grasp import plan_static_grasp
 from drake_push.runner import run_cases
 from drake_push.scenario.resolve import load_world
@@ -264,7 +267,7 @@ def run_bench(scenes: int = SCENES_PER_CATEGORY, seed: int = 0,
     rows = [r for scene_rows in results for r in scene_rows]
     cells = summarise(rows, scenes)
 
-    search = {"directions": n_directions or push_grasp.N_DIRECTIONS,
+    search = {"directions": n_directions or N_DIRECTIONS,
               "offsets": list(offsets or push_grasp.OFFSETS),
               "proximals": list(push_grasp.PRESHAPE_PROXIMALS)}
     return {"cells": cells, "checks": checks(cells), "scenes_dir": str(directory), "seed": seed,

@@ -15,7 +15,21 @@ import math
 import numpy as np
 from scipy.spatial import ConvexHull
 
+from drake_push.core import se2
 from drake_push.core.objects import ObjectType
+
+#: Free gap (m) between hand and object at the start of every simulated push (capture regions and
+#: trajectory databases both tabulate pushes that start at ``x_contact + START_GAP``).
+START_GAP = 1e-3
+
+
+def theta_period(otype: ObjectType) -> float:
+    """The period of the object's outline under rotation, so of everything tabulated over theta:
+    0 for a single centred cylinder (round: theta does not matter), pi for a single centred box,
+    else 2 pi."""
+    if len(otype.parts) == 1 and otype.parts[0].xy == [0.0, 0.0]:
+        return 0.0 if otype.parts[0].kind == "cylinder" else math.pi
+    return 2 * math.pi
 
 
 def object_convex_parts(otype: ObjectType, z: tuple[float, float] | None = None) -> list[np.ndarray]:
@@ -27,11 +41,6 @@ def object_convex_parts(otype: ObjectType, z: tuple[float, float] | None = None)
             continue
         out.append(np.asarray(part.section().exterior.coords)[:-1])
     return out
-
-
-def _rotate(points: np.ndarray, theta: float) -> np.ndarray:
-    c, s = math.cos(theta), math.sin(theta)
-    return points @ np.array([[c, s], [-s, c]])
 
 
 def minkowski_hull(P: np.ndarray, Q: np.ndarray) -> np.ndarray:
@@ -64,7 +73,7 @@ def x_contact(hand_polygons, object_parts, y: np.ndarray, theta: float) -> np.nd
     y = np.asarray(y, dtype=float).reshape(-1)
     out = np.full(y.shape, -np.inf)
     for Q in object_parts:
-        negQ = -_rotate(np.asarray(Q, dtype=float), theta)
+        negQ = -se2.rotate(theta, np.asarray(Q, dtype=float))
         for P in hand_polygons:
             out = np.maximum(out, max_x_on_lines(minkowski_hull(np.asarray(P, dtype=float), negQ), y))
     return out

@@ -37,9 +37,17 @@ import time
 import numpy as np
 
 from drake_push.capture import cache, geometry, grasp
-from drake_push.capture.geometry import max_x_on_lines, minkowski_hull, object_convex_parts, x_contact
+from drake_push.capture.geometry import (
+    START_GAP,
+    max_x_on_lines,
+    minkowski_hull,
+    object_convex_parts,
+    theta_period,
+    x_contact,
+)
 from drake_push.capture.grasp import GRASP_MARGIN, GraspZone, apply_planar
 from drake_push.core.errors import InputError
+from drake_push.core.geometry import ccw
 from drake_push.core.objects import ObjectType, object_type
 from drake_push.core.robot_facts import Preshape
 from drake_push.mechanics import collision, contact, lcp, limit_surface, simulate
@@ -57,8 +65,12 @@ CAPTURED, SLID_OFF, JAMMED, STUCK, MISSED, UNSETTLED = range(6)
 D_MAX = 1.0
 
 
-#: Free gap (m) between hand and object at the start of each simulated push.
-START_GAP = 1e-3
+#: Palm-centre height above the support while pushing (m): the planners' and their regions'.
+PUSH_HEIGHT = 0.06
+
+
+#: Proximal flex of the preshape of ``plot capture`` and ``validate capture`` (rad).
+DEFAULT_PROXIMAL = 0.5
 
 
 #: Extra push (m) added to every minimum push distance: the quasi-static model and
@@ -246,9 +258,7 @@ class CaptureRegion:
 def _right_chain(hull: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The right boundary of a convex polygon (ccw vertices) as (y, x) with y increasing:
     its largest x on each horizontal line is piecewise linear between these vertices."""
-    P = np.asarray(hull, dtype=float)
-    if signed_area(P) < 0:
-        P = P[::-1]
+    P = ccw(np.asarray(hull, dtype=float))
     V = len(P)
     y = P[:, 1]
     tol = 1e-12
@@ -265,18 +275,6 @@ def _chain_x(chain: tuple[np.ndarray, np.ndarray], y: np.ndarray) -> np.ndarray:
     if len(cy) == 1:
         return np.where(np.abs(y - cy[0]) <= 1e-12, cx[0], -np.inf)
     return np.where((y >= cy[0]) & (y <= cy[-1]), np.interp(y, cy, cx), -np.inf)
-
-
-def signed_area(P: np.ndarray) -> float:
-    """Signed area of polygon P (k, 2): positive when counter-clockwise."""
-    return 0.5 * float(np.sum(P[:, 0] * np.roll(P[:, 1], -1) - np.roll(P[:, 0], -1) * P[:, 1]))
-
-
-def theta_period(otype: ObjectType) -> float:
-    """0 for a single centred cylinder, pi for a single centred box, else 2 pi."""
-    if len(otype.parts) == 1 and otype.parts[0].xy == [0.0, 0.0]:
-        return 0.0 if otype.parts[0].kind == "cylinder" else math.pi
-    return 2 * math.pi
 
 
 def parameter_cases(otype: ObjectType, params: str | tuple) -> list[tuple[str, float]]:
@@ -462,22 +460,21 @@ def simulate_captures(footprint, pusher, X0: np.ndarray, mu: np.ndarray, pressur
     return s_star, outcome, env
 
 
-PUSH_HEIGHT = 0.06
-
-
-DEFAULT_PROXIMAL = 0.5
-
-
-def region_for(object_name: str, proximal: float = DEFAULT_PROXIMAL, d_max: float = 1.0,
-               push_height: float = PUSH_HEIGHT, box_dtheta_deg: float = 10.0):
-    """The capture region the planners use for an object (appendix A for cylinders)."""
+def grasp_region_spec(object_name: str, preshape: Preshape, push_height: float = PUSH_HEIGHT,
+                      d_max: float = D_MAX) -> RegionSpec:
+    """The spec of the capture region the grasp planners use for an object at a preshape (and so
+    the one ``plot capture`` and ``validate capture`` show): the object's height band at the push
+    height, the default grid, appendix A's single parameter case for round objects."""
     otype = object_type(object_name)
     band = (-push_height, otype.height - push_height)
-    round_ = theta_period(otype) == 0.0
-    spec = RegionSpec(object_name, 0.0, proximal, band, d_max=d_max,
-                      dy=0.005 if round_ else 0.01, dtheta=math.radians(box_dtheta_deg),
-                      params="appendix_a" if round_ else "grid")
-    return capture_region(spec)
+    params = "appendix_a" if theta_period(otype) == 0.0 else "grid"
+    return RegionSpec(otype.name, preshape.spread, preshape.proximal, band, d_max=d_max, params=params)
+
+
+def region_for(object_name: str, proximal: float = DEFAULT_PROXIMAL, d_max: float = D_MAX,
+               push_height: float = PUSH_HEIGHT) -> CaptureRegion:
+    """The capture region the planners use for an object at the preshape (0, ``proximal``)."""
+    return capture_region(grasp_region_spec(object_name, Preshape(0.0, proximal), push_height, d_max))
 
 
 def region_outline(region, distance: float, theta_index: int = 0):

@@ -34,9 +34,17 @@ import time
 import numpy as np
 
 from drake_push.capture import cache, geometry, grasp
-from drake_push.capture.geometry import max_x_on_lines, minkowski_hull, object_convex_parts, x_contact
+from drake_push.capture.geometry import (
+    START_GAP,
+    max_x_on_lines,
+    minkowski_hull,
+    object_convex_parts,
+    theta_period,
+    x_contact,
+)
 from drake_push.capture.grasp import GRASP_MARGIN, GraspZone
-from drake_push.capture.region import theta_period as period
+from drake_push.capture.region import PUSH_HEIGHT
+from drake_push.core import se2
 from drake_push.core.errors import InputError
 from drake_push.core.objects import ObjectType, object_type
 from drake_push.core.robot_facts import Preshape
@@ -45,8 +53,6 @@ from drake_push.mechanics.pusher import Pusher
 from drake_push.mechanics.simulate import simulate_push, straight_path
 from drake_push.plant.hand import hand_footprint
 
-#: Free gap (m) between hand and object at the start of each tabulated push.
-START_GAP = 1e-3
 #: Relative motion (m, rotation times the object radius included) over a chunk below
 #: which a touched sample counts as settled in the hand.
 SETTLE_TOL = 2e-4
@@ -61,7 +67,7 @@ class TrajectorySpec:
     object_name: str
     spread: float = 0.0
     proximal: float = 0.5
-    push_height: float = 0.06  # palm centre above the support (m)
+    push_height: float = PUSH_HEIGHT  # palm centre above the support (m)
     length: float = 0.5  # hand travel after first contact (m)
     dy: float = 0.005
     dtheta: float = math.radians(10.0)
@@ -219,11 +225,6 @@ class TrajectoryDB:
 
 # --- building --------------------------------------------------------------------------------------
 
-def theta_period(otype: ObjectType) -> float:
-    """0 for a single centred cylinder, pi for a single centred box, else 2 pi."""
-    return period(otype)
-
-
 def hand_polygons(spec: TrajectorySpec):
     return hand_footprint(Preshape(spec.spread, spec.proximal), spec.band).polygons
 
@@ -232,11 +233,10 @@ def contact_extent(hand, parts, y: np.ndarray, theta: float) -> tuple[np.ndarray
     """(x_back, x_contact) over lines y: the range of x of O in h where the object overlaps
     the hand (the hull of every hand-part / object-part Minkowski sum on the line)."""
     front = x_contact(hand, parts, y, theta)
-    c, s = math.cos(theta), math.sin(theta)
     back = np.full(len(y), np.inf)
     flip = np.array([-1.0, 1.0])
     for Q in parts:
-        negQ = -(np.asarray(Q, dtype=float) @ np.array([[c, s], [-s, c]]))
+        negQ = -se2.rotate(theta, np.asarray(Q, dtype=float))
         for P in hand:
             hull = minkowski_hull(np.asarray(P, dtype=float), negQ) * flip
             back = np.minimum(back, -max_x_on_lines(hull, y))

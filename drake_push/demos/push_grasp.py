@@ -16,7 +16,8 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import WAM_HOME
-from drake_push.planning.push_grasp import GraspPlanner, make_scene, plan_push_grasp
+from drake_push.planning.grasp_scene import make_scene
+from drake_push.planning.push_grasp import GraspPlanner, plan_push_grasp
 from drake_push.planning.static_grasp import plan_static_grasp
 from drake_push.plant.hand import preshape_for_aperture
 from drake_push.scenario.resolve import load_world

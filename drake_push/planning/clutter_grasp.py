@@ -43,29 +43,32 @@ Every rejection carries a stage and a reason (:data:`STAGES`).
 from __future__ import annotations
 
 import dataclasses as dc
-import itertools
 import math
 import time
 
 import numpy as np
 import shapely
 
+from drake_push.capture.geometry import START_GAP
 from drake_push.capture.grasp import GraspZone
-from drake_push.capture.trajectory_db import START_GAP, TrajectoryDB, TrajectorySpec, trajectory_db
+from drake_push.capture.region import PUSH_HEIGHT
+from drake_push.capture.trajectory_db import TrajectoryDB, TrajectorySpec, trajectory_db
+from drake_push.core import se2
 from drake_push.core.errors import InputError
+from drake_push.core.geometry import convex_overlap, edge_normals
 from drake_push.core.robot_facts import Preshape
 from drake_push.core.uncertainty import Gaussian
 from drake_push.core.world import WorldModel
-from drake_push.planning.push_grasp import to_frame
+from drake_push.planning.arm_check import ArmCheck, first_collision, push_path
+from drake_push.planning.result import PlanResult
 from drake_push.plant.hand import hand_footprint
-from drake_push.plant.kinematics import RobotPlanningModel, push_hand_pose
+from drake_push.plant.kinematics import RobotPlanningModel
 
 PLANNERS = ("clutter", "push", "static")
 #: Default pose uncertainty of every object (thesis ch. 3: 1 cm, 0.1 rad) and samples per object.
 SIGMA_XY = 0.01
 SIGMA_THETA = 0.1
 N_SAMPLES = 10
-PUSH_HEIGHT = 0.06
 #: Proximal flex 0.8 rad: aperture 0.175 m, fingertip line about 0.10 m ahead of the palm.
 PRESHAPE = Preshape(0.0, 0.8)
 #: Side-grasp search space: approach directions relative to the robot-to-target bearing, offsets.
@@ -127,37 +130,6 @@ class Shape2D:
         return cls(0.0, np.zeros(2), poly, float(np.hypot(poly[:, 0], poly[:, 1]).max()))
 
 
-def _apply(X: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """Points p (k, 2) at poses X (M, 3): (M, k, 2)."""
-    c, s = np.cos(X[:, 2])[:, None], np.sin(X[:, 2])[:, None]
-    return np.stack([X[:, 0, None] + c * p[:, 0] - s * p[:, 1],
-                     X[:, 1, None] + s * p[:, 0] + c * p[:, 1]], -1)
-
-
-def _normals(V: np.ndarray) -> np.ndarray:
-    e = np.roll(V, -1, axis=-2) - V
-    n = np.stack([e[..., 1], -e[..., 0]], -1)
-    return n / np.maximum(np.linalg.norm(n, axis=-1, keepdims=True), 1e-15)
-
-
-def _sat(A: np.ndarray, B: np.ndarray, pad: float, sweep: np.ndarray | None = None) -> np.ndarray:
-    """Overlap of convex polygons A (M, ka, 2) and B (M, kb, 2) (closer than ``pad``); A optionally
-    swept along the vector ``sweep`` (2,)."""
-    axes = np.concatenate([_normals(A), _normals(B)], axis=1)
-    if sweep is not None:
-        d = np.asarray(sweep, dtype=float)
-        n = np.array([-d[1], d[0]]) / max(np.hypot(*d), 1e-15)
-        axes = np.concatenate([axes, np.broadcast_to(n, (len(A), 1, 2))], axis=1)
-    pa = np.einsum("mad,mkd->mak", axes, A)
-    pb = np.einsum("mad,mkd->mak", axes, B)
-    a_lo, a_hi = pa.min(-1), pa.max(-1)
-    if sweep is not None:
-        t = axes @ np.asarray(sweep, dtype=float)
-        a_lo, a_hi = a_lo + np.minimum(t, 0.0), a_hi + np.maximum(t, 0.0)
-    sep = (pb.min(-1) - a_hi > pad) | (a_lo - pb.max(-1) > pad)
-    return ~sep.any(axis=1)
-
-
 def _circle_poly(c: np.ndarray, r, V: np.ndarray, pad: float) -> np.ndarray:
     """Disks (centres c (M, 2), radius r, scalar or (M,)) against convex ccw polygons V (M, k, 2)."""
     a, b = V, np.roll(V, -1, axis=1)
@@ -179,13 +151,16 @@ def overlap(a: Shape2D, Xa: np.ndarray, b: Shape2D, Xb: np.ndarray, pad: float =
         return out
     Xa, Xb = Xa[near], Xb[near]
     if a.radius > 0 and b.radius > 0:
-        ca, cb = _apply(Xa, a.centre[None])[:, 0], _apply(Xb, b.centre[None])[:, 0]
+        ca = se2.transform_points(Xa, a.centre[None])[:, 0]
+        cb = se2.transform_points(Xb, b.centre[None])[:, 0]
         out[near] = np.hypot(*(ca - cb).T) < a.radius + b.radius + pad
     elif a.radius > 0 or b.radius > 0:
         (ci, Xc), (pg, Xp) = ((a, Xa), (b, Xb)) if a.radius > 0 else ((b, Xb), (a, Xa))
-        out[near] = _circle_poly(_apply(Xc, ci.centre[None])[:, 0], ci.radius, _apply(Xp, pg.polygon), pad)
+        out[near] = _circle_poly(se2.transform_points(Xc, ci.centre[None])[:, 0], ci.radius,
+                                 se2.transform_points(Xp, pg.polygon), pad)
     else:
-        out[near] = _sat(_apply(Xa, a.polygon), _apply(Xb, b.polygon), pad)
+        A, B = se2.transform_points(Xa, a.polygon), se2.transform_points(Xb, b.polygon)
+        out[near] = convex_overlap(A, B, pad)
     return out
 
 
@@ -204,16 +179,12 @@ class _ShapeTable:
                 V[i, :len(s.polygon)] = s.polygon
                 V[i, len(s.polygon):] = s.polygon[-1]
         self.V = V
-        e = np.roll(V, -1, axis=1) - V
-        n = np.stack([e[..., 1], -e[..., 0]], -1)
-        self.N = n / np.maximum(np.linalg.norm(n, axis=-1, keepdims=True), 1e-15)
+        self.N = edge_normals(V)
 
     @staticmethod
     def _rot(X: np.ndarray, p: np.ndarray) -> np.ndarray:
         """Rotate per-row points p (M, 2) or (M, k, 2) by the angles of X (M, 3)."""
-        shape = (-1,) + (1,) * (p.ndim - 2)
-        c, s = np.cos(X[:, 2]).reshape(shape), np.sin(X[:, 2]).reshape(shape)
-        return np.stack([c * p[..., 0] - s * p[..., 1], s * p[..., 0] + c * p[..., 1]], -1)
+        return se2.rotate(X[:, 2].reshape((-1,) + (1,) * (p.ndim - 2)), p)
 
     def hits(self, ia: np.ndarray, Xa: np.ndarray, ib: np.ndarray, Xb: np.ndarray, pad: float) -> np.ndarray:
         """(R,) whether shape ia[r] at Xa[r] and shape ib[r] at Xb[r] overlap (or are closer than pad)."""
@@ -244,10 +215,7 @@ class _ShapeTable:
             B = Xb[sel, None, :2] + self._rot(Xb[sel], self.V[ib[sel]])
             axes = np.concatenate([self._rot(Xa[sel], self.N[ia[sel]]),
                                    self._rot(Xb[sel], self.N[ib[sel]])], 1)
-            pa = np.einsum("mad,mkd->mak", axes, A)
-            pb = np.einsum("mad,mkd->mak", axes, B)
-            sep = (pb.min(-1) - pa.max(-1) > pad) | (pa.min(-1) - pb.max(-1) > pad)
-            out[near[sel]] = ~sep.any(axis=1)
+            out[near[sel]] = convex_overlap(A, B, pad, axes=axes)
         return out
 
 
@@ -356,16 +324,14 @@ class _Stacked:
 
 # --- the scene ------------------------------------------------------------------------------------
 
-@dc.dataclass
-class Evaluation:
-    """One candidate evaluated by one planner: accepted or rejected with a stage and a reason."""
+@dc.dataclass(kw_only=True)
+class Evaluation(PlanResult):
+    """One candidate evaluated by one planner: accepted (``success``) or rejected with a stage
+    and a reason."""
 
-    planner: str
     direction: float  # rad, world
     offset: float  # m
-    ok: bool
     stage: str = ""
-    reason: str = ""
     push_distance: float = 0.0
     static: bool = False  # grasped without pushing
     X_Wh_start: np.ndarray = dc.field(default_factory=lambda: np.zeros(3))
@@ -380,19 +346,16 @@ class Evaluation:
         return self.X_Wh_start + self.push_distance * u
 
 
-@dc.dataclass
-class ClutterGrasp:
-    """An accepted grasp with its arm motion, or a failure that says why."""
+@dc.dataclass(kw_only=True)
+class ClutterGrasp(PlanResult):
+    """An accepted grasp with its arm motion, or a failure that says why (``timings["total"]``:
+    the planning call's wall-clock seconds)."""
 
-    planner: str
-    success: bool
-    reason: str = ""
     evaluation: Evaluation | None = None
     X_WH: list = dc.field(default_factory=list)
     q_arm: np.ndarray = dc.field(default_factory=lambda: np.zeros((0, 7)))
     evaluations: int = 0
     arm_tries: int = 0
-    planning_s: float = 0.0
 
 
 #: Databases loaded in this process (a benchmark loads each once, not once per scene).
@@ -473,7 +436,7 @@ class ClutterScene:
                 self.contact[i, j] = self.contact[j, i] = prints[i].distance(prints[j]) < CONTACT_TOL
         self.supports = [o.support.region_W for o in self.objects]
         self.geometry = _ShapeTable(self.shapes + self.boxes)
-        base = np.asarray(world.scenario.robot.base.xyz[:2], dtype=float)
+        base = world.X_WB.translation()[:2]
         p = np.asarray(obj.pose[:2])
         self.bearing = math.atan2(p[1] - base[1], p[0] - base[0])
         self.base = base
@@ -505,7 +468,7 @@ class ClutterScene:
         v = np.array([-u[1], u[0]])
         p_line = self.samples[0, 0, :2] + offset * v
         X_line = np.array([*p_line, direction])
-        X_h = to_frame(X_line, self.samples.reshape(-1, 3)).reshape(n, S, 3)
+        X_h = se2.relative(X_line, self.samples.reshape(-1, 3)).reshape(n, S, 3)
         # 1. back off behind everything the hand would overlap or has passed in its lane
         _, front = self.table.interval(self._obj, X_h.reshape(-1, 3))
         front = front.reshape(n, S)
@@ -530,27 +493,27 @@ class ClutterScene:
                 if res is None:
                     res = self._reach(X_Wh0, D)
                 if res is None:
-                    out = Evaluation(ok=True, push_distance=D, static=True, moved=self._moved, **ev)
+                    out = Evaluation(success=True, push_distance=D, static=True, moved=self._moved, **ev)
                     out.predicted = self._last_motion if keep_motion else {}
                     return out
                 static_fail = res
                 break
         if planner == "static":
             stage, reason = static_fail or ("target", "the target does not fit in the hand without pushing")
-            return Evaluation(ok=False, stage=stage, reason=reason, **ev)
+            return Evaluation(success=False, stage=stage, reason=reason, **ev)
         # 2b. push until every target sample is grasped under both pressure variants
         G = self.table.grasp_distance(self._obj[:S], X_h[0])
         if not np.isfinite(G).all():
             k = int(np.argmax(~np.isfinite(G).all(axis=0)))
-            return Evaluation(ok=False, stage="target", reason=(
+            return Evaluation(success=False, stage="target", reason=(
                 f"the target is not grasped by pushing (sample {k} slides off or jams)"), **ev)
         D = float(G.max())
         res = self._check(planner, X_h, gap, X_Wh0, D, pushed=True, keep=keep_motion)
         if res is None:
             res = self._reach(X_Wh0, D)
         if res is not None:
-            return Evaluation(ok=False, stage=res[0], reason=res[1], push_distance=D, **ev)
-        out = Evaluation(ok=True, push_distance=D, moved=self._moved, **ev)
+            return Evaluation(success=False, stage=res[0], reason=res[1], push_distance=D, **ev)
+        out = Evaluation(success=True, push_distance=D, moved=self._moved, **ev)
         out.predicted = self._last_motion if keep_motion else {}
         return out
 
@@ -701,7 +664,7 @@ class ClutterScene:
         nb, nh = len(self.box_vertices), len(H)
         A = np.repeat(H, nb, axis=0)
         B = np.tile(self.box_vertices, (nh, 1, 1))
-        hit = _sat(A, B, 0.0, sweep=D * np.array([c, s]))
+        hit = convex_overlap(A, B, 0.0, sweep=D * np.array([c, s]))
         if not hit.any():
             return None
         return self.box_names[int(np.argmax(hit)) % nb]
@@ -716,32 +679,23 @@ class ClutterScene:
             self._robot_bodies = {plant.get_body(b).name() for b in robot}
         return self._arm
 
-    def arm_check(self, ev: Evaluation) -> tuple[bool, str, str, list, np.ndarray]:
-        """IK along the straight hand path, from ``ARM_APPROACH`` behind the start pose through the push,
-        and arm collision checks in Drake at the waypoints and between them: (ok, stage, reason,
-        X_WH waypoints, q). The objects the hand moves (and the target) are left out of the
-        collision check: the hand is meant to touch them."""
+    def arm_check(self, ev: Evaluation) -> ArmCheck:
+        """IK along the straight hand path, from ``ARM_APPROACH`` behind the start pose through the
+        push (:func:`~drake_push.planning.arm_check.push_path`), and arm collision checks in Drake at
+        the waypoints and between them (:func:`~drake_push.planning.arm_check.first_collision`). The
+        objects the hand moves (and the target) are left out of the collision check: the hand is
+        meant to touch them."""
         z = self.objects[0].z + self.push_height
         u = np.array([math.cos(ev.X_Wh_start[2]), math.sin(ev.X_Wh_start[2])])
-        pre = ev.X_Wh_start[:2] - ARM_APPROACH * u
+        X_Wh_pre = np.array([*(ev.X_Wh_start[:2] - ARM_APPROACH * u), ev.X_Wh_start[2]])
         model = self.arm
-        X0 = push_hand_pose([*pre, z], ev.X_Wh_start[2])
-        path = model.straight_path(X0, [*u, 0.0], ARM_APPROACH + ev.push_distance, step=IK_STEP,
-                                   max_joint_step=0.6)
+        path = push_path(model, X_Wh_pre, ARM_APPROACH + ev.push_distance, z, IK_STEP, max_joint_step=0.6)
         if not path.success:
-            return False, "ik", f"IK: {path.reason}", [], np.zeros((0, 7))
-        ignore = {self.target, *ev.moved}
-        qs = path.q
-        dense = [qs[0]] + [q for a, b in itertools.pairwise(qs) for q in (0.5 * (a + b), b)]
-        for q in dense:
-            for a, b in model.colliding_bodies(q):
-                if (a in self._robot_bodies) == (b in self._robot_bodies):
-                    continue  # the robot's own links (filtered) or the scene alone
-                other = b if a in self._robot_bodies else a
-                if other in ignore:
-                    continue
-                return False, "arm_collision", f"arm collision ({a}-{b})", [], np.zeros((0, 7))
-        return True, "", "", path.X_WH, path.q
+            return ArmCheck.failed("ik", f"IK: {path.reason}")
+        hit = first_collision(model, path.q, self._robot_bodies, {self.target, *ev.moved})
+        if hit is not None:
+            return ArmCheck.failed("arm_collision", f"arm collision ({hit[0]}-{hit[1]})")
+        return ArmCheck(success=True, X_WH=path.X_WH, q=path.q)
 
 
 # --- planners -------------------------------------------------------------------------------------
@@ -756,24 +710,27 @@ def plan(scene: ClutterScene, planner: str = "clutter", with_arm: bool = True,
     for direction, offset in scene.candidates():
         n += 1
         ev = scene.evaluate(planner, direction, offset, keep_motion=keep_motion)
-        if not ev.ok:
+        if not ev.success:
             first_reason[ev.stage] = first_reason.get(ev.stage, 0) + 1
             depth = STAGES.index(ev.stage)
             if depth > deepest[0]:
                 deepest = (depth, ev.reason)
             continue
         if not with_arm:
-            return ClutterGrasp(planner, True, "", ev, evaluations=n, planning_s=time.perf_counter() - start)
+            return ClutterGrasp(planner=planner, success=True, evaluation=ev, evaluations=n,
+                                timings={"total": time.perf_counter() - start})
         if tries >= max_arm_tries:
             break
         tries += 1
-        ok, stage, reason, X_WH, q = scene.arm_check(ev)
-        if ok:
-            return ClutterGrasp(planner, True, "", ev, X_WH, q, n, tries, time.perf_counter() - start)
-        first_reason[stage] = first_reason.get(stage, 0) + 1
-        if STAGES.index(stage) > deepest[0]:
-            deepest = (STAGES.index(stage), reason)
+        arm = scene.arm_check(ev)
+        if arm.success:
+            return ClutterGrasp(planner=planner, success=True, evaluation=ev, X_WH=arm.X_WH, q_arm=arm.q,
+                                evaluations=n, arm_tries=tries,
+                                timings={"total": time.perf_counter() - start})
+        first_reason[arm.stage] = first_reason.get(arm.stage, 0) + 1
+        if STAGES.index(arm.stage) > deepest[0]:
+            deepest = (STAGES.index(arm.stage), arm.reason)
     counts = ", ".join(f"{k}: {v}" for k, v in sorted(first_reason.items()))
     why = f"no {planner} grasp; deepest failure: {deepest[1]} (rejections {counts})" if n else "no candidates"
-    return ClutterGrasp(planner, False, why, None, evaluations=n, arm_tries=tries,
-                        planning_s=time.perf_counter() - start)
+    return ClutterGrasp(planner=planner, success=False, reason=why, evaluations=n, arm_tries=tries,
+                        timings={"total": time.perf_counter() - start})

@@ -21,20 +21,12 @@ import time
 import numpy as np
 
 from drake_push.capture.grasp import GraspZone
-from drake_push.planning.push_grasp import (
-    ARM_CHECKS_PER_DIRECTION,
-    MAX_ARM_TRIES,
-    GraspPlan,
-    GraspPlanner,
-    GraspScene,
-    HitLog,
-    _ArmChecks,
-    _Failures,
-    _found_plan,
-    _record_hits,
-    candidate_lines,
-    polygon_hits,
-)
+from drake_push.planning.arm_check import ARM_CHECKS_PER_DIRECTION, MAX_ARM_TRIES, ArmChecks
+from drake_push.planning.grasp_candidates import candidate_lines
+from drake_push.planning.grasp_plan import Failures, GraspPlan, found_plan
+from drake_push.planning.grasp_scene import GraspScene
+from drake_push.planning.push_grasp import GraspPlanner
+from drake_push.planning.swept_hand import HitLog, polygon_hits, record_hits
 
 #: Hand depths tried behind the deepest collision-free one (m).
 DEPTH_BACKOFFS = (0.0, 0.01, 0.02)
@@ -49,8 +41,8 @@ def plan_static_grasp(planner: GraspPlanner, scene: GraspScene, max_arm_tries: i
     The zone and sweep tests run for every candidate at once; the arm checks walk the
     candidates that passed them in the push-grasp planner's order of preference."""
     start, cpu = time.perf_counter(), time.process_time()
-    fails = _Failures()
-    arm = _ArmChecks(planner, max_arm_tries)
+    fails = Failures()
+    arm = ArmChecks(planner, max_arm_tries)
     com = scene.target_type.center_of_mass[:2]
     lines = candidate_lines(planner, scene)
     depth, code, hits = [], [], []
@@ -76,7 +68,7 @@ def plan_static_grasp(planner: GraspPlanner, scene: GraspScene, max_arm_tries: i
         if len(sel) and scene._tree is not None:
             rows = (sel[:, 0], sel[:, 1])
             groups = planner.swept[p].world(lines.X_Wh0[pi][rows], found[rows])
-            hit = _record_hits(scene, polygon_hits(scene, groups), len(sel), h, sel)
+            hit = record_hits(scene, polygon_hits(scene, groups), len(sel), h, sel)
             stage[sel[hit, 0], sel[hit, 1]] = 3
         depth.append(found)
         code.append(stage)
@@ -108,7 +100,5 @@ def plan_static_grasp(planner: GraspPlanner, scene: GraspScene, max_arm_tries: i
             # reach rejection that runs before any IK.
             per_direction[di] += arm.tries > tries
             continue
-        return _found_plan("tsr", planner, cand, a, X_Wh0, arm_plan, n, arm, fails, start, cpu)
-    return GraspPlan("tsr", False, fails.summary("static-grasp"), planning_s=time.perf_counter() - start,
-                     planning_cpu_s=time.process_time() - cpu,
-                     candidates=n, arm_tries=arm.tries, failures=dict(fails.counts))
+        return found_plan("tsr", planner.apertures, cand, a, X_Wh0, arm_plan, n, arm, fails, start, cpu)
+    return fails.failed_plan("tsr", "static-grasp", n, arm, start, cpu)

@@ -14,10 +14,10 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
+from drake_push.core import se2
 from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import Preshape
 from drake_push.planning.clutter_grasp import ARM_APPROACH, ClutterScene, plan
-from drake_push.planning.push_grasp import to_frame
 from drake_push.plant.robot import set_hand
 from drake_push.plant.trajectory import robot_trajectory
 from drake_push.runner import run_cases
@@ -146,7 +146,7 @@ def simulate_execution(scene, execution: Execution, meshcat=None, html: str | Pa
         pc = plant.GetMyContextFromRoot(context)
         X_h = _hand_planar(plant, pc, robot)
         target = _object_planar(plant, pc, scene.target)
-        out["target_in_hand"] = to_frame(X_h, target[None])[0]
+        out["target_in_hand"] = se2.relative(X_h, target[None])[0]
         out["hand_err_mm"] = 1000 * float(np.hypot(*(X_h[:2] - execution.hand_end[:2])))
         out["target_grasped"] = bool(scene.zone.grasped(out["target_in_hand"][None], scene.com)[0])
         errs = {}

@@ -9,7 +9,8 @@ from pathlib import Path
 import numpy as np
 from shapely.geometry import Polygon
 
-from drake_push.capture.region import DEFAULT_PROXIMAL, region_for, region_outline, theta_period
+from drake_push.capture.geometry import theta_period
+from drake_push.capture.region import DEFAULT_PROXIMAL, region_for, region_outline
 from drake_push.core.errors import InputError
 from drake_push.core.objects import object_type
 from drake_push.core.robot_facts import Preshape

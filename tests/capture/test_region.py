@@ -7,11 +7,10 @@ import numpy as np
 import pytest
 import shapely
 
-from drake_push.capture.geometry import object_convex_parts, x_contact
+from drake_push.capture.geometry import START_GAP, object_convex_parts, x_contact
 from drake_push.capture.grasp import GraspZone
 from drake_push.capture.region import (
     CAPTURED,
-    START_GAP,
     RegionSpec,
     build_capture_region,
 )

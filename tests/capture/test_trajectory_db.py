@@ -6,8 +6,8 @@ import math
 import numpy as np
 import pytest
 
+from drake_push.capture.geometry import START_GAP
 from drake_push.capture.trajectory_db import (
-    START_GAP,
     TrajectorySpec,
     build_trajectory_db,
     hand_polygons,

@@ -58,7 +58,7 @@ def test_static_grasp_of_a_free_target(dbs):
     scene = scene_of(world_of(["{name: target, type: juice_bottle, pose: {x: 0.70, y: 0.0}}"]), dbs)
     for planner in PLANNERS:
         ev = scene.evaluate(planner, *frontal(scene))
-        assert ev.ok and ev.static, (planner, ev.reason)
+        assert ev.success and ev.static, (planner, ev.reason)
         # the static hand stopped short of the target: nothing moves
         assert ev.moved == () and ev.push_distance >= 0
 
@@ -68,20 +68,20 @@ def test_obstacle_in_front_push_rejects_clutter_shoves_it_aside(dbs):
                       "{name: can, type: soda_can, pose: {x: 0.66, y: 0.05}}"])
     scene = scene_of(world, dbs)
     ev = scene.evaluate("push", *frontal(scene))
-    assert not ev.ok and ev.stage == "touch" and "can" in ev.reason
+    assert not ev.success and ev.stage == "touch" and "can" in ev.reason
     ev = scene.evaluate("static", *frontal(scene))
-    assert not ev.ok and ev.stage == "touch"
+    assert not ev.success and ev.stage == "touch"
     accepted = [e for e in (scene.evaluate("clutter", d, o, keep_motion=True) for d, o in scene.candidates())
-                if e.ok and "can" in e.moved]
+                if e.success and "can" in e.moved]
     assert accepted, "clutter-grasp should find a grasp that pushes the can"
     ev = accepted[0]
     can = ev.predicted["can"]  # (pressure variants, T, 3)
     assert (np.hypot(*(can[:, -1, :2] - can[:, 0, :2]).T) > 0.01).all()  # the can is predicted to move
     target = ev.predicted.get("target")
     if target is not None:  # pushed into the hand: its centre ends in the grasp zone
-        from drake_push.planning.push_grasp import to_frame
+        from drake_push.core import se2
 
-        rel = to_frame(ev.X_Wh_end, target[:, -1])
+        rel = se2.relative(ev.X_Wh_end, target[:, -1])
         assert scene.zone.grasped(rel, scene.com).all()
 
 
@@ -92,7 +92,7 @@ def test_fig_3_11a_objects_starting_in_contact(dbs):
                       "{name: can_b, type: soda_can, pose: {x: 0.66, y: 0.0665}}"])
     scene = scene_of(world, dbs)
     ev = scene.evaluate("clutter", *frontal(scene))
-    assert not ev.ok and ev.stage == "start_contact", ev.reason
+    assert not ev.success and ev.stage == "start_contact", ev.reason
     assert "can_a" in ev.reason and "can_b" in ev.reason and "in contact" in ev.reason
 
 
@@ -103,7 +103,7 @@ def test_fig_3_11b_no_room_behind_the_target(dbs):
     scene = scene_of(world, dbs)
     for planner in ("clutter", "push"):
         ev = scene.evaluate(planner, *frontal(scene))
-        assert not ev.ok and "no room behind the target" in ev.reason and "wall" in ev.reason, ev.reason
+        assert not ev.success and "no room behind the target" in ev.reason and "wall" in ev.reason, ev.reason
 
 
 def test_target_pushed_into_an_object_behind_it(dbs):
@@ -112,10 +112,10 @@ def test_target_pushed_into_an_object_behind_it(dbs):
                       "{name: can, type: soda_can, pose: {x: 0.85, y: 0.0}}"])
     scene = scene_of(world, dbs, n_samples=6, seed=3)
     evs = [scene.evaluate("push", d, o) for d, o in scene.candidates()]
-    reasons = {e.stage for e in evs if not e.ok}
+    reasons = {e.stage for e in evs if not e.success}
     assert reasons <= set(STAGES)
     ev = scene.evaluate("clutter", *frontal(scene))
-    assert not ev.ok, "pushing the target straight into the can must be rejected"
+    assert not ev.success, "pushing the target straight into the can must be rejected"
 
 
 def test_immovable_object_in_the_lane(dbs):
@@ -123,7 +123,7 @@ def test_immovable_object_in_the_lane(dbs):
                       "{name: post, type: soda_can, pose: {x: 0.66, y: 0.03}, movable: false}"])
     scene = scene_of(world, dbs)
     ev = scene.evaluate("clutter", *frontal(scene))
-    assert not ev.ok and ev.stage == "touch" and "may not move" in ev.reason
+    assert not ev.success and ev.stage == "touch" and "may not move" in ev.reason
 
 
 @pytest.fixture(scope="module")
@@ -147,11 +147,11 @@ def test_planners_nest_and_every_rejection_has_a_reason(random_scene):
     for d, o in random_scene.candidates():
         evs = {p: random_scene.evaluate(p, d, o) for p in PLANNERS}
         for p, ev in evs.items():
-            counts[p] += ev.ok
-            if not ev.ok:
+            counts[p] += ev.success
+            if not ev.success:
                 assert ev.stage in STAGES and ev.reason
-        assert not evs["static"].ok or evs["push"].ok
-        assert not evs["push"].ok or evs["clutter"].ok
+        assert not evs["static"].success or evs["push"].success
+        assert not evs["push"].success or evs["clutter"].success
     assert counts["clutter"] >= counts["push"] >= counts["static"]
     assert counts["clutter"] > 0
 
@@ -161,8 +161,8 @@ def test_uncertainty_samples_make_it_harder(dbs):
                       "{name: can, type: soda_can, pose: {x: 0.76, y: 0.115}}"])
     one = scene_of(world, dbs, n_samples=1)
     many = scene_of(world, dbs, n_samples=20, sigma_xy=0.02, sigma_theta=0.2, seed=2)
-    ok_one = sum(one.evaluate("clutter", d, o).ok for d, o in one.candidates())
-    ok_many = sum(many.evaluate("clutter", d, o).ok for d, o in many.candidates())
+    ok_one = sum(one.evaluate("clutter", d, o).success for d, o in one.candidates())
+    ok_many = sum(many.evaluate("clutter", d, o).success for d, o in many.candidates())
     assert ok_many <= ok_one
 
 
@@ -198,7 +198,7 @@ def test_plan_with_the_arm(dbs):
 def test_out_of_reach_is_a_reason(dbs):
     world = world_of(["{name: target, type: juice_bottle, pose: {x: 0.62, y: 0.0}}"])
     ev = scene_of(world, dbs, reach=REACH).evaluate("clutter", 0.0, 0.0)
-    assert not ev.ok and ev.stage == "reach" and "base" in ev.reason
+    assert not ev.success and ev.stage == "reach" and "base" in ev.reason
 
 
 def test_failure_says_why(dbs):

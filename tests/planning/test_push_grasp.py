@@ -6,15 +6,12 @@ import math
 import numpy as np
 import pytest
 
+from drake_push.core import se2
 from drake_push.core.uncertainty import sigma_level
-from drake_push.planning.push_grasp import (
-    GraspPlanner,
-    execute_plans,
-    make_scene,
-    plan_push_grasp,
-    swept_hand,
-    to_frame,
-)
+from drake_push.planning.execution import execute_plans
+from drake_push.planning.grasp_scene import make_scene
+from drake_push.planning.push_grasp import GraspPlanner, plan_push_grasp
+from drake_push.planning.swept_hand import swept_hand
 from drake_push.scenario.resolve import build_world
 from drake_push.scenario.schema import loads_scenario
 
@@ -60,7 +57,7 @@ def test_plan_captures_every_sample_and_the_arm_follows(open_table):
     plan = plan_push_grasp(planner, scene)
     assert plan.success, plan.reason
     region = planner.regions[plan.preshape]
-    d = region.min_push_distance(to_frame(plan.X_Wh_start, scene.goal_samples))
+    d = region.min_push_distance(se2.relative(plan.X_Wh_start, scene.goal_samples))
     assert np.all(d <= plan.push_distance + 1e-9)
     assert plan.push_distance == pytest.approx(d.max())
     # the hand path: straight along the direction, the arm at its ends by forward kinematics
@@ -91,7 +88,7 @@ def test_executed_from_fresh_samples_inside_the_uncertainty(open_table):
 
 def test_predicted_motion_ends_in_the_hand(open_table):
     from drake_push.capture.grasp import GraspZone
-    from drake_push.planning.push_grasp import predict_motion
+    from drake_push.planning.prediction import predict_motion
 
     world, planner = open_table
     scene = make_scene(world, "target", goal_samples=goal(world, 2)[:6])
@@ -100,7 +97,7 @@ def test_predicted_motion_ends_in_the_hand(open_table):
     assert motion.shape[0] == 6 and motion.shape[2] == 3
     np.testing.assert_allclose(motion[:, 0], scene.goal_samples, atol=1e-9)
     zone = GraspZone.from_hand(planner.object_polygons[plan.preshape])
-    end_in_hand = to_frame(plan.X_Wh_end, motion[:, -1])
+    end_in_hand = se2.relative(plan.X_Wh_end, motion[:, -1])
     assert zone.grasped(end_in_hand, world.object("target").type.center_of_mass).all()
 
 
@@ -110,7 +107,7 @@ def test_ring_of_cans_blocks_every_push_and_the_failure_names_them(cache_dir):
     plan = plan_push_grasp(planner, make_scene(world, "target"))
     assert not plan.success
     assert "sweep hits" in plan.reason and any(f"o{i}" in plan.reason for i in range(6))
-    assert plan.candidates == len(list(planner.candidates(make_scene(world, "target"))))
+    assert plan.candidates == planner.n_directions * len(planner.preshapes) * len(planner.offsets)
     assert plan.failures["hand_sweep"] + plan.failures.get("object_sweep", 0) > 0
 
 
@@ -126,7 +123,7 @@ def test_hand_sweep_covers_start_and_end():
     import shapely
 
     square = [np.array([[0.0, -0.05], [0.02, -0.05], [0.02, 0.05], [0.0, 0.05]])]
-    from drake_push.planning.push_grasp import stack_polygons
+    from drake_push.planning.swept_hand import stack_polygons
 
     (hull,) = swept_hand(stack_polygons(square), np.array([1.0, 2.0, np.pi / 2]), 0.3)
     assert hull.area == pytest.approx(0.1 * 0.32)
@@ -214,7 +211,8 @@ def test_swept_hand_patterns_and_overlap_tests_match_geos(open_table):
     tests agree with GEOS (a cylinder is its true circle, so it may only add touching hits)."""
     import shapely
 
-    from drake_push.planning.push_grasp import GraspScene, polygon_hits, stack_polygons, swept_hands
+    from drake_push.planning.grasp_scene import GraspScene
+    from drake_push.planning.swept_hand import polygon_hits, stack_polygons, swept_hands
 
     world, planner = open_table
     p = planner.preshapes[1]
@@ -261,7 +259,7 @@ def test_wrist_reach_is_necessary_for_ik(open_table):
 
 
 def test_untouched_samples_sweep_nothing():
-    from drake_push.planning.push_grasp import pushed
+    from drake_push.planning.object_sweep import pushed
 
     X = np.zeros((1, 3, 3))
     X[0, :, 0] = [0.10, 0.20, 0.30]

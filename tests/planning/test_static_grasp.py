@@ -4,8 +4,10 @@ import numpy as np
 import pytest
 
 from drake_push.capture.grasp import GraspZone
+from drake_push.core import se2
 from drake_push.core.uncertainty import sigma_level
-from drake_push.planning.push_grasp import GraspPlanner, make_scene, plan_push_grasp, to_frame
+from drake_push.planning.grasp_scene import make_scene
+from drake_push.planning.push_grasp import GraspPlanner, plan_push_grasp
 from drake_push.planning.static_grasp import plan_static_grasp
 from drake_push.scenario.resolve import build_world
 from drake_push.scenario.schema import loads_scenario
@@ -39,13 +41,13 @@ def test_static_grasp_encloses_every_sample_without_pushing(setup):
     assert plan.success, plan.reason
     assert plan.planner == "tsr"
     zone = GraspZone.from_hand(planner.object_polygons[plan.preshape])
-    X_hO = to_frame(plan.X_Wh_end, scene.goal_samples)
+    X_hO = se2.relative(plan.X_Wh_end, scene.goal_samples)
     assert zone.grasped(X_hO, world.object("target").type.center_of_mass).all()
     # the hand stops before touching any sample: every sample is ahead of the hand's first contact
     region = planner.regions[plan.preshape]
-    from drake_push.planning.push_grasp import _x_contact_max
+    from drake_push.planning.grasp_candidates import x_contact_max
 
-    assert np.all(X_hO[:, 0] >= _x_contact_max(region, X_hO))
+    assert np.all(X_hO[:, 0] >= x_contact_max(region, X_hO))
     assert len(plan.q_arm) >= 1
 
 
