@@ -49,18 +49,20 @@ import time
 import numpy as np
 import shapely
 
-from drake_push.capture.geometry import START_GAP
 from drake_push.capture.grasp import GraspZone
 from drake_push.capture.region import PUSH_HEIGHT
 from drake_push.capture.trajectory_db import TrajectoryDB, TrajectorySpec, trajectory_db
 from drake_push.core import se2
 from drake_push.core.errors import InputError
-from drake_push.core.geometry import convex_overlap, edge_normals
+from drake_push.core.geometry import convex_overlap
 from drake_push.core.robot_facts import Preshape
 from drake_push.core.uncertainty import Gaussian
 from drake_push.core.world import WorldModel
 from drake_push.planning.arm_check import ArmCheck, first_collision, push_path
+from drake_push.planning.clutter_shapes import Shape2D, ShapeTable
+from drake_push.planning.clutter_tables import StackedDatabases
 from drake_push.planning.result import PlanResult
+from drake_push.planning.static_grasp import DEPTH_BACKOFFS, STATIC_CLEARANCE
 from drake_push.plant.hand import hand_footprint
 from drake_push.plant.kinematics import RobotPlanningModel
 
@@ -79,9 +81,6 @@ START_CLEARANCE = 0.005
 #: The hand reaches its start pose along its line from this far behind it (m): that approach
 #: must miss the immovable geometry too (objects in the lane are all ahead of the start).
 APPROACH = 0.15
-#: The static hand stops this far before touching the target (m); depths tried behind that.
-STATIC_CLEARANCE = 0.002
-STATIC_BACKOFFS = (0.0, 0.01, 0.02)
 #: Hand travel between trajectory collision checks (m).
 CHECK_STEP = 0.01
 #: Padding of object-object and object-obstacle checks (m): grid lookups are within
@@ -100,226 +99,6 @@ ARM_APPROACH = 0.05
 REACH = (0.62, 0.97)
 STAGES = ("target", "hand_immovable", "touch", "start_contact", "database", "collision", "support",
           "reach", "ik", "arm_collision")
-
-
-# --- convex shapes and vectorised overlap tests ---------------------------------------------------
-
-@dc.dataclass(frozen=True)
-class Shape2D:
-    """A planar outline in its own frame: a disk (``radius`` > 0 about ``centre``) or a ccw
-    convex polygon. Objects with several parts use their convex hull (conservative)."""
-
-    radius: float
-    centre: np.ndarray
-    polygon: np.ndarray
-    bound: float  # largest distance of the outline from the frame origin
-
-    @classmethod
-    def of_type(cls, otype) -> Shape2D:
-        parts = otype.parts
-        if len(parts) == 1 and parts[0].kind == "cylinder":
-            r = parts[0].size[0]
-            c = np.asarray(parts[0].xy, dtype=float)
-            return cls(r, c, np.zeros((0, 2)), float(np.hypot(*c) + r))
-        return cls.of_polygon(np.asarray(otype.section().convex_hull.exterior.coords)[:-1])
-
-    @classmethod
-    def of_polygon(cls, pts: np.ndarray) -> Shape2D:
-        ring = shapely.orient_polygons(shapely.Polygon(pts).convex_hull)
-        poly = np.asarray(ring.exterior.coords)[:-1]
-        return cls(0.0, np.zeros(2), poly, float(np.hypot(poly[:, 0], poly[:, 1]).max()))
-
-
-def _circle_poly(c: np.ndarray, r, V: np.ndarray, pad: float) -> np.ndarray:
-    """Disks (centres c (M, 2), radius r, scalar or (M,)) against convex ccw polygons V (M, k, 2)."""
-    a, b = V, np.roll(V, -1, axis=1)
-    e = b - a
-    w = c[:, None, :] - a
-    t = np.clip(np.einsum("mkd,mkd->mk", w, e) / np.maximum(np.einsum("mkd,mkd->mk", e, e), 1e-15), 0, 1)
-    dist = np.linalg.norm(w - t[..., None] * e, axis=-1).min(axis=1)
-    inside = (e[..., 0] * w[..., 1] - e[..., 1] * w[..., 0] >= 0).all(axis=1)
-    return inside | (dist < r + pad)
-
-
-def overlap(a: Shape2D, Xa: np.ndarray, b: Shape2D, Xb: np.ndarray, pad: float = 0.0) -> np.ndarray:
-    """(M,) whether shape ``a`` at poses Xa (M, 3) and ``b`` at Xb (M, 3) overlap (or are closer
-    than ``pad``). Broad phase on bounding circles, exact narrow phase on the survivors."""
-    Xa, Xb = np.broadcast_arrays(np.asarray(Xa, dtype=float), np.asarray(Xb, dtype=float))
-    out = np.zeros(len(Xa), dtype=bool)
-    near = np.flatnonzero(np.hypot(*(Xa[:, :2] - Xb[:, :2]).T) < a.bound + b.bound + pad)
-    if near.size == 0:
-        return out
-    Xa, Xb = Xa[near], Xb[near]
-    if a.radius > 0 and b.radius > 0:
-        ca = se2.transform_points(Xa, a.centre[None])[:, 0]
-        cb = se2.transform_points(Xb, b.centre[None])[:, 0]
-        out[near] = np.hypot(*(ca - cb).T) < a.radius + b.radius + pad
-    elif a.radius > 0 or b.radius > 0:
-        (ci, Xc), (pg, Xp) = ((a, Xa), (b, Xb)) if a.radius > 0 else ((b, Xb), (a, Xa))
-        out[near] = _circle_poly(se2.transform_points(Xc, ci.centre[None])[:, 0], ci.radius,
-                                 se2.transform_points(Xp, pg.polygon), pad)
-    else:
-        A, B = se2.transform_points(Xa, a.polygon), se2.transform_points(Xb, b.polygon)
-        out[near] = convex_overlap(A, B, pad)
-    return out
-
-
-class _ShapeTable:
-    """Disks and convex polygons (padded to one vertex count) of a scene, for pair tests
-    over many rows at once: broad phase on bounding circles, then one narrow phase per kind."""
-
-    def __init__(self, shapes: list[Shape2D]) -> None:
-        k = max([len(s.polygon) for s in shapes] + [3])
-        self.radius = np.array([s.radius for s in shapes])
-        self.centre = np.array([s.centre for s in shapes])
-        self.bound = np.array([s.bound for s in shapes])
-        V = np.zeros((len(shapes), k, 2))
-        for i, s in enumerate(shapes):
-            if len(s.polygon):
-                V[i, :len(s.polygon)] = s.polygon
-                V[i, len(s.polygon):] = s.polygon[-1]
-        self.V = V
-        self.N = edge_normals(V)
-
-    @staticmethod
-    def _rot(X: np.ndarray, p: np.ndarray) -> np.ndarray:
-        """Rotate per-row points p (M, 2) or (M, k, 2) by the angles of X (M, 3)."""
-        return se2.rotate(X[:, 2].reshape((-1,) + (1,) * (p.ndim - 2)), p)
-
-    def hits(self, ia: np.ndarray, Xa: np.ndarray, ib: np.ndarray, Xb: np.ndarray, pad: float) -> np.ndarray:
-        """(R,) whether shape ia[r] at Xa[r] and shape ib[r] at Xb[r] overlap (or are closer than pad)."""
-        out = np.zeros(len(ia), dtype=bool)
-        near = np.flatnonzero(np.hypot(Xa[:, 0] - Xb[:, 0], Xa[:, 1] - Xb[:, 1])
-                              < self.bound[ia] + self.bound[ib] + pad)
-        if near.size == 0:
-            return out
-        ia, ib, Xa, Xb = ia[near], ib[near], Xa[near], Xb[near]
-        ca, cb = self.radius[ia] > 0, self.radius[ib] > 0
-        sel = ca & cb
-        if sel.any():
-            pa = Xa[sel, :2] + self._rot(Xa[sel], self.centre[ia[sel]])
-            pb = Xb[sel, :2] + self._rot(Xb[sel], self.centre[ib[sel]])
-            out[near[sel]] = np.hypot(*(pa - pb).T) < self.radius[ia[sel]] + self.radius[ib[sel]] + pad
-        sel = ca ^ cb
-        if sel.any():
-            ic = np.where(ca, ia, ib)[sel]
-            ip = np.where(ca, ib, ia)[sel]
-            Xc = np.where(ca[:, None], Xa, Xb)[sel]
-            Xp = np.where(ca[:, None], Xb, Xa)[sel]
-            c = Xc[:, :2] + self._rot(Xc, self.centre[ic])
-            V = Xp[:, None, :2] + self._rot(Xp, self.V[ip])
-            out[near[sel]] = _circle_poly(c, self.radius[ic], V, pad)
-        sel = ~ca & ~cb
-        if sel.any():
-            A = Xa[sel, None, :2] + self._rot(Xa[sel], self.V[ia[sel]])
-            B = Xb[sel, None, :2] + self._rot(Xb[sel], self.V[ib[sel]])
-            axes = np.concatenate([self._rot(Xa[sel], self.N[ia[sel]]),
-                                   self._rot(Xb[sel], self.N[ib[sel]])], 1)
-            out[near[sel]] = convex_overlap(A, B, pad, axes=axes)
-        return out
-
-
-# --- every object's database in one table (one vectorised lookup per evaluation) ------------------
-
-class _Stacked:
-    """The trajectory databases of a scene's objects concatenated, so that one gather serves
-    every object and sample (the per-object lookups of :class:`TrajectoryDB`, vectorised across
-    objects with per-row grid parameters)."""
-
-    def __init__(self, dbs: list[TrajectoryDB]) -> None:
-        first = dbs[0]
-        if any(d.spec.ds != first.spec.ds or d.pressures != first.pressures
-               or d.poses.shape[2] != first.poses.shape[2] for d in dbs):
-            raise InputError("clutter scene: the objects' databases need the same ds, length and pressures")
-        self.ds, self.K, self.pressures = first.spec.ds, first.poses.shape[2], first.pressures
-        unique: dict[int, int] = {}
-        grids, cell_off, row_off, n_cells, n_rows = [], [], [], 0, 0
-        for d in dbs:
-            if id(d) not in unique:
-                unique[id(d)] = len(grids)
-                grids.append(d)
-                cell_off.append(n_cells)
-                row_off.append(n_rows)
-                n_cells += d.x_contact.size
-                n_rows += d.poses.shape[1]
-        g = [unique[id(d)] for d in dbs]
-        self.y0 = np.array([d.y[0] for d in dbs])
-        self.dy = np.array([d.spec.dy for d in dbs])
-        self.ny = np.array([len(d.y) for d in dbs])
-        self.nt = np.array([len(d.theta) for d in dbs])
-        self.period = np.array([d.period for d in dbs])
-        self.dth = np.array([d.spec.dtheta for d in dbs])
-        self.cell0 = np.array([cell_off[k] for k in g])
-        self.xc = np.concatenate([d.x_contact.ravel() for d in grids])
-        self.xb = np.concatenate([d.x_back.ravel() for d in grids])
-        self.row = np.concatenate([np.where(d.row >= 0, d.row + row_off[k], -1).ravel()
-                                   for k, d in enumerate(grids)])
-        # float64 once here: the per-evaluation gathers then need no conversion
-        self.poses = np.concatenate([d.poses for d in grids], axis=1).astype(float)
-        self.grasp_s = np.concatenate([d.grasp_s for d in grids], axis=1)
-        self.jam_s = np.concatenate([d.jam_s for d in grids], axis=1)
-        self.length = np.array([d.spec.length for d in dbs])
-
-    def _grid(self, o: np.ndarray, X: np.ndarray):
-        fy = (X[:, 1] - self.y0[o]) / self.dy[o]
-        per = self.period[o]
-        ft = np.where(per > 0, np.mod(X[:, 2], np.where(per > 0, per, 1.0)) / self.dth[o], 0.0)
-        return fy, ft
-
-    def interval(self, o: np.ndarray, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Conservative (x_back, x_contact) over the grid cell's corners; off the grid (inf, -inf)."""
-        fy, ft = self._grid(o, X)
-        ny, nt = self.ny[o], self.nt[o]
-        inside = (fy > -1) & (fy < ny)
-        i0 = np.floor(fy).astype(int)
-        j0 = np.floor(ft).astype(int) % nt
-        front = np.full(len(X), -np.inf)
-        back = np.full(len(X), np.inf)
-        for i in (np.minimum(np.maximum(i0, 0), ny - 1), np.minimum(np.maximum(i0 + 1, 0), ny - 1)):
-            for j in (j0, (j0 + 1) % nt):
-                c = self.cell0[o] + i * nt + j
-                front = np.maximum(front, self.xc[c])
-                back = np.minimum(back, self.xb[c])
-        return np.where(inside, back, np.inf), np.where(inside, front, -np.inf)
-
-    def shift(self, o: np.ndarray, X: np.ndarray):
-        fy, ft = self._grid(o, X)
-        i = np.rint(fy).astype(int)
-        on = (i >= 0) & (i < self.ny[o])
-        i = np.minimum(np.maximum(i, 0), self.ny[o] - 1)
-        j = np.rint(ft).astype(int) % self.nt[o]
-        c = self.cell0[o] + i * self.nt[o] + j
-        row = np.where(on, self.row[c], -1)
-        shift = np.where(row >= 0, X[:, 0] - (self.xc[c] + START_GAP), 0.0)
-        resid = np.stack([shift, X[:, 1] - (self.y0[o] + i * self.dy[o]), X[:, 2] - j * self.dth[o]], -1)
-        return row, shift, resid
-
-    def grasp_distance(self, o: np.ndarray, X: np.ndarray) -> np.ndarray:
-        row, shift, _ = self.shift(o, X)
-        return np.where(row >= 0, self.grasp_s[:, np.maximum(row, 0)] + shift, np.inf)
-
-    def predict(self, o: np.ndarray, X: np.ndarray, s: np.ndarray, D: float):
-        """Poses (P, R, T, 3) in h0 of rows X (R, 3) of objects o (R,) after hand travel s (T,)
-        up to D; or, before gathering anything, the first row whose push runs past its database
-        ("beyond", row) or that jams the hand within D ("jam", row)."""
-        row, shift, resid = self.shift(o, X)
-        touched_rows = row >= 0
-        past = touched_rows & (D - shift > self.length[o] + 1e-9)
-        if past.any():
-            return "beyond", int(np.argmax(past))
-        jam = np.where(touched_rows, self.jam_s[:, np.maximum(row, 0)] + shift, np.inf)
-        jams = (jam <= D - self.ds).any(axis=0)
-        if jams.any():
-            return "jam", int(np.argmax(jams))
-        sigma = s[None, :] - shift[:, None]
-        touched = touched_rows[:, None] & (sigma > 0)
-        k = np.minimum(np.maximum(sigma / self.ds, 0.0), self.K - 1.0)
-        k0 = np.minimum(k.astype(int), self.K - 2)
-        f = (k - k0)[None, :, :, None]
-        r = np.maximum(row, 0)[:, None]
-        a = self.poses[:, r, k0]
-        traj = a + f * (self.poses[:, r, k0 + 1] - a) + resid[None, :, None, :]
-        return np.where(touched[None, :, :, None], traj, X[None, :, None, :])
 
 
 # --- the scene ------------------------------------------------------------------------------------
@@ -407,7 +186,7 @@ class ClutterScene:
                 spec = TrajectorySpec(o.type.name, preshape.spread, preshape.proximal, push_height)
                 self.dbs[o.type.name] = _database(spec, use_cache)
         self.db = [self.dbs[o.type.name] for o in self.objects]
-        self.table = _Stacked(self.db)
+        self.table = StackedDatabases(self.db)
         self._obj = np.repeat(np.arange(len(self.objects)), n_samples)  # object of each flat sample
         # immovable boxes that reach into the hand's height band above the target's support
         z0 = obj.z
@@ -435,7 +214,7 @@ class ClutterScene:
             for j in range(i + 1, n):
                 self.contact[i, j] = self.contact[j, i] = prints[i].distance(prints[j]) < CONTACT_TOL
         self.supports = [o.support.region_W for o in self.objects]
-        self.geometry = _ShapeTable(self.shapes + self.boxes)
+        self.geometry = ShapeTable(self.shapes + self.boxes)
         base = world.X_WB.translation()[:2]
         p = np.asarray(obj.pose[:2])
         self.bearing = math.atan2(p[1] - base[1], p[0] - base[0])
@@ -484,7 +263,7 @@ class ClutterScene:
         # 2a. a static grasp: the hand stops before touching the target, the target in the zone
         static_fail = None
         g0 = float(gap[0].min())
-        for extra in STATIC_BACKOFFS:
+        for extra in DEPTH_BACKOFFS:
             D = g0 - STATIC_CLEARANCE - extra
             if D < 0:
                 break

@@ -28,9 +28,9 @@ from drake_push.planning.grasp_scene import GraspScene
 from drake_push.planning.push_grasp import GraspPlanner
 from drake_push.planning.swept_hand import HitLog, polygon_hits, record_hits
 
-#: Hand depths tried behind the deepest collision-free one (m).
+#: Hand depths tried behind the deepest collision-free one (m) (also by the clutter planners' static grasp).
 DEPTH_BACKOFFS = (0.0, 0.01, 0.02)
-#: The hand stops this far before touching the nearest goal sample (m).
+#: The hand stops this far before touching the nearest goal sample (m) (also in clutter).
 STATIC_CLEARANCE = 0.002
 
 

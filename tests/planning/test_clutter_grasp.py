@@ -16,10 +16,9 @@ from drake_push.planning.clutter_grasp import (
     REACH,
     STAGES,
     ClutterScene,
-    Shape2D,
-    overlap,
     plan,
 )
+from drake_push.planning.clutter_shapes import Shape2D, overlap
 from drake_push.scenario.resolve import build_world
 from drake_push.scenario.schema import loads_scenario
 
@@ -257,10 +256,10 @@ def test_execution_in_drake_physics(dbs):
 
 
 def test_stacked_lookups_match_each_database(dbs):
-    from drake_push.planning.clutter_grasp import _Stacked
+    from drake_push.planning.clutter_tables import StackedDatabases
 
     order = [dbs["juice_bottle"], dbs["soda_can"], dbs["juice_bottle"]]
-    table = _Stacked(order)
+    table = StackedDatabases(order)
     rng = np.random.default_rng(4)
     X = np.column_stack([rng.uniform(0.03, 0.2, 60), rng.uniform(-0.15, 0.15, 60), rng.uniform(-3, 3, 60)])
     o = np.repeat([0, 1, 2], 20)
