@@ -23,7 +23,10 @@ from drake_push.planning.result import PlanResult
 from drake_push.plant.kinematics import PathResult, RobotPlanningModel, push_hand_pose
 
 if TYPE_CHECKING:
+    from drake_push.planning.grasp_candidates import HandCandidate
     from drake_push.planning.grasp_plan import Failures
+    from drake_push.planning.grasp_scene import GraspScene
+    from drake_push.planning.push_grasp import GraspPlanner
 
 #: IK waypoint spacing along the push (m).
 IK_STEP = 0.05
@@ -179,11 +182,12 @@ class ArmChecks:
     """The arm-check stage of a push-grasp or static-grasp search: the reach prefilter, then IK
     and collision checks within a budget (failed IKs, and checks in all)."""
 
-    def __init__(self, planner, max_ik_failures: int) -> None:
+    def __init__(self, planner: GraspPlanner, max_ik_failures: int) -> None:
         self.planner, self.max_ik_failures = planner, max_ik_failures
         self.tries = self.ik_failures = 0
 
-    def check(self, cand, X_Wh0, distance: float, scene, fails: Failures, what: str) -> ArmCheck | None:
+    def check(self, cand: HandCandidate, X_Wh0: np.ndarray, distance: float, scene: GraspScene,
+              fails: Failures, what: str) -> ArmCheck | None:
         """The arm's plan when it can carry out the hand motion, else None (failure recorded)."""
         if not self.planner.within_reach(X_Wh0, distance, scene.support_z + scene.push_height):
             fails.add("ik", f"{what} beyond the arm's reach")
