@@ -152,10 +152,11 @@ class WorldModel:
     supports: dict[str, Support]
     boxes: list[Box]  # furniture boards and obstacles: everything immovable
     #: Pose of the WAM's base mounting face in the world.
-    X_WB: RigidTransform = dc.field(default_factory=RigidTransform)
-    furniture: list[Furniture] = dc.field(default_factory=list)
+    #: (Required, no default: a world that forgot its robot base would put the arm at the origin.)
+    X_WB: RigidTransform
+    furniture: list[Furniture]
     #: The scenario's immovable boxes (also in ``boxes``), welded to the world.
-    obstacles: list[Box] = dc.field(default_factory=list)
+    obstacles: list[Box]
     #: The arm's 7 joint angles at the start (rad); None: the robot's home pose.
     initial_arm_q: np.ndarray | None = None
     camera: Camera | None = None

@@ -43,7 +43,6 @@ Every rejection carries a stage and a reason (:data:`STAGES`).
 from __future__ import annotations
 
 import dataclasses as dc
-import itertools
 import math
 import time
 
@@ -51,21 +50,27 @@ import numpy as np
 import shapely
 
 from drake_push.capture.grasp import GraspZone
-from drake_push.capture.trajectory_db import START_GAP, TrajectoryDB, TrajectorySpec, trajectory_db
+from drake_push.capture.region import PUSH_HEIGHT
+from drake_push.capture.trajectory_db import TrajectoryDB, TrajectorySpec, trajectory_db
+from drake_push.core import se2
 from drake_push.core.errors import InputError
+from drake_push.core.geometry import convex_overlap
 from drake_push.core.robot_facts import Preshape
 from drake_push.core.uncertainty import Gaussian
 from drake_push.core.world import WorldModel
-from drake_push.planning.push_grasp import to_frame
+from drake_push.planning.arm_check import ArmCheck, first_collision, push_path
+from drake_push.planning.clutter_shapes import Shape2D, ShapeTable
+from drake_push.planning.clutter_tables import StackedDatabases
+from drake_push.planning.result import PlanResult
+from drake_push.planning.static_grasp import DEPTH_BACKOFFS, STATIC_CLEARANCE
 from drake_push.plant.hand import hand_footprint
-from drake_push.plant.kinematics import RobotPlanningModel, push_hand_pose
+from drake_push.plant.kinematics import RobotPlanningModel
 
 PLANNERS = ("clutter", "push", "static")
 #: Default pose uncertainty of every object (thesis ch. 3: 1 cm, 0.1 rad) and samples per object.
 SIGMA_XY = 0.01
 SIGMA_THETA = 0.1
 N_SAMPLES = 10
-PUSH_HEIGHT = 0.06
 #: Proximal flex 0.8 rad: aperture 0.175 m, fingertip line about 0.10 m ahead of the palm.
 PRESHAPE = Preshape(0.0, 0.8)
 #: Side-grasp search space: approach directions relative to the robot-to-target bearing, offsets.
@@ -76,9 +81,6 @@ START_CLEARANCE = 0.005
 #: The hand reaches its start pose along its line from this far behind it (m): that approach
 #: must miss the immovable geometry too (objects in the lane are all ahead of the start).
 APPROACH = 0.15
-#: The static hand stops this far before touching the target (m); depths tried behind that.
-STATIC_CLEARANCE = 0.002
-STATIC_BACKOFFS = (0.0, 0.01, 0.02)
 #: Hand travel between trajectory collision checks (m).
 CHECK_STEP = 0.01
 #: Padding of object-object and object-obstacle checks (m): grid lookups are within
@@ -99,273 +101,16 @@ STAGES = ("target", "hand_immovable", "touch", "start_contact", "database", "col
           "reach", "ik", "arm_collision")
 
 
-# --- convex shapes and vectorised overlap tests ---------------------------------------------------
-
-@dc.dataclass(frozen=True)
-class Shape2D:
-    """A planar outline in its own frame: a disk (``radius`` > 0 about ``centre``) or a ccw
-    convex polygon. Objects with several parts use their convex hull (conservative)."""
-
-    radius: float
-    centre: np.ndarray
-    polygon: np.ndarray
-    bound: float  # largest distance of the outline from the frame origin
-
-    @classmethod
-    def of_type(cls, otype) -> Shape2D:
-        parts = otype.parts
-        if len(parts) == 1 and parts[0].kind == "cylinder":
-            r = parts[0].size[0]
-            c = np.asarray(parts[0].xy, dtype=float)
-            return cls(r, c, np.zeros((0, 2)), float(np.hypot(*c) + r))
-        return cls.of_polygon(np.asarray(otype.section().convex_hull.exterior.coords)[:-1])
-
-    @classmethod
-    def of_polygon(cls, pts: np.ndarray) -> Shape2D:
-        ring = shapely.orient_polygons(shapely.Polygon(pts).convex_hull)
-        poly = np.asarray(ring.exterior.coords)[:-1]
-        return cls(0.0, np.zeros(2), poly, float(np.hypot(poly[:, 0], poly[:, 1]).max()))
-
-
-def _apply(X: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """Points p (k, 2) at poses X (M, 3): (M, k, 2)."""
-    c, s = np.cos(X[:, 2])[:, None], np.sin(X[:, 2])[:, None]
-    return np.stack([X[:, 0, None] + c * p[:, 0] - s * p[:, 1],
-                     X[:, 1, None] + s * p[:, 0] + c * p[:, 1]], -1)
-
-
-def _normals(V: np.ndarray) -> np.ndarray:
-    e = np.roll(V, -1, axis=-2) - V
-    n = np.stack([e[..., 1], -e[..., 0]], -1)
-    return n / np.maximum(np.linalg.norm(n, axis=-1, keepdims=True), 1e-15)
-
-
-def _sat(A: np.ndarray, B: np.ndarray, pad: float, sweep: np.ndarray | None = None) -> np.ndarray:
-    """Overlap of convex polygons A (M, ka, 2) and B (M, kb, 2) (closer than ``pad``); A optionally
-    swept along the vector ``sweep`` (2,)."""
-    axes = np.concatenate([_normals(A), _normals(B)], axis=1)
-    if sweep is not None:
-        d = np.asarray(sweep, dtype=float)
-        n = np.array([-d[1], d[0]]) / max(np.hypot(*d), 1e-15)
-        axes = np.concatenate([axes, np.broadcast_to(n, (len(A), 1, 2))], axis=1)
-    pa = np.einsum("mad,mkd->mak", axes, A)
-    pb = np.einsum("mad,mkd->mak", axes, B)
-    a_lo, a_hi = pa.min(-1), pa.max(-1)
-    if sweep is not None:
-        t = axes @ np.asarray(sweep, dtype=float)
-        a_lo, a_hi = a_lo + np.minimum(t, 0.0), a_hi + np.maximum(t, 0.0)
-    sep = (pb.min(-1) - a_hi > pad) | (a_lo - pb.max(-1) > pad)
-    return ~sep.any(axis=1)
-
-
-def _circle_poly(c: np.ndarray, r, V: np.ndarray, pad: float) -> np.ndarray:
-    """Disks (centres c (M, 2), radius r, scalar or (M,)) against convex ccw polygons V (M, k, 2)."""
-    a, b = V, np.roll(V, -1, axis=1)
-    e = b - a
-    w = c[:, None, :] - a
-    t = np.clip(np.einsum("mkd,mkd->mk", w, e) / np.maximum(np.einsum("mkd,mkd->mk", e, e), 1e-15), 0, 1)
-    dist = np.linalg.norm(w - t[..., None] * e, axis=-1).min(axis=1)
-    inside = (e[..., 0] * w[..., 1] - e[..., 1] * w[..., 0] >= 0).all(axis=1)
-    return inside | (dist < r + pad)
-
-
-def overlap(a: Shape2D, Xa: np.ndarray, b: Shape2D, Xb: np.ndarray, pad: float = 0.0) -> np.ndarray:
-    """(M,) whether shape ``a`` at poses Xa (M, 3) and ``b`` at Xb (M, 3) overlap (or are closer
-    than ``pad``). Broad phase on bounding circles, exact narrow phase on the survivors."""
-    Xa, Xb = np.broadcast_arrays(np.asarray(Xa, dtype=float), np.asarray(Xb, dtype=float))
-    out = np.zeros(len(Xa), dtype=bool)
-    near = np.flatnonzero(np.hypot(*(Xa[:, :2] - Xb[:, :2]).T) < a.bound + b.bound + pad)
-    if near.size == 0:
-        return out
-    Xa, Xb = Xa[near], Xb[near]
-    if a.radius > 0 and b.radius > 0:
-        ca, cb = _apply(Xa, a.centre[None])[:, 0], _apply(Xb, b.centre[None])[:, 0]
-        out[near] = np.hypot(*(ca - cb).T) < a.radius + b.radius + pad
-    elif a.radius > 0 or b.radius > 0:
-        (ci, Xc), (pg, Xp) = ((a, Xa), (b, Xb)) if a.radius > 0 else ((b, Xb), (a, Xa))
-        out[near] = _circle_poly(_apply(Xc, ci.centre[None])[:, 0], ci.radius, _apply(Xp, pg.polygon), pad)
-    else:
-        out[near] = _sat(_apply(Xa, a.polygon), _apply(Xb, b.polygon), pad)
-    return out
-
-
-class _ShapeTable:
-    """Disks and convex polygons (padded to one vertex count) of a scene, for pair tests
-    over many rows at once: broad phase on bounding circles, then one narrow phase per kind."""
-
-    def __init__(self, shapes: list[Shape2D]) -> None:
-        k = max([len(s.polygon) for s in shapes] + [3])
-        self.radius = np.array([s.radius for s in shapes])
-        self.centre = np.array([s.centre for s in shapes])
-        self.bound = np.array([s.bound for s in shapes])
-        V = np.zeros((len(shapes), k, 2))
-        for i, s in enumerate(shapes):
-            if len(s.polygon):
-                V[i, :len(s.polygon)] = s.polygon
-                V[i, len(s.polygon):] = s.polygon[-1]
-        self.V = V
-        e = np.roll(V, -1, axis=1) - V
-        n = np.stack([e[..., 1], -e[..., 0]], -1)
-        self.N = n / np.maximum(np.linalg.norm(n, axis=-1, keepdims=True), 1e-15)
-
-    @staticmethod
-    def _rot(X: np.ndarray, p: np.ndarray) -> np.ndarray:
-        """Rotate per-row points p (M, 2) or (M, k, 2) by the angles of X (M, 3)."""
-        shape = (-1,) + (1,) * (p.ndim - 2)
-        c, s = np.cos(X[:, 2]).reshape(shape), np.sin(X[:, 2]).reshape(shape)
-        return np.stack([c * p[..., 0] - s * p[..., 1], s * p[..., 0] + c * p[..., 1]], -1)
-
-    def hits(self, ia: np.ndarray, Xa: np.ndarray, ib: np.ndarray, Xb: np.ndarray, pad: float) -> np.ndarray:
-        """(R,) whether shape ia[r] at Xa[r] and shape ib[r] at Xb[r] overlap (or are closer than pad)."""
-        out = np.zeros(len(ia), dtype=bool)
-        near = np.flatnonzero(np.hypot(Xa[:, 0] - Xb[:, 0], Xa[:, 1] - Xb[:, 1])
-                              < self.bound[ia] + self.bound[ib] + pad)
-        if near.size == 0:
-            return out
-        ia, ib, Xa, Xb = ia[near], ib[near], Xa[near], Xb[near]
-        ca, cb = self.radius[ia] > 0, self.radius[ib] > 0
-        sel = ca & cb
-        if sel.any():
-            pa = Xa[sel, :2] + self._rot(Xa[sel], self.centre[ia[sel]])
-            pb = Xb[sel, :2] + self._rot(Xb[sel], self.centre[ib[sel]])
-            out[near[sel]] = np.hypot(*(pa - pb).T) < self.radius[ia[sel]] + self.radius[ib[sel]] + pad
-        sel = ca ^ cb
-        if sel.any():
-            ic = np.where(ca, ia, ib)[sel]
-            ip = np.where(ca, ib, ia)[sel]
-            Xc = np.where(ca[:, None], Xa, Xb)[sel]
-            Xp = np.where(ca[:, None], Xb, Xa)[sel]
-            c = Xc[:, :2] + self._rot(Xc, self.centre[ic])
-            V = Xp[:, None, :2] + self._rot(Xp, self.V[ip])
-            out[near[sel]] = _circle_poly(c, self.radius[ic], V, pad)
-        sel = ~ca & ~cb
-        if sel.any():
-            A = Xa[sel, None, :2] + self._rot(Xa[sel], self.V[ia[sel]])
-            B = Xb[sel, None, :2] + self._rot(Xb[sel], self.V[ib[sel]])
-            axes = np.concatenate([self._rot(Xa[sel], self.N[ia[sel]]),
-                                   self._rot(Xb[sel], self.N[ib[sel]])], 1)
-            pa = np.einsum("mad,mkd->mak", axes, A)
-            pb = np.einsum("mad,mkd->mak", axes, B)
-            sep = (pb.min(-1) - pa.max(-1) > pad) | (pa.min(-1) - pb.max(-1) > pad)
-            out[near[sel]] = ~sep.any(axis=1)
-        return out
-
-
-# --- every object's database in one table (one vectorised lookup per evaluation) ------------------
-
-class _Stacked:
-    """The trajectory databases of a scene's objects concatenated, so that one gather serves
-    every object and sample (the per-object lookups of :class:`TrajectoryDB`, vectorised across
-    objects with per-row grid parameters)."""
-
-    def __init__(self, dbs: list[TrajectoryDB]) -> None:
-        first = dbs[0]
-        if any(d.spec.ds != first.spec.ds or d.pressures != first.pressures
-               or d.poses.shape[2] != first.poses.shape[2] for d in dbs):
-            raise InputError("clutter scene: the objects' databases need the same ds, length and pressures")
-        self.ds, self.K, self.pressures = first.spec.ds, first.poses.shape[2], first.pressures
-        unique: dict[int, int] = {}
-        grids, cell_off, row_off, n_cells, n_rows = [], [], [], 0, 0
-        for d in dbs:
-            if id(d) not in unique:
-                unique[id(d)] = len(grids)
-                grids.append(d)
-                cell_off.append(n_cells)
-                row_off.append(n_rows)
-                n_cells += d.x_contact.size
-                n_rows += d.poses.shape[1]
-        g = [unique[id(d)] for d in dbs]
-        self.y0 = np.array([d.y[0] for d in dbs])
-        self.dy = np.array([d.spec.dy for d in dbs])
-        self.ny = np.array([len(d.y) for d in dbs])
-        self.nt = np.array([len(d.theta) for d in dbs])
-        self.period = np.array([d.period for d in dbs])
-        self.dth = np.array([d.spec.dtheta for d in dbs])
-        self.cell0 = np.array([cell_off[k] for k in g])
-        self.xc = np.concatenate([d.x_contact.ravel() for d in grids])
-        self.xb = np.concatenate([d.x_back.ravel() for d in grids])
-        self.row = np.concatenate([np.where(d.row >= 0, d.row + row_off[k], -1).ravel()
-                                   for k, d in enumerate(grids)])
-        # float64 once here: the per-evaluation gathers then need no conversion
-        self.poses = np.concatenate([d.poses for d in grids], axis=1).astype(float)
-        self.grasp_s = np.concatenate([d.grasp_s for d in grids], axis=1)
-        self.jam_s = np.concatenate([d.jam_s for d in grids], axis=1)
-        self.length = np.array([d.spec.length for d in dbs])
-
-    def _grid(self, o: np.ndarray, X: np.ndarray):
-        fy = (X[:, 1] - self.y0[o]) / self.dy[o]
-        per = self.period[o]
-        ft = np.where(per > 0, np.mod(X[:, 2], np.where(per > 0, per, 1.0)) / self.dth[o], 0.0)
-        return fy, ft
-
-    def interval(self, o: np.ndarray, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Conservative (x_back, x_contact) over the grid cell's corners; off the grid (inf, -inf)."""
-        fy, ft = self._grid(o, X)
-        ny, nt = self.ny[o], self.nt[o]
-        inside = (fy > -1) & (fy < ny)
-        i0 = np.floor(fy).astype(int)
-        j0 = np.floor(ft).astype(int) % nt
-        front = np.full(len(X), -np.inf)
-        back = np.full(len(X), np.inf)
-        for i in (np.minimum(np.maximum(i0, 0), ny - 1), np.minimum(np.maximum(i0 + 1, 0), ny - 1)):
-            for j in (j0, (j0 + 1) % nt):
-                c = self.cell0[o] + i * nt + j
-                front = np.maximum(front, self.xc[c])
-                back = np.minimum(back, self.xb[c])
-        return np.where(inside, back, np.inf), np.where(inside, front, -np.inf)
-
-    def shift(self, o: np.ndarray, X: np.ndarray):
-        fy, ft = self._grid(o, X)
-        i = np.rint(fy).astype(int)
-        on = (i >= 0) & (i < self.ny[o])
-        i = np.minimum(np.maximum(i, 0), self.ny[o] - 1)
-        j = np.rint(ft).astype(int) % self.nt[o]
-        c = self.cell0[o] + i * self.nt[o] + j
-        row = np.where(on, self.row[c], -1)
-        shift = np.where(row >= 0, X[:, 0] - (self.xc[c] + START_GAP), 0.0)
-        resid = np.stack([shift, X[:, 1] - (self.y0[o] + i * self.dy[o]), X[:, 2] - j * self.dth[o]], -1)
-        return row, shift, resid
-
-    def grasp_distance(self, o: np.ndarray, X: np.ndarray) -> np.ndarray:
-        row, shift, _ = self.shift(o, X)
-        return np.where(row >= 0, self.grasp_s[:, np.maximum(row, 0)] + shift, np.inf)
-
-    def predict(self, o: np.ndarray, X: np.ndarray, s: np.ndarray, D: float):
-        """Poses (P, R, T, 3) in h0 of rows X (R, 3) of objects o (R,) after hand travel s (T,)
-        up to D; or, before gathering anything, the first row whose push runs past its database
-        ("beyond", row) or that jams the hand within D ("jam", row)."""
-        row, shift, resid = self.shift(o, X)
-        touched_rows = row >= 0
-        past = touched_rows & (D - shift > self.length[o] + 1e-9)
-        if past.any():
-            return "beyond", int(np.argmax(past))
-        jam = np.where(touched_rows, self.jam_s[:, np.maximum(row, 0)] + shift, np.inf)
-        jams = (jam <= D - self.ds).any(axis=0)
-        if jams.any():
-            return "jam", int(np.argmax(jams))
-        sigma = s[None, :] - shift[:, None]
-        touched = touched_rows[:, None] & (sigma > 0)
-        k = np.minimum(np.maximum(sigma / self.ds, 0.0), self.K - 1.0)
-        k0 = np.minimum(k.astype(int), self.K - 2)
-        f = (k - k0)[None, :, :, None]
-        r = np.maximum(row, 0)[:, None]
-        a = self.poses[:, r, k0]
-        traj = a + f * (self.poses[:, r, k0 + 1] - a) + resid[None, :, None, :]
-        return np.where(touched[None, :, :, None], traj, X[None, :, None, :])
-
-
 # --- the scene ------------------------------------------------------------------------------------
 
-@dc.dataclass
-class Evaluation:
-    """One candidate evaluated by one planner: accepted or rejected with a stage and a reason."""
+@dc.dataclass(kw_only=True)
+class Evaluation(PlanResult):
+    """One candidate evaluated by one planner: accepted (``success``) or rejected with a stage
+    and a reason."""
 
-    planner: str
     direction: float  # rad, world
     offset: float  # m
-    ok: bool
     stage: str = ""
-    reason: str = ""
     push_distance: float = 0.0
     static: bool = False  # grasped without pushing
     X_Wh_start: np.ndarray = dc.field(default_factory=lambda: np.zeros(3))
@@ -380,19 +125,16 @@ class Evaluation:
         return self.X_Wh_start + self.push_distance * u
 
 
-@dc.dataclass
-class ClutterGrasp:
-    """An accepted grasp with its arm motion, or a failure that says why."""
+@dc.dataclass(kw_only=True)
+class ClutterGrasp(PlanResult):
+    """An accepted grasp with its arm motion, or a failure that says why (``timings["total"]``:
+    the planning call's wall-clock seconds)."""
 
-    planner: str
-    success: bool
-    reason: str = ""
     evaluation: Evaluation | None = None
     X_WH: list = dc.field(default_factory=list)
     q_arm: np.ndarray = dc.field(default_factory=lambda: np.zeros((0, 7)))
     evaluations: int = 0
     arm_tries: int = 0
-    planning_s: float = 0.0
 
 
 #: Databases loaded in this process (a benchmark loads each once, not once per scene).
@@ -444,7 +186,7 @@ class ClutterScene:
                 spec = TrajectorySpec(o.type.name, preshape.spread, preshape.proximal, push_height)
                 self.dbs[o.type.name] = _database(spec, use_cache)
         self.db = [self.dbs[o.type.name] for o in self.objects]
-        self.table = _Stacked(self.db)
+        self.table = StackedDatabases(self.db)
         self._obj = np.repeat(np.arange(len(self.objects)), n_samples)  # object of each flat sample
         # immovable boxes that reach into the hand's height band above the target's support
         z0 = obj.z
@@ -472,8 +214,8 @@ class ClutterScene:
             for j in range(i + 1, n):
                 self.contact[i, j] = self.contact[j, i] = prints[i].distance(prints[j]) < CONTACT_TOL
         self.supports = [o.support.region_W for o in self.objects]
-        self.geometry = _ShapeTable(self.shapes + self.boxes)
-        base = np.asarray(world.X_WB.translation()[:2], dtype=float)
+        self.geometry = ShapeTable(self.shapes + self.boxes)
+        base = world.X_WB.translation()[:2]
         p = np.asarray(obj.pose[:2])
         self.bearing = math.atan2(p[1] - base[1], p[0] - base[0])
         self.base = base
@@ -505,7 +247,7 @@ class ClutterScene:
         v = np.array([-u[1], u[0]])
         p_line = self.samples[0, 0, :2] + offset * v
         X_line = np.array([*p_line, direction])
-        X_h = to_frame(X_line, self.samples.reshape(-1, 3)).reshape(n, S, 3)
+        X_h = se2.relative(X_line, self.samples.reshape(-1, 3)).reshape(n, S, 3)
         # 1. back off behind everything the hand would overlap or has passed in its lane
         _, front = self.table.interval(self._obj, X_h.reshape(-1, 3))
         front = front.reshape(n, S)
@@ -521,7 +263,7 @@ class ClutterScene:
         # 2a. a static grasp: the hand stops before touching the target, the target in the zone
         static_fail = None
         g0 = float(gap[0].min())
-        for extra in STATIC_BACKOFFS:
+        for extra in DEPTH_BACKOFFS:
             D = g0 - STATIC_CLEARANCE - extra
             if D < 0:
                 break
@@ -530,27 +272,27 @@ class ClutterScene:
                 if res is None:
                     res = self._reach(X_Wh0, D)
                 if res is None:
-                    out = Evaluation(ok=True, push_distance=D, static=True, moved=self._moved, **ev)
+                    out = Evaluation(success=True, push_distance=D, static=True, moved=self._moved, **ev)
                     out.predicted = self._last_motion if keep_motion else {}
                     return out
                 static_fail = res
                 break
         if planner == "static":
             stage, reason = static_fail or ("target", "the target does not fit in the hand without pushing")
-            return Evaluation(ok=False, stage=stage, reason=reason, **ev)
+            return Evaluation(success=False, stage=stage, reason=reason, **ev)
         # 2b. push until every target sample is grasped under both pressure variants
         G = self.table.grasp_distance(self._obj[:S], X_h[0])
         if not np.isfinite(G).all():
             k = int(np.argmax(~np.isfinite(G).all(axis=0)))
-            return Evaluation(ok=False, stage="target", reason=(
+            return Evaluation(success=False, stage="target", reason=(
                 f"the target is not grasped by pushing (sample {k} slides off or jams)"), **ev)
         D = float(G.max())
         res = self._check(planner, X_h, gap, X_Wh0, D, pushed=True, keep=keep_motion)
         if res is None:
             res = self._reach(X_Wh0, D)
         if res is not None:
-            return Evaluation(ok=False, stage=res[0], reason=res[1], push_distance=D, **ev)
-        out = Evaluation(ok=True, push_distance=D, moved=self._moved, **ev)
+            return Evaluation(success=False, stage=res[0], reason=res[1], push_distance=D, **ev)
+        out = Evaluation(success=True, push_distance=D, moved=self._moved, **ev)
         out.predicted = self._last_motion if keep_motion else {}
         return out
 
@@ -701,7 +443,7 @@ class ClutterScene:
         nb, nh = len(self.box_vertices), len(H)
         A = np.repeat(H, nb, axis=0)
         B = np.tile(self.box_vertices, (nh, 1, 1))
-        hit = _sat(A, B, 0.0, sweep=D * np.array([c, s]))
+        hit = convex_overlap(A, B, 0.0, sweep=D * np.array([c, s]))
         if not hit.any():
             return None
         return self.box_names[int(np.argmax(hit)) % nb]
@@ -716,32 +458,23 @@ class ClutterScene:
             self._robot_bodies = {plant.get_body(b).name() for b in robot}
         return self._arm
 
-    def arm_check(self, ev: Evaluation) -> tuple[bool, str, str, list, np.ndarray]:
-        """IK along the straight hand path, from ``ARM_APPROACH`` behind the start pose through the push,
-        and arm collision checks in Drake at the waypoints and between them: (ok, stage, reason,
-        X_WH waypoints, q). The objects the hand moves (and the target) are left out of the
-        collision check: the hand is meant to touch them."""
+    def arm_check(self, ev: Evaluation) -> ArmCheck:
+        """IK along the straight hand path, from ``ARM_APPROACH`` behind the start pose through the
+        push (:func:`~drake_push.planning.arm_check.push_path`), and arm collision checks in Drake at
+        the waypoints and between them (:func:`~drake_push.planning.arm_check.first_collision`). The
+        objects the hand moves (and the target) are left out of the collision check: the hand is
+        meant to touch them."""
         z = self.objects[0].z + self.push_height
         u = np.array([math.cos(ev.X_Wh_start[2]), math.sin(ev.X_Wh_start[2])])
-        pre = ev.X_Wh_start[:2] - ARM_APPROACH * u
+        X_Wh_pre = np.array([*(ev.X_Wh_start[:2] - ARM_APPROACH * u), ev.X_Wh_start[2]])
         model = self.arm
-        X0 = push_hand_pose([*pre, z], ev.X_Wh_start[2])
-        path = model.straight_path(X0, [*u, 0.0], ARM_APPROACH + ev.push_distance, step=IK_STEP,
-                                   max_joint_step=0.6)
+        path = push_path(model, X_Wh_pre, ARM_APPROACH + ev.push_distance, z, IK_STEP, max_joint_step=0.6)
         if not path.success:
-            return False, "ik", f"IK: {path.reason}", [], np.zeros((0, 7))
-        ignore = {self.target, *ev.moved}
-        qs = path.q
-        dense = [qs[0]] + [q for a, b in itertools.pairwise(qs) for q in (0.5 * (a + b), b)]
-        for q in dense:
-            for a, b in model.colliding_bodies(q):
-                if (a in self._robot_bodies) == (b in self._robot_bodies):
-                    continue  # the robot's own links (filtered) or the scene alone
-                other = b if a in self._robot_bodies else a
-                if other in ignore:
-                    continue
-                return False, "arm_collision", f"arm collision ({a}-{b})", [], np.zeros((0, 7))
-        return True, "", "", path.X_WH, path.q
+            return ArmCheck.failed("ik", f"IK: {path.reason}")
+        hit = first_collision(model, path.q, self._robot_bodies, {self.target, *ev.moved})
+        if hit is not None:
+            return ArmCheck.failed("arm_collision", f"arm collision ({hit[0]}-{hit[1]})")
+        return ArmCheck(success=True, X_WH=path.X_WH, q=path.q)
 
 
 # --- planners -------------------------------------------------------------------------------------
@@ -756,24 +489,27 @@ def plan(scene: ClutterScene, planner: str = "clutter", with_arm: bool = True,
     for direction, offset in scene.candidates():
         n += 1
         ev = scene.evaluate(planner, direction, offset, keep_motion=keep_motion)
-        if not ev.ok:
+        if not ev.success:
             first_reason[ev.stage] = first_reason.get(ev.stage, 0) + 1
             depth = STAGES.index(ev.stage)
             if depth > deepest[0]:
                 deepest = (depth, ev.reason)
             continue
         if not with_arm:
-            return ClutterGrasp(planner, True, "", ev, evaluations=n, planning_s=time.perf_counter() - start)
+            return ClutterGrasp(planner=planner, success=True, evaluation=ev, evaluations=n,
+                                timings={"total": time.perf_counter() - start})
         if tries >= max_arm_tries:
             break
         tries += 1
-        ok, stage, reason, X_WH, q = scene.arm_check(ev)
-        if ok:
-            return ClutterGrasp(planner, True, "", ev, X_WH, q, n, tries, time.perf_counter() - start)
-        first_reason[stage] = first_reason.get(stage, 0) + 1
-        if STAGES.index(stage) > deepest[0]:
-            deepest = (STAGES.index(stage), reason)
+        arm = scene.arm_check(ev)
+        if arm.success:
+            return ClutterGrasp(planner=planner, success=True, evaluation=ev, X_WH=arm.X_WH, q_arm=arm.q,
+                                evaluations=n, arm_tries=tries,
+                                timings={"total": time.perf_counter() - start})
+        first_reason[arm.stage] = first_reason.get(arm.stage, 0) + 1
+        if STAGES.index(arm.stage) > deepest[0]:
+            deepest = (STAGES.index(arm.stage), arm.reason)
     counts = ", ".join(f"{k}: {v}" for k, v in sorted(first_reason.items()))
     why = f"no {planner} grasp; deepest failure: {deepest[1]} (rejections {counts})" if n else "no candidates"
-    return ClutterGrasp(planner, False, why, None, evaluations=n, arm_tries=tries,
-                        planning_s=time.perf_counter() - start)
+    return ClutterGrasp(planner=planner, success=False, reason=why, evaluations=n, arm_tries=tries,
+                        timings={"total": time.perf_counter() - start})

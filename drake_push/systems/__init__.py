@@ -7,7 +7,7 @@ from drake_push.systems.contact_sensors import ContactSensors
 from drake_push.systems.estimator import ContactPoseEstimator, EstimatorState, ParticleCloudVisualizer
 from drake_push.systems.gravity_compensation import GravityCompensation
 from drake_push.systems.held_objects import HeldObjects, ObjectPositionsOverride
-from drake_push.systems.plan_source import GraspPlanSource, PlanarPoseSource
+from drake_push.systems.plan_source import PlanarPoseSource
 from drake_push.systems.planar_pose import FramePlanarPose
 from drake_push.systems.plant_positions import PlantPositionsAssembler
 from drake_push.systems.quasi_static_pusher import PushedObject, QuasiStaticPusher
@@ -17,7 +17,6 @@ __all__ = [
     "ContactSensors",
     "EstimatorState",
     "FramePlanarPose",
-    "GraspPlanSource",
     "GravityCompensation",
     "HeldObjects",
     "ObjectPositionsOverride",
