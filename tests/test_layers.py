@@ -82,3 +82,28 @@ def test_imports_inside_functions_say_why():
             if inside and "#" not in lines[line - 1]:
                 missing.append(f"{path.relative_to(PACKAGE)}:{line} {module}")
     assert not missing, "imports inside functions without a reason:\n" + "\n".join(missing)
+
+
+def test_no_cycles_between_packages():
+    """At every level of nesting, the subpackages of a package import each other without cycles."""
+    import grimp  # comes with import-linter; only this test needs it
+
+    graph = grimp.build_graph("drake_push", exclude_type_checking_imports=True)
+    packages = sorted(m for m in graph.modules if (PACKAGE.parent / m.replace(".", "/")).is_dir())
+    for parent in packages:
+        children = [c for c in sorted(graph.find_children(parent)) if c in packages]
+        edges = {a: {b for b in children if b != a and graph.direct_import_exists(
+            importer=a, imported=b, as_packages=True)} for a in children}
+        state: dict[str, int] = {}
+
+        def visit(node: str, path: list[str], edges=edges, state=state) -> None:
+            state[node] = 1
+            for nxt in edges[node]:
+                assert state.get(nxt) != 1, "package cycle: " + " -> ".join([*path, node, nxt])
+                if nxt not in state:
+                    visit(nxt, [*path, node])
+            state[node] = 2
+
+        for child in children:
+            if child not in state:
+                visit(child, [])

@@ -6,28 +6,9 @@ import pytest
 
 from drake_push import DIAGRAMS_DIR
 from drake_push.cli import main
+from tests.planning.search.test_problem import BAD
 
 FIG5_4 = DIAGRAMS_DIR / "search" / "fig5_4_accessibility.json"
-
-
-BAD = [
-    ({"objects": {"A": {"time": 1, "blocked_by": ["Z"]}}, "volumes": [{"occluders": ["A"], "volume": 1}]},
-     "unknown object 'Z'"),
-    ({"objects": {"A": {"time": 1}}, "volumes": [{"occluders": ["Q"], "volume": 1}]},
-     "unknown object 'Q'"),
-    ({"objects": {"A": {"time": 1, "blocked_by": ["B"]}, "B": {"time": 1, "blocked_by": ["A"]}},
-      "volumes": [{"occluders": ["A"], "volume": 1}]}, "cycle: A -> B -> A"),
-    ({"objects": {"A": {"time": -1}}, "volumes": [{"occluders": ["A"], "volume": 1}]}, "time must be > 0"),
-    ({"objects": {"A": {"time": 1}}, "volumes": [{"occluders": ["A"], "volume": -0.5}]},
-     "volume must be >= 0"),
-    ({"objects": {"A": {"time": 1}}, "volumes": []}, "no occluded volume"),
-    ({"objects": {"A": {"time": 1}}, "volumes": [{"occluders": ["A"], "volume": 0}]}, "no occluded volume"),
-    ({"objects": {"A": {"time": 1}}, "volumes": [{"occluders": [], "volume": 1}]}, "no occluders"),
-    ({"objects": {"A": {"time": "x"}}, "volumes": [{"occluders": ["A"], "volume": 1}]}, "must be a number"),
-    ({"objects": {"A": {"tme": 1}}, "volumes": [{"occluders": ["A"], "volume": 1}]}, "unknown key 'tme'"),
-    ({"objects": {}, "volumes": []}, "non-empty"),
-    ([1, 2], "top level"),
-]
 
 
 def run_cli(capsys, *argv):
