@@ -31,7 +31,7 @@ from drake_push.core.errors import InputError
 from drake_push.planning.clutter_grasp import PLANNERS, PRESHAPE, ClutterScene
 from drake_push.runner import run_cases
 from drake_push.scenario.resolve import load_world
-from drake_push.validation.clutter_scenes import OBSTACLE_TYPES, TARGET_TYPES, write_scene
+from drake_push.validation.scenes import OBSTACLE_TYPES, TARGET_TYPES, write_scene
 
 TOP_COMPLEX = 60
 

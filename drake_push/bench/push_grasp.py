@@ -49,12 +49,7 @@ from drake_push.planning.push_grasp import GraspPlanner, plan_push_grasp
 from drake_push.planning.static_grasp import plan_static_grasp
 from drake_push.runner import run_cases
 from drake_push.scenario.resolve import load_world
-
-TARGET_TYPES = ("juice_bottle", "soda_can")
-
-
-OBSTACLE_TYPES = ("juice_bottle", "soda_can", "poptart_box", "salt_shaker", "battery_pack")
-
+from drake_push.validation.scenes import OBSTACLE_TYPES, TABLE_X, TARGET_TYPES
 
 #: (number of obstacles, outline distance to the target (m), min distance between obstacles (m))
 CLUTTER_RULES = {
@@ -62,9 +57,6 @@ CLUTTER_RULES = {
     "medium": ((2, 3), (0.10, 0.20), 0.05),
     "high": ((4, 4), (0.0175, 0.0475), 0.02),
 }
-
-
-TABLE_X = 0.85
 
 
 TABLE_MARGIN = 0.05

@@ -6,7 +6,7 @@ import argparse
 
 from drake_push.cli.common import Command, add_json_flag, add_runner_options, add_seed, emit
 from drake_push.core.errors import InputError
-from drake_push.validation.clutter_scenes import N_VALIDATION
+from drake_push.validation.scenes import N_VALIDATION
 from drake_push.viz.tables import format_table
 
 

@@ -30,7 +30,12 @@ def grasp_target(world: WorldModel, where: str) -> str:
     return target
 
 
-def straight_push_motion(plan: StraightPushPlan, approach_s: float, hold_s: float) -> Motion:
+#: Seconds of a straight-push replay's phases: home to the start of the push, and still at the end.
+STRAIGHT_APPROACH_S, STRAIGHT_HOLD_S = 2.0, 0.5
+
+
+def straight_push_motion(plan: StraightPushPlan, approach_s: float = STRAIGHT_APPROACH_S,
+                         hold_s: float = STRAIGHT_HOLD_S) -> Motion:
     """A planned straight push as a motion: home to the start of the push (the plan's approach,
     evenly over ``approach_s`` s), the push at the plan's times, then ``hold_s`` s still."""
     motion = Motion.start(plan.approach_q[0], plan.preshape, label="approach")

@@ -25,7 +25,14 @@ from drake_push.core import se2
 from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import WAM_HOME
 from drake_push.core.world import WorldModel
-from drake_push.demos.common import run_recorded, scenario_name, start_arm, straight_push_motion
+from drake_push.demos.common import (
+    STRAIGHT_APPROACH_S,
+    STRAIGHT_HOLD_S,
+    run_recorded,
+    scenario_name,
+    start_arm,
+    straight_push_motion,
+)
 from drake_push.estimation.filters import Belief
 from drake_push.estimation.trial import EstimationConfig, build_models
 from drake_push.planning.straight_push import plan_straight_push
@@ -35,11 +42,6 @@ from drake_push.systems.estimator import ContactPoseEstimator, ParticleCloudVisu
 from drake_push.systems.planar_pose import FramePlanarPose
 from drake_push.systems.quasi_static_pusher import PushedObject, QuasiStaticPusher
 from drake_push.viz.meshcat_replay import fresh_meshcat
-
-APPROACH_S = 2.0  # s, home to the start of the push
-
-
-HOLD_S = 0.5  # s, still at the end
 
 
 @dc.dataclass
@@ -84,8 +86,8 @@ def run_mpf_demo(world: WorldModel, html: str | Path, meshcat=None, filter_name:
     meshcat = fresh_meshcat(meshcat)
     builder = DiagramBuilder()
     station = add_station(builder, world, meshcat, mode=mode)
-    motion = straight_push_motion(plan, APPROACH_S, HOLD_S)
-    push_t, end_t = APPROACH_S + plan.times, motion.t_end
+    motion = straight_push_motion(plan, STRAIGHT_APPROACH_S, STRAIGHT_HOLD_S)
+    push_t, end_t = STRAIGHT_APPROACH_S + plan.times, motion.t_end
     connect_robot_trajectory(builder, station, motion.trajectory(station.plant, station.robot))
     if mode == "kinematic":
         # The true box: the QuasiStaticPusher system, driven by the planned planar hand path
@@ -114,7 +116,7 @@ def run_mpf_demo(world: WorldModel, html: str | Path, meshcat=None, filter_name:
     particle_filter = models.filter(filter_name, n_particles)
     belief: Belief = particle_filter.initial_belief(prior_mean, sigma, plan.p_Wh[0], rng)
     estimator = builder.AddNamedSystem("estimator", ContactPoseEstimator(
-        particle_filter, belief, rate_hz, seed, start_time=APPROACH_S))
+        particle_filter, belief, rate_hz, seed, start_time=STRAIGHT_APPROACH_S))
     builder.Connect(sensors.GetOutputPort("hand_pose"), estimator.GetInputPort("hand_pose"))
     builder.Connect(sensors.GetOutputPort("contacts"), estimator.GetInputPort("contacts"))
     cloud = builder.AddNamedSystem("particle_cloud", ParticleCloudVisualizer(
@@ -141,7 +143,7 @@ def run_mpf_demo(world: WorldModel, html: str | Path, meshcat=None, filter_name:
     context = simulator.get_context()
     got = {k: s.FindLog(context) for k, s in logs.items()}
     t = got["mean"].sample_times()
-    during = t > APPROACH_S + 1e-9
+    during = t > STRAIGHT_APPROACH_S + 1e-9
     err = np.hypot(*(got["mean"].data()[:2] - got["truth"].data()[:2]))[during]
     state = estimator.state(estimator.GetMyContextFromRoot(context))
     final_truth = np.array(got["truth"].data()[:, -1])

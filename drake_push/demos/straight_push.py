@@ -19,17 +19,17 @@ from pydrake.systems.framework import DiagramBuilder
 from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import WAM_HOME
 from drake_push.core.world import WorldModel
-from drake_push.demos.common import run_recorded, scenario_name, start_arm, straight_push_motion
+from drake_push.demos.common import (
+    STRAIGHT_APPROACH_S,
+    STRAIGHT_HOLD_S,
+    run_recorded,
+    scenario_name,
+    start_arm,
+    straight_push_motion,
+)
 from drake_push.planning.straight_push import plan_straight_push
 from drake_push.station import add_station, connect_robot_trajectory, fix_static_objects
 from drake_push.viz.meshcat_replay import fresh_meshcat
-
-#: Seconds for the joint-space move from home to the start of the push.
-APPROACH_S = 2.0
-
-
-#: Seconds to hold still at the end, so the replay ends on the result.
-HOLD_S = 0.5
 
 
 @dc.dataclass
@@ -66,7 +66,7 @@ def run_demo(world: WorldModel, html_path: str | Path, meshcat=None, *, source: 
     builder = DiagramBuilder()
     mode = world.scenario.simulation.object_mode
     station = add_station(builder, world, meshcat, mode=mode)
-    motion = straight_push_motion(plan, APPROACH_S, HOLD_S)
+    motion = straight_push_motion(plan, STRAIGHT_APPROACH_S, STRAIGHT_HOLD_S)
     connect_robot_trajectory(builder, station, motion.trajectory(station.plant, station.robot))
     if mode == "kinematic":
         fix_static_objects(builder, station)

@@ -23,7 +23,7 @@ from drake_push.plant.robot import set_hand
 from drake_push.runner import run_cases
 from drake_push.scenario.resolve import load_world
 from drake_push.station import add_station, connect_robot_trajectory
-from drake_push.validation.clutter_scenes import N_VALIDATION, write_scene
+from drake_push.validation.scenes import N_VALIDATION, write_scene
 from drake_push.viz.meshcat_replay import recording
 
 #: Hand speed along the push (m/s): slow, so that Drake's dynamics stay near quasi-static.

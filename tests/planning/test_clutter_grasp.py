@@ -214,7 +214,7 @@ def test_benchmark_scenes_and_summary_keys():
 
     from drake_push.bench.clutter import summarise
     from drake_push.scenario.schema import loads_scenario as loads
-    from drake_push.validation.clutter_scenes import REGION, scene_dict
+    from drake_push.validation.scenes import REGION, scene_dict
 
     d = scene_dict(3, seed=0)
     world = build_world(loads(yaml.safe_dump(d)))  # valid: no interpenetration, on the table

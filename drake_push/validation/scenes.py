@@ -1,6 +1,8 @@
-"""The random clutter scenes of thesis ch. 3 (Table 3.1), shared by ``bench clutter`` and
-``validate clutter``: the library table in front of the WAM, a target and five obstacles uniform
-in a 0.4 x 0.5 m area."""
+"""The thesis' random benchmark scenes, written as scenario files: the library table in front of the
+WAM (base at (0, 0, 0.6)), a target (alternately juice bottle and soda can) and obstacles drawn from
+the same five object types. Here: what every benchmark scene shares, and the clutter scenes of ch. 3
+(Table 3.1; ``bench clutter`` and ``validate clutter``: a target and five obstacles uniform in a
+0.4 x 0.5 m area). The push-grasp scenes of ch. 2 are in :mod:`drake_push.bench.push_grasp`."""
 
 from __future__ import annotations
 
@@ -16,19 +18,14 @@ from drake_push.core.world import OVERLAP_AREA_TOL, place
 
 #: Scenes executed by ``validate clutter``.
 N_VALIDATION = 10
-N_OBJECTS = 6
-
-
-REGION = (0.70, 1.10, -0.25, 0.25)
-
-
+#: x of the library table's centre in front of the robot (m).
 TABLE_X = 0.85
-
-
+#: Target types, alternating with the scene index, and the obstacles' types.
 TARGET_TYPES = ("juice_bottle", "soda_can")
-
-
 OBSTACLE_TYPES = ("juice_bottle", "soda_can", "poptart_box", "salt_shaker", "battery_pack")
+#: Clutter scenes: objects in all, and the area their centres are drawn in (x0, x1, y0, y1; m).
+N_OBJECTS = 6
+REGION = (0.70, 1.10, -0.25, 0.25)
 
 
 def scene_dict(index: int, seed: int = 0, n_objects: int = N_OBJECTS) -> dict:
