@@ -96,7 +96,7 @@ def run_mpf_demo(world: WorldModel, html: str | Path, meshcat=None, filter_name:
         if station.object_names != [target.name]:
             raise InputError(f"{name}: the MPF demo pushes one movable object, found {station.object_names}")
         hand_t = np.concatenate([[0.0], push_t, [end_t]])
-        hand_path = np.vstack([plan.p_Wh[:1], plan.p_Wh, plan.p_Wh[-1:]])
+        hand_path = np.vstack([plan.X_Wh[:1], plan.X_Wh, plan.X_Wh[-1:]])
         hand_source = builder.AddNamedSystem("hand_path", TrajectorySource(
             PiecewisePolynomial.FirstOrderHold(hand_t, hand_path.T)))
         mu = float(np.mean(models.motion.mu_range))  # the filter knows only the range
@@ -114,7 +114,7 @@ def run_mpf_demo(world: WorldModel, html: str | Path, meshcat=None, filter_name:
     sigma = np.array([max(target.sigma_xy, 1e-3)] * 2 + [max(target.sigma_theta, 1e-2)])
     prior_mean = target.pose + rng.normal(size=3) * sigma
     particle_filter = models.filter(filter_name, n_particles)
-    belief: Belief = particle_filter.initial_belief(prior_mean, sigma, plan.p_Wh[0], rng)
+    belief: Belief = particle_filter.initial_belief(prior_mean, sigma, plan.X_Wh[0], rng)
     estimator = builder.AddNamedSystem("estimator", ContactPoseEstimator(
         particle_filter, belief, rate_hz, seed, start_time=STRAIGHT_APPROACH_S))
     builder.Connect(sensors.GetOutputPort("hand_pose"), estimator.GetInputPort("hand_pose"))

@@ -14,8 +14,10 @@ import time
 import numpy as np
 from pydrake.math import RigidTransform
 
+from drake_push.core import se2
 from drake_push.core.robot_facts import PUSH_PRESHAPE, WAM_HOME, Preshape
 from drake_push.core.world import WorldModel
+from drake_push.planning.result import PlanResult
 from drake_push.plant.kinematics import RobotPlanningModel, push_hand_pose
 from drake_push.plant.motion import approach_from_above
 
@@ -32,17 +34,16 @@ class PushTask:
     speed: float = 0.1  # m/s
 
 
-@dc.dataclass
-class StraightPushPlan:
-    success: bool
-    reason: str
+@dc.dataclass(kw_only=True)
+class StraightPushPlan(PlanResult):
+    """A straight push: the hand's path and the arm along it, and the approach from home."""
+
     preshape: Preshape
     direction: float  # world angle of the push (rad)
     times: np.ndarray  # (steps,) s, from the start of the push
     q_arm: np.ndarray  # (steps, 7) rad
-    X_WH: list[RigidTransform]
-    p_Wh: np.ndarray  # (steps, 3): planar hand pose (x, y, theta) of frame h per step
-    planning_s: float = 0.0
+    X_WH: list[RigidTransform]  # the hand frame H at each step
+    X_Wh: np.ndarray  # (steps, 3): the planar hand frame h (x, y, theta) at each step
     contacts_at_end: list[tuple[str, str]] = dc.field(default_factory=list)
     #: Arm configurations from home to the start of the push: a joint-space move to
     #: a pose ``lift`` above the start, then straight down (k, 7).
@@ -71,7 +72,7 @@ def plan_straight_push(
     angle = math.radians(task.approach_deg)
     u = np.array([math.cos(angle), math.sin(angle)])
     # Start with the palm face `standoff` short of the target's outline.
-    reach = extent_along(target.type.section(), -_rotate(u, -target.pose[2]))
+    reach = extent_along(target.type.section(), -se2.rotate(-target.pose[2], u))
     p_start = target.pose[:2] - u * (reach + task.standoff)
     z = target.z + task.height
     X_start = push_hand_pose([*p_start, z], angle)
@@ -79,13 +80,15 @@ def plan_straight_push(
     path = model.straight_path(X_start, [*u, 0.0], task.distance, step=step)
     n = len(path.X_WH)
     s = np.linspace(0.0, task.distance, n)
-    p_Wh = np.column_stack([p_start[0] + s * u[0], p_start[1] + s * u[1], np.full(n, angle)])
+    X_Wh = np.column_stack([p_start[0] + s * u[0], p_start[1] + s * u[1], np.full(n, angle)])
     times = s / task.speed
-    plan = StraightPushPlan(path.success, path.reason, preshape, angle, times, path.q, path.X_WH, p_Wh)
+    plan = StraightPushPlan(success=path.success, reason=path.reason, planner="straight_push",
+                            preshape=preshape, direction=angle, times=times, q_arm=path.q, X_WH=path.X_WH,
+                            X_Wh=X_Wh)
     if path.success:
         plan.contacts_at_end = model.colliding_bodies(path.q[-1])
         _plan_approach(plan, model, X_start, lift, WAM_HOME if q_home is None else q_home, step)
-    plan.planning_s = time.perf_counter() - start
+    plan.timings["total"] = time.perf_counter() - start
     return plan
 
 
@@ -99,7 +102,3 @@ def _plan_approach(plan: StraightPushPlan, model: RobotPlanningModel, X_start: R
         return
     plan.approach_q = approach.q
 
-
-def _rotate(v: np.ndarray, angle: float) -> np.ndarray:
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
