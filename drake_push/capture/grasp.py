@@ -25,15 +25,10 @@ import shapely
 from shapely.geometry import Polygon as ShapelyPolygon
 
 from drake_push.capture.geometry import point_in_convex
+from drake_push.core import se2
 
 #: Default grasp-zone margin (m).
 GRASP_MARGIN = 0.01
-
-
-def apply_planar(X: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """Points p (2,) of frame O at poses X (..., 3): (..., 2)."""
-    c, s = np.cos(X[..., 2]), np.sin(X[..., 2])
-    return np.stack([X[..., 0] + c * p[0] - s * p[1], X[..., 1] + s * p[0] + c * p[1]], -1)
 
 
 @dc.dataclass(frozen=True)
@@ -67,4 +62,5 @@ class GraspZone:
 
     def grasped(self, X_hO: np.ndarray, p_OCm: np.ndarray) -> np.ndarray:
         """The grasp criterion for object poses X_hO (..., 3) with centre of mass p_OCm (2,) in O."""
-        return self.contains(apply_planar(np.asarray(X_hO, dtype=float), np.asarray(p_OCm)[:2]))
+        return self.contains(
+            se2.transform_points(np.asarray(X_hO, dtype=float), np.asarray(p_OCm)[None, :2])[..., 0, :])

@@ -45,7 +45,8 @@ from drake_push.capture.geometry import (
     theta_period,
     x_contact,
 )
-from drake_push.capture.grasp import GRASP_MARGIN, GraspZone, apply_planar
+from drake_push.capture.grasp import GRASP_MARGIN, GraspZone
+from drake_push.core import se2
 from drake_push.core.errors import InputError
 from drake_push.core.geometry import ccw
 from drake_push.core.objects import ObjectType, object_type
@@ -148,8 +149,7 @@ class CaptureRegion:
             out = np.full(self.x_contact.shape, -np.inf)
             if self.spec.kind == "push" and not zone.empty:
                 for j, t in enumerate(self.theta):
-                    c, s = math.cos(t), math.sin(t)
-                    cx, cy = c * com[0] - s * com[1], s * com[0] + c * com[1]
+                    cx, cy = se2.rotate(t, com[:2])
                     out[:, j] = max_x_on_lines(zone.polygon, self.y + cy) - cx
             self._x_zone = out
         return self._x_zone
@@ -388,7 +388,7 @@ def _sweep_criterion(hand_polygons, otype: ObjectType):
     lo, hi = ys.min(), ys.max()
 
     def ok(rel: np.ndarray, n_contacts: np.ndarray) -> np.ndarray:
-        p = apply_planar(rel, com)
+        p = se2.transform_points(rel, np.asarray(com)[None, :2])[..., 0, :]
         touching = np.concatenate([n_contacts[:, :1], n_contacts], axis=1) > 0
         return touching & (p[..., 1] >= lo) & (p[..., 1] <= hi)
     return ok

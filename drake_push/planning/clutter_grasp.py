@@ -341,9 +341,7 @@ class ClutterScene:
                     return "database", f"the push of {self.names[i]} runs past its {length} m database"
                 return "database", f"the hand jams on {self.names[i]}"
             th = pred.reshape(P, m, S, T, 3).transpose(1, 0, 2, 3, 4)
-            traj[..., 0] = X_Wh0[0] + c * th[..., 0] - sn * th[..., 1]
-            traj[..., 1] = X_Wh0[1] + sn * th[..., 0] + c * th[..., 1]
-            traj[..., 2] = th[..., 2] + X_Wh0[2]
+            traj[:] = se2.compose_unwrapped(X_Wh0, th)
         # 5. every moving object's trajectory against every other object and the immovable geometry:
         # the nominal sample world under the first pressure variant first (most rejections are
         # found there, at 1/(P S) of the cost), then every sample world and variant
@@ -436,14 +434,13 @@ class ClutterScene:
     def _hand_hits(self, X_Wh0: np.ndarray, D: float) -> str | None:
         """Name of the first immovable box the hand's sweep over [-APPROACH, D] from X_Wh0 overlaps
         (the hand comes in from behind its start pose along the same line)."""
-        c, s = math.cos(X_Wh0[2]), math.sin(X_Wh0[2])
         V = self.hand - np.array([APPROACH, 0.0])
         D = D + APPROACH
-        H = np.stack([X_Wh0[0] + c * V[..., 0] - s * V[..., 1], X_Wh0[1] + s * V[..., 0] + c * V[..., 1]], -1)
+        H = se2.transform_points(X_Wh0, V)
         nb, nh = len(self.box_vertices), len(H)
         A = np.repeat(H, nb, axis=0)
         B = np.tile(self.box_vertices, (nh, 1, 1))
-        hit = convex_overlap(A, B, 0.0, sweep=D * np.array([c, s]))
+        hit = convex_overlap(A, B, 0.0, sweep=D * np.array([math.cos(X_Wh0[2]), math.sin(X_Wh0[2])]))
         if not hit.any():
             return None
         return self.box_names[int(np.argmax(hit)) % nb]

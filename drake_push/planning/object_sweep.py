@@ -11,6 +11,8 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
+from drake_push.core import se2
+
 
 def object_sweep(X_Wh0: np.ndarray, X_h0O: np.ndarray, env: np.ndarray, D: float, R: float) -> np.ndarray:
     """Conservative outline of where the pushed object's samples go during the push, in W:
@@ -35,10 +37,7 @@ def object_sweep_boxes(X_Wh0: np.ndarray, X_h0O: np.ndarray, env: np.ndarray, D:
     ylo, yhi = env[..., 0] - R, env[..., 1] + R
     cx = np.stack([x0, x1, x1, x0], -1)  # (M, n, 4)
     cy = np.stack([ylo, ylo, yhi, yhi], -1)
-    c, s = np.cos(X_Wh0[:, 2])[:, None, None], np.sin(X_Wh0[:, 2])[:, None, None]
-    wx = X_Wh0[:, 0, None, None] + c * cx - s * cy
-    wy = X_Wh0[:, 1, None, None] + s * cx + c * cy
-    return np.stack([wx, wy], -1)
+    return se2.transform_points(X_Wh0[:, None, :], np.stack([cx, cy], -1))
 
 
 def pushed(X_h0O: np.ndarray, xc: np.ndarray, D: np.ndarray) -> np.ndarray:

@@ -3,7 +3,6 @@ batched quasi-static simulator, under the capture region's worst-case parameters
 
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -32,9 +31,4 @@ def predict_motion(planner: GraspPlanner, scene: GraspScene, plan: GraspPlan, st
                       max_step=step)
     keep = np.unique(np.append(np.arange(0, len(path), max(1, round(every / step))), len(path) - 1))
     P = r.poses[:, keep]
-    c, s = math.cos(plan.X_Wh_start[2]), math.sin(plan.X_Wh_start[2])
-    out = np.empty_like(P)
-    out[..., 0] = plan.X_Wh_start[0] + c * P[..., 0] - s * P[..., 1]
-    out[..., 1] = plan.X_Wh_start[1] + s * P[..., 0] + c * P[..., 1]
-    out[..., 2] = P[..., 2] + plan.X_Wh_start[2]
-    return out
+    return se2.compose_unwrapped(plan.X_Wh_start, P)

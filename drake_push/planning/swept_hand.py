@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
+from drake_push.core import se2
 from drake_push.core.geometry import ccw, convex_overlap
 from drake_push.planning.grasp_scene import GraspScene
 
@@ -41,10 +42,7 @@ def swept_hands(stacked: tuple[np.ndarray, np.ndarray], X_Wh0: np.ndarray, dista
     M = len(X_Wh0)
     x = local[None, :, 0] + shift[None, :] * np.asarray(distances)[:, None]  # (M, 2K)
     y = np.broadcast_to(local[None, :, 1], x.shape)
-    c, s = np.cos(X_Wh0[:, 2])[:, None], np.sin(X_Wh0[:, 2])[:, None]
-    wx = X_Wh0[:, 0:1] + c * x - s * y
-    wy = X_Wh0[:, 1:2] + s * x + c * y
-    pts = np.stack([wx, wy], -1).reshape(-1, 2)
+    pts = se2.transform_points(X_Wh0, np.stack([x, y], -1)).reshape(-1, 2)
     ids = (np.arange(M)[:, None] * P + parts[None, :]).ravel()
     return shapely.convex_hull(shapely.multipoints(pts, indices=ids))
 
@@ -69,12 +67,11 @@ class SweptHand:
 
     def world(self, X_Wh0: np.ndarray, D: np.ndarray) -> list[np.ndarray]:
         """Per part, the swept polygons (M, V, 2) in W of M start poses (M, 3) and distances (M,)."""
-        c, s = np.cos(X_Wh0[:, 2])[:, None], np.sin(X_Wh0[:, 2])[:, None]
         out = []
         for local, shift in zip(self.local, self.shift, strict=True):
             x = local[None, :, 0] + shift[None, :] * np.asarray(D, dtype=float)[:, None]
-            y = local[None, :, 1]
-            out.append(np.stack([X_Wh0[:, 0:1] + c * x - s * y, X_Wh0[:, 1:2] + s * x + c * y], -1))
+            y = np.broadcast_to(local[None, :, 1], x.shape)
+            out.append(se2.transform_points(X_Wh0, np.stack([x, y], -1)))
         return out
 
 

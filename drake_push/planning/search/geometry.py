@@ -48,6 +48,7 @@ import numpy as np
 import shapely
 import trimesh
 
+from drake_push.core import se2
 from drake_push.core.errors import InputError
 from drake_push.core.objects import ObjectType
 from drake_push.core.world import Box, Camera, WorldModel, look_at_transform
@@ -160,11 +161,8 @@ def _part_mesh(part) -> trimesh.Trimesh:
 
 
 def _pose_matrix(x: float, y: float, theta: float, z: float) -> np.ndarray:
-    X = np.eye(4)
-    c, s = math.cos(theta), math.sin(theta)
-    X[:2, :2] = [[c, -s], [s, c]]
-    X[:3, 3] = (x, y, z)
-    return X
+    """The 4 x 4 matrix of the planar pose (x, y, theta) at height z, for trimesh."""
+    return se2.to_transform(np.array([x, y, theta]), z).GetAsMatrix4()
 
 
 def movable_objects(world: WorldModel) -> list:
@@ -261,10 +259,7 @@ def _target_points(target: ObjectType, azimuths: int = 8) -> np.ndarray:
 
 def _transform_planar(local: np.ndarray, poses: np.ndarray) -> np.ndarray:
     """Points (Q, d>=2) in the target frame -> (C, Q, d) at planar poses (C, 3)."""
-    c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
-    x = c[:, None] * local[None, :, 0] - s[:, None] * local[None, :, 1] + poses[:, None, 0]
-    y = s[:, None] * local[None, :, 0] + c[:, None] * local[None, :, 1] + poses[:, None, 1]
-    out = np.stack([x, y], axis=-1)
+    out = se2.transform_points(poses, local[None, :, :2])
     if local.shape[1] > 2:
         out = np.concatenate([out, np.broadcast_to(local[None, :, 2:], (*out.shape[:2],
                                                                         local.shape[1] - 2))], -1)
