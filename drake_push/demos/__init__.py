@@ -1,4 +1,7 @@
-"""The demos, one module per scenario kind, and the registry that picks one for a scenario."""
+"""The demos, one module per scenario kind, and the registry that picks one for a scenario.
+
+This module stays light (the command line reads the default scenario from it at start-up);
+the demos themselves are imported when one runs."""
 
 import importlib
 from pathlib import Path
@@ -6,8 +9,13 @@ from pathlib import Path
 from drake_push import DIAGRAMS_DIR
 from drake_push.core.errors import InputError
 from drake_push.core.world import WorldModel
-from drake_push.demos.common import scenario_name
 from drake_push.scenario.resolve import load_world
+
+
+def scenario_name(world: WorldModel, source: str | Path | None) -> str:
+    """How errors name the scenario: its file's name, else the scenario's own name."""
+    return Path(source).name if source is not None else (world.scenario.name or "<scenario>")
+
 
 #: `make demo` / `drake-push demo`: a push-grasp under pose uncertainty in high clutter.
 DEFAULT_SCENARIO = DIAGRAMS_DIR / "push_grasp_clutter.yaml"

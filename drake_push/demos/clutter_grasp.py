@@ -8,7 +8,8 @@ from pathlib import Path
 
 from drake_push.core.errors import InputError
 from drake_push.core.world import WorldModel
-from drake_push.demos.common import grasp_target, scenario_name
+from drake_push.demos import scenario_name
+from drake_push.demos.common import grasp_target
 from drake_push.planning.clutter_grasp import ClutterScene, plan
 from drake_push.validation.clutter import execution_of, simulate_execution
 from drake_push.viz.meshcat_replay import fresh_meshcat

@@ -17,11 +17,6 @@ from drake_push.station import Station
 from drake_push.viz.meshcat_replay import recording
 
 
-def scenario_name(world: WorldModel, source: str | Path | None) -> str:
-    """How errors name the scenario: its file's name, else the scenario's own name."""
-    return Path(source).name if source is not None else (world.scenario.name or "<scenario>")
-
-
 def grasp_target(world: WorldModel, where: str) -> str:
     """The scenario's ``task.grasp_target``; an InputError if it names none."""
     target = world.scenario.task.grasp_target

@@ -25,11 +25,11 @@ from drake_push.core import se2
 from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import WAM_HOME
 from drake_push.core.world import WorldModel
+from drake_push.demos import scenario_name
 from drake_push.demos.common import (
     STRAIGHT_APPROACH_S,
     STRAIGHT_HOLD_S,
     run_recorded,
-    scenario_name,
     start_arm,
     straight_push_motion,
 )

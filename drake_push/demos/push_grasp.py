@@ -15,7 +15,8 @@ from pydrake.trajectories import PiecewisePolynomial
 from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import WAM_HOME
 from drake_push.core.world import WorldModel
-from drake_push.demos.common import grasp_target, run_recorded, scenario_name
+from drake_push.demos import scenario_name
+from drake_push.demos.common import grasp_target, run_recorded
 from drake_push.planning.grasp_scene import make_scene
 from drake_push.planning.push_grasp import GraspPlanner, plan_push_grasp
 from drake_push.planning.static_grasp import plan_static_grasp

@@ -64,7 +64,7 @@ from drake_push.core.robot_facts import (
     Preshape,
 )
 from drake_push.core.world import Support, WorldModel, WorldObject
-from drake_push.demos.common import scenario_name
+from drake_push.demos import scenario_name
 from drake_push.planning.search.execution import PlacementSurface, SearchRun, run_search
 from drake_push.planning.search.geometry import CandidateGrid, ReachModel
 from drake_push.plant.hand import preshape_for_aperture

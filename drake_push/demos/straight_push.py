@@ -19,11 +19,11 @@ from pydrake.systems.framework import DiagramBuilder
 from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import WAM_HOME
 from drake_push.core.world import WorldModel
+from drake_push.demos import scenario_name
 from drake_push.demos.common import (
     STRAIGHT_APPROACH_S,
     STRAIGHT_HOLD_S,
     run_recorded,
-    scenario_name,
     start_arm,
     straight_push_motion,
 )

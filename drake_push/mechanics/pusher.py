@@ -18,6 +18,7 @@ from shapely.geometry.base import BaseGeometry
 
 from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import PUSH_PRESHAPE
+from drake_push.plant.hand import hand_footprint
 
 
 def _convex_ccw(vertices: np.ndarray, name: str) -> np.ndarray:
@@ -125,8 +126,6 @@ class Pusher:
         """The BarrettHand footprint at ``preshape`` (default: the pushing preshape)
         from :func:`drake_push.plant.hand.hand_footprint`, derived from the hand model's
         collision geometry, so that planner and plant share one hand description."""
-        from drake_push.plant.hand import hand_footprint  # loads Drake, which the rest of mechanics needs not
-
         shape = PUSH_PRESHAPE if preshape is None else preshape
         parts = hand_footprint(shape, band).polygons
         return cls(polygons=tuple(np.asarray(p, dtype=float) for p in parts), name="barrett_hand")

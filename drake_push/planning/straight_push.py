@@ -17,21 +17,10 @@ from pydrake.math import RigidTransform
 from drake_push.core import se2
 from drake_push.core.robot_facts import PUSH_PRESHAPE, WAM_HOME, Preshape
 from drake_push.core.world import WorldModel
+from drake_push.planning.push_task import PushTask
 from drake_push.planning.result import PlanResult
 from drake_push.plant.kinematics import RobotPlanningModel, push_hand_pose
 from drake_push.plant.motion import approach_from_above
-
-
-@dc.dataclass
-class PushTask:
-    """A straight push of the hand toward an object (the foundation's kinematic demo)."""
-
-    target: str = ""
-    approach_deg: float = 0.0  # world direction of the push
-    distance: float = 0.2  # m, travelled by the hand
-    standoff: float = 0.10  # m, gap between palm and target at the start
-    height: float = 0.06  # m, palm-centre height above the support
-    speed: float = 0.1  # m/s
 
 
 @dc.dataclass(kw_only=True)

@@ -30,7 +30,7 @@ from pydrake.systems.sensors import CameraConfig
 
 from drake_push.core.errors import InputError
 from drake_push.core.world import Pose3
-from drake_push.planning.straight_push import PushTask
+from drake_push.planning.push_task import PushTask
 
 
 @dc.dataclass
