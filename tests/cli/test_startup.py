@@ -6,7 +6,8 @@ import sys
 #: What building the parser (``drake-push --help``) must not import: the planners, the diagrams,
 #: the benchmarks and validation runs, and the heavy optional libraries.
 HEAVY = ("drake_push.planning.push_grasp", "drake_push.planning.clutter_grasp", "drake_push.plant.kinematics",
-         "drake_push.mechanics.simulate", "drake_push.station", "drake_push.systems", "drake_push.bench.push_grasp",
+         "drake_push.mechanics.simulate", "drake_push.station", "drake_push.systems",
+         "drake_push.bench.push_grasp",
          "drake_push.validation.clutter", "drake_push.demos.common", "matplotlib", "numba", "trimesh")
 
 
