@@ -1,9 +1,12 @@
 """drake-push: physics-based manipulation planning in clutter, on Drake.
 
 After M. Dogar, *Physics-Based Manipulation Planning in Cluttered Human
-Environments* (CMU, 2013). The pure modules (``mechanics``, ``capture``,
-``planning``, ``estimation``) take and return plain data; ``systems`` adapts
-them into Drake LeafSystems and ``station`` wires them into diagrams.
+Environments* (CMU, 2013). The package is in layers, each importing only from
+those below it (enforced by ``make test``): 1 ``core`` (foundations), 2 ``plant``
+(the robot and world in a MultibodyPlant), 3 ``mechanics``, ``capture``,
+``planning``, ``estimation`` (pure computation: no Drake systems), 4
+``scenario``, ``systems``, ``station`` (diagrams), 5 ``viz``, ``runner``,
+``validation``, ``demos``, ``bench``, ``cli`` (application).
 """
 
 from pathlib import Path

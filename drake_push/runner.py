@@ -4,6 +4,8 @@ local worker processes, or on an existing Dask distributed cluster.
 Results come back in the order of ``cases`` whatever the backend, so a run
 with ``--workers 4`` or ``--dask ADDRESS`` gives the same output as a serial
 one. ``fn`` must be a picklable top-level function of one argument.
+
+Layer 5 (application support): imports only ``core``.
 """
 
 from __future__ import annotations

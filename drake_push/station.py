@@ -15,6 +15,8 @@ Two object modes (``simulation.object_mode`` in the scenario):
 :func:`add_station` adds everything to a caller's DiagramBuilder and returns
 the handles to connect to; :func:`make_station` wraps it in its own Diagram
 with exported, named ports.
+
+Layer 4, the top of the diagram layer: imports ``scenario``, ``systems`` and the layers below.
 """
 
 import dataclasses as dc

@@ -1,1 +1,2 @@
-"""Benchmarks that reproduce the thesis' tables and figures (``drake-push bench ...``)."""
+"""Benchmarks that reproduce the thesis' tables and figures (``drake-push bench ...``; layer 5,
+application: imports any layer below the command line, validation included)."""

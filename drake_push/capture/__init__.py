@@ -3,6 +3,8 @@
 :mod:`~drake_push.capture.region` builds and queries them on the batched
 quasi-static simulator, :mod:`~drake_push.capture.grasp` states the grasp
 criterion, :mod:`~drake_push.capture.cache` keeps them on disk.
+
+Layer 3 (pure computation): imports ``core``, ``plant`` and ``mechanics``; no ``pydrake.systems``.
 """
 
 from drake_push.capture.grasp import GraspZone

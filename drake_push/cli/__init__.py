@@ -10,6 +10,8 @@ Conventions shared by every subcommand:
 One module per command group (``cli/bench.py``, ``cli/validate.py``, ...) holds the
 group's argument code and a ``COMMANDS`` list of :class:`~drake_push.cli.common.Command`;
 the commands call into the layers below, never the other way.
+
+Layer 5, the top: nothing imports it.
 """
 
 from __future__ import annotations

@@ -1,1 +1,3 @@
-"""core"""
+"""Foundations (layer 1): errors, SE(2), convex geometry, object outlines, the object and robot
+facts, pose uncertainty and the world model. Imports nothing of the package; of Drake only its math
+types (``pydrake.math``, ``pydrake.common``)."""

@@ -1,7 +1,10 @@
 """The demos, one module per scenario kind, and the registry that picks one for a scenario.
 
 This module stays light (the command line reads the default scenario from it at start-up);
-the demos themselves are imported when one runs."""
+the demos themselves are imported when one runs.
+
+Layer 5 (application): imports any layer below the command line.
+"""
 
 import importlib
 from pathlib import Path

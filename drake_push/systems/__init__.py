@@ -1,7 +1,10 @@
 """Drake LeafSystems: thin adapters of the pure modules (mechanics, planners,
 estimators) with named ports, wired into diagrams by :mod:`drake_push.station`.
 Every system of the package lives here; each documents its ports (and units)
-in a ``.. pydrake_system::`` block."""
+in a ``.. pydrake_system::`` block.
+
+Layer 4: imports the layers below; the station and the application import it.
+"""
 
 from drake_push.systems.contact_sensors import ContactSensors
 from drake_push.systems.estimator import ContactPoseEstimator, EstimatorState, ParticleCloudVisualizer
