@@ -34,10 +34,18 @@ from typing import Any
 import numpy as np
 
 from drake_push.core.errors import InputError
+from drake_push.core.inputs import excerpt
 from drake_push.planning.result import PlanResult
 
 #: Relative tolerance under which remaining probability counts as zero.
 PROB_EPS = 1e-12
+
+#: Largest removal time of one object (s): a day. With at most :data:`MAX_OBJECTS` objects
+#: every sum of times stays far inside a float.
+MAX_TIME = 86400.0
+
+#: Most objects in one problem.
+MAX_OBJECTS = 10000
 
 
 @dc.dataclass(frozen=True, eq=False)
@@ -79,20 +87,25 @@ class SearchProblem:
         names = tuple(objects)
         if not names:
             raise InputError(f"{source}: no objects")
+        if len(names) > MAX_OBJECTS:
+            raise InputError(f"{source}: {len(names)} objects, at most {MAX_OBJECTS}")
         index = {name: i for i, name in enumerate(names)}
         times = np.empty(len(names))
         blocked = []
         for i, name in enumerate(names):
             time, blockers = objects[name]
-            times[i] = _finite(time, f"{source}: objects.{name}.time")
-            if times[i] <= 0:
-                raise InputError(f"{source}: objects.{name}.time must be > 0 s, got {time}")
+            label = _name(name)
+            times[i] = _finite(time, f"{source}: objects.{label}.time")
+            if not 0 < times[i] <= MAX_TIME:
+                raise InputError(f"{source}: objects.{label}.time must be in (0, {MAX_TIME:g}] s,"
+                                 f" got {excerpt(time)}")
             mask = 0
             for b in blockers:
                 if b not in index:
-                    raise InputError(f"{source}: objects.{name}.blocked_by names unknown object {b!r}")
+                    raise InputError(f"{source}: objects.{label}.blocked_by names unknown object"
+                                     f" {excerpt(b)}")
                 if b == name:
-                    raise InputError(f"{source}: objects.{name} is blocked_by itself")
+                    raise InputError(f"{source}: objects.{label} is blocked_by itself")
                 mask |= 1 << index[b]
             blocked.append(mask)
         groups: dict[frozenset[int], float] = {}
@@ -100,7 +113,7 @@ class SearchProblem:
             occ = set()
             for o in occ_names:
                 if o not in index:
-                    raise InputError(f"{source}: volumes[{k}].occluders names unknown object {o!r}")
+                    raise InputError(f"{source}: volumes[{k}].occluders names unknown object {excerpt(o)}")
                 occ.add(index[o])
             if not occ:
                 raise InputError(
@@ -108,15 +121,21 @@ class SearchProblem:
                 )
             vol = _finite(volume, f"{source}: volumes[{k}].volume")
             if vol < 0:
-                raise InputError(f"{source}: volumes[{k}].volume must be >= 0, got {volume}")
+                raise InputError(f"{source}: volumes[{k}].volume must be >= 0, got {excerpt(volume)}")
             key = frozenset(occ)
             groups[key] = groups.get(key, 0.0) + vol
+            if not math.isfinite(groups[key]):
+                raise InputError(f"{source}: volumes[{k}].volume: the volumes sum to more than a float"
+                                 f" holds ({excerpt(volume)}); use a smaller unit")
         groups = {k: v for k, v in groups.items() if v > 0}
+        if not math.isfinite(math.fsum(groups.values())):
+            raise InputError(f"{source}: volumes: the volumes sum to more than a float holds; use a"
+                             " smaller unit")
         if not groups:
             raise InputError(f"{source}: no occluded volume at all (the target cannot be hidden)")
         cycle = _find_cycle(blocked)
         if cycle:
-            path = " -> ".join(names[i] for i in cycle)
+            path = " -> ".join(_name(names[i]) for i in cycle[:8]) + (" -> ..." if len(cycle) > 8 else "")
             raise InputError(f"{source}: blocked_by has a cycle: {path}")
         keys = list(groups)
         occluders = np.zeros((len(keys), len(names)), dtype=bool)
@@ -141,7 +160,7 @@ class SearchProblem:
             raise InputError(f"{source}: 'volumes' must be a list")
         parsed_objects = {}
         for name, entry in objects.items():
-            where = f"{source}: objects.{name}"
+            where = f"{source}: objects.{_name(name)}"
             if not isinstance(entry, dict):
                 raise InputError(f"{where} must be an object with 'time' (and 'blocked_by')")
             _only_keys(entry, {"time", "blocked_by"}, where)
@@ -360,16 +379,26 @@ def complete_order(problem: SearchProblem, prefix: Sequence[int]) -> list[int]:
 # ---------------------------------------------------------------- helpers
 def _finite(value: Any, where: str) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
-        raise InputError(f"{where} must be a number, got {value!r}")
-    if not math.isfinite(value):
-        raise InputError(f"{where} must be finite, got {value}")
-    return float(value)
+        raise InputError(f"{where} must be a number, got {excerpt(value)}")
+    try:
+        v = float(value)
+    except OverflowError:
+        raise InputError(f"{where} must be finite, got {excerpt(value)}") from None
+    if not math.isfinite(v):
+        raise InputError(f"{where} must be finite, got {v}")
+    return v
+
+
+def _name(name: Any) -> str:
+    """An object name as quoted in a message (at most a short excerpt)."""
+    text = str(name)
+    return text if len(text) <= 40 and text.isprintable() else excerpt(text)
 
 
 def _only_keys(entry: dict, allowed: set[str], where: str) -> None:
     extra = sorted(set(entry) - allowed)
     if extra:
-        raise InputError(f"{where}: unknown key {extra[0]!r} (allowed: {', '.join(sorted(allowed))})")
+        raise InputError(f"{where}: unknown key {excerpt(extra[0])} (allowed: {', '.join(sorted(allowed))})")
 
 
 def _find_cycle(blocked: Sequence[int]) -> list[int] | None:

@@ -1,29 +1,25 @@
-"""Search problem files (JSON): read and validate, every defect one InputError line."""
+"""Search problem files (JSON): read and validate, every defect one InputError line.
+
+The file is read as UTF-8, at most :data:`drake_push.core.inputs.MAX_FILE_BYTES` and
+:data:`~drake_push.core.inputs.MAX_DEPTH` levels deep; duplicate keys, ``NaN`` /
+``Infinity`` literals and integers of more than 18 digits are refused; the values' ranges
+are :meth:`SearchProblem.build`'s (times in (0, 86400] s, volumes >= 0 with a finite sum).
+"""
 
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
-from drake_push.core.errors import InputError
+from drake_push.core.inputs import loads_json_strict, read_text
 from drake_push.planning.search.problem import SearchProblem
 
 
 def load_problem(path: str | Path) -> SearchProblem:
     """Read and validate a problem file; every defect is one InputError line."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file") from None
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read: {exc.strerror or exc}") from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InputError(f"{path}: invalid JSON at line {exc.lineno} column {exc.colno}: {exc.msg}") \
-            from None
+    text = read_text(path, "problem")
+    data = loads_json_strict(text, str(path))
     return SearchProblem.from_dict(data, source=str(path))
 
 
