@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+import typing
 from collections.abc import Sequence
 
 from drake_push.cli.common import Command
@@ -53,8 +54,16 @@ def _commands() -> list[Command]:
     return commands
 
 
+class Parser(argparse.ArgumentParser):
+    """argparse, with a usage error as the documented one line ``drake-push: error: ...``
+    (exit 2) instead of a usage block; ``--help`` still prints the usage."""
+
+    def error(self, message: str) -> typing.NoReturn:
+        self.exit(2, f"drake-push: error: {_one_line(message)} (see '{self.prog} --help')\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="drake-push",
         description="Physics-based manipulation planning in clutter, on Drake.",
     )
@@ -77,7 +86,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help (0) or a usage error (2, its one line already printed)
+        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
     try:
         code = args._run(args)
     except InputError as exc:

@@ -7,7 +7,7 @@ import dataclasses as dc
 import math
 
 from drake_push.bench.settings import CLUTTER, N_SCENES, QUICK_SCENES, SCENES, SCENES_PER_CATEGORY, SIZES
-from drake_push.cli.common import Command, add_json_flag, add_runner_options, add_seed, emit
+from drake_push.cli.common import Command, add_json_flag, add_runner_options, add_seed, emit, int_in
 from drake_push.core.errors import InputError
 from drake_push.viz.tables import format_table
 
@@ -17,7 +17,8 @@ def _clutter_bench_args(p: argparse.ArgumentParser) -> None:
     add_json_flag(p)
     add_seed(p)
     add_runner_options(p)
-    p.add_argument("--scenes", type=int, default=N_SCENES, help="number of scenes (default %(default)s)")
+    p.add_argument("--scenes", type=int_in(1, 100_000, "--scenes"), default=N_SCENES,
+                   help="number of scenes (default %(default)s)")
     p.add_argument("--scenes-dir", default="out/clutter_scenes", help="where the scene YAML files go")
     p.add_argument("--figure", default="out/clutter_bench.png", help="PNG like thesis Fig. 3.6 / 3.7")
     p.add_argument("--no-arm", action="store_true", help="planar checks only (no IK / arm collision)")
@@ -83,7 +84,7 @@ def _push_grasp_args(parser: argparse.ArgumentParser) -> None:
     add_json_flag(parser)
     add_seed(parser)
     add_runner_options(parser)
-    parser.add_argument("--scenes", type=int, default=SCENES_PER_CATEGORY,
+    parser.add_argument("--scenes", type=int_in(1, 100_000, "--scenes"), default=SCENES_PER_CATEGORY,
                         help="scenes per clutter category (default %(default)s)")
     parser.add_argument("--scenes-dir", default="out/push_grasp_scenes",
                         help="where the generated scenario YAML files go (default %(default)s)")
@@ -129,8 +130,10 @@ def _push_grasp_run(args: argparse.Namespace) -> int:
 def _mpf_args(parser: argparse.ArgumentParser) -> None:
     add_json_flag(parser)
     parser.add_argument("--quick", action="store_true", help="2 runs, 100 particles, 2 resolutions and rates")
-    parser.add_argument("--runs", type=int, default=None, help="runs per set-up (default 200)")
-    parser.add_argument("--particles", type=int, default=None, help="particles per filter (default 500)")
+    parser.add_argument("--runs", type=int_in(2, 100_000, "--runs"), default=None,
+                        help="runs per set-up (default 200)")
+    parser.add_argument("--particles", type=int_in(10, 1_000_000, "--particles"), default=None,
+                        help="particles per filter (default 500)")
     parser.add_argument("--contact-distance", type=float, default=None,
                         help="m within which a patch reads contact (default 0.0005)")
     parser.add_argument("--sensor-error", type=float, default=None,
@@ -203,7 +206,7 @@ def _search_args(parser: argparse.ArgumentParser) -> None:
     add_json_flag(parser)
     parser.add_argument("--quick", action="store_true",
                         help=f"{QUICK_SCENES} scenes per n and a 3 cm grid (a smoke run)")
-    parser.add_argument("--scenes", type=int, default=None,
+    parser.add_argument("--scenes", type=int_in(2, 100_000, "--scenes"), default=None,
                         help=f"scenes per n (default {SCENES}, --quick {QUICK_SCENES})")
     parser.add_argument("--resolution", type=float, default=None,
                         help="target C-space grid step in m (default 0.02, --quick 0.03)")

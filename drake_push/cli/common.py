@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -25,14 +26,66 @@ def add_json_flag(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
 
 
+#: Largest seed: numpy's SeedSequence and Python's random take any, but 32 bits is what is documented.
+MAX_SEED = 2**32 - 1
+
+#: Most local worker processes.
+MAX_WORKERS = 256
+
+
+def int_in(lo: int | None, hi: int | None, what: str) -> Callable[[str], int]:
+    """An argparse type: an integer in ``[lo, hi]`` (None: unbounded), else a one-line usage error."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{what} must be an integer, got {_clip(text)}") from None
+        if (lo is not None and value < lo) or (hi is not None and value > hi):
+            raise argparse.ArgumentTypeError(f"{what} must be {_range(lo, hi)}, got {_clip(text)}")
+        return value
+    return parse
+
+
+def float_in(lo: float | None, hi: float | None, what: str, unit: str = "",
+             lo_open: bool = False) -> Callable[[str], float]:
+    """An argparse type: a finite float in ``[lo, hi]`` (``(lo, hi]`` with ``lo_open``)."""
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{what} must be a number, got {_clip(text)}") from None
+        ok = math.isfinite(value) and (lo is None or (value > lo if lo_open else value >= lo)) \
+            and (hi is None or value <= hi)
+        if not ok:
+            rng = _range(lo, hi, lo_open) + (f" {unit}" if unit else "")
+            raise argparse.ArgumentTypeError(f"{what} must be {rng}, got {_clip(text)}")
+        return value
+    return parse
+
+
+def _range(lo: float | None, hi: float | None, lo_open: bool = False) -> str:
+    if lo is not None and hi is not None:
+        return f"in {'(' if lo_open else '['}{lo:g}, {hi:g}]"
+    if lo is not None:
+        return f"{'>' if lo_open else '>='} {lo:g}"
+    return f"<= {hi:g}" if hi is not None else "a number"
+
+
+def _clip(text: str, limit: int = 40) -> str:
+    text = repr(text)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 def add_seed(parser: argparse.ArgumentParser, default: int = 0) -> None:
-    parser.add_argument("--seed", type=int, default=default, help="random seed (default %(default)s)")
+    parser.add_argument("--seed", type=int_in(0, MAX_SEED, "--seed"), default=default,
+                        help=f"random seed, 0 to {MAX_SEED} (default %(default)s)")
 
 
 def add_runner_options(parser: argparse.ArgumentParser) -> None:
     """Options of :func:`drake_push.runner.run_cases`: local workers or a Dask cluster."""
     parser.add_argument(
-        "--workers", type=int, default=1, help="local worker processes (default %(default)s)"
+        "--workers", type=int_in(1, MAX_WORKERS, "--workers"), default=1,
+        help=f"local worker processes, 1 to {MAX_WORKERS} (default %(default)s)"
     )
     parser.add_argument(
         "--dask", metavar="ADDRESS", default=None,
@@ -41,15 +94,41 @@ def add_runner_options(parser: argparse.ArgumentParser) -> None:
 
 
 def emit(result: dict[str, Any], as_json: bool, table: Callable[[dict], str] | None = None) -> None:
-    """Print ``result`` as one JSON object (``--json``) or as a readable table."""
+    """Print ``result`` as one JSON object (``--json``) or as a readable table.
+
+    The JSON is strict (RFC 8259): a NaN or infinite float anywhere in ``result`` is written as
+    ``null``, and the object then gains a top-level ``"nonfinite"`` field listing where, as
+    ``{"path": "algorithms.astar.expected_time", "value": "inf"}`` records (paths join keys with
+    ``.`` and list indices with ``[i]``). Inputs that would produce such values are refused
+    before the run where the loaders can tell (an InputError, exit 2); this is the rule for the
+    rest.
+    """
+    replaced: list[dict[str, str]] = []
+    clean = _finite_json(result, "", replaced)
+    if replaced and isinstance(clean, dict):
+        clean["nonfinite"] = replaced
     if as_json:
-        json.dump(result, sys.stdout, default=_json_default)
-        sys.stdout.write("\n")
+        sys.stdout.write(json.dumps(clean, allow_nan=False) + "\n")
     else:
-        print(table(result) if table else json.dumps(result, indent=2, default=_json_default))
+        print(table(result) if table else json.dumps(clean, indent=2, allow_nan=False))
 
 
-def _json_default(value: Any) -> Any:
-    if hasattr(value, "tolist"):  # numpy scalars and arrays
-        return value.tolist()
-    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+def _finite_json(value: Any, path: str, replaced: list[dict[str, str]]) -> Any:
+    """``value`` as plain JSON data (numpy converted), non-finite floats None (noted in ``replaced``)."""
+    if isinstance(value, dict):
+        out = {}
+        for k, v in value.items():
+            key = k if isinstance(k, str) else json.dumps(k)
+            out[key] = _finite_json(v, f"{path}.{key}" if path else key, replaced)
+        return out
+    if isinstance(value, list | tuple):
+        return [_finite_json(v, f"{path}[{i}]", replaced) for i, v in enumerate(value)]
+    if hasattr(value, "tolist") and not isinstance(value, bool | int | float | str):  # numpy scalars, arrays
+        return _finite_json(value.tolist(), path, replaced)
+    if isinstance(value, float) and not math.isfinite(value):
+        kind = "nan" if math.isnan(value) else ("inf" if value > 0 else "-inf")
+        replaced.append({"path": path, "value": kind})
+        return None
+    if value is None or isinstance(value, bool | int | float | str):
+        return value
+    raise TypeError(f"not JSON serialisable: {type(value).__name__} at {path or 'top level'}")

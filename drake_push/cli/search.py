@@ -19,30 +19,31 @@ import argparse
 import json
 from pathlib import Path
 
-from drake_push.cli.common import Command, add_json_flag, add_seed, emit
+from drake_push.cli.common import Command, add_json_flag, add_seed, emit, float_in, int_in
 from drake_push.core.errors import InputError
 from drake_push.viz.tables import format_table
 
 
 def _add_solve_arguments(parser: argparse.ArgumentParser) -> None:
-    from drake_push.planning.search.astar import AStarLimits  # loaded on use: keeps the CLI start-up fast
-    from drake_push.planning.search.planners import ALGORITHMS  # loaded on use: keeps the CLI start-up fast
-    from drake_push.planning.search.problem_file import (  # loaded on use: keeps the CLI start-up fast
-        _positive,  # loaded on use: keeps the CLI start-up fast
+    from drake_push.planning.search.astar import (  # loaded on use: keeps the CLI start-up fast
+        MAX_OBJECTS,
+        AStarLimits,
     )
+    from drake_push.planning.search.planners import ALGORITHMS  # loaded on use: keeps the CLI start-up fast
     parser.add_argument("problem", help="problem JSON file (objects, blocked_by, volumes)")
     parser.add_argument("--algorithm", default="all",
                         help=f"planner: {', '.join(ALGORITHMS)} or all (default %(default)s)")
     add_seed(parser)
     add_json_flag(parser)
     defaults = AStarLimits()
-    parser.add_argument("--max-objects", type=_positive(int, "--max-objects"),
+    parser.add_argument("--max-objects", type=int_in(1, MAX_OBJECTS, "--max-objects"),
                         default=defaults.max_objects,
-                        help="A* gives up on more objects than this (default %(default)s)")
-    parser.add_argument("--max-states", type=_positive(int, "--max-states"),
+                        help=f"A* gives up on more objects than this, 1 to {MAX_OBJECTS} (its states are"
+                             " 64-bit masks; default %(default)s)")
+    parser.add_argument("--max-states", type=int_in(1, 10**9, "--max-states"),
                         default=defaults.max_states,
                         help="A* gives up past this many states in memory (default %(default)s)")
-    parser.add_argument("--max-seconds", type=_positive(float, "--max-seconds"),
+    parser.add_argument("--max-seconds", type=float_in(0, 86400, "--max-seconds", "s", lo_open=True),
                         default=defaults.max_seconds,
                         help="A* gives up after this planning time (default %(default)s s)")
 
@@ -96,16 +97,18 @@ def _solve_table(result: dict) -> str:
     return "\n".join(lines)
 
 
+#: The C-space grid steps ``search scene --resolution`` takes (m): finer grids grow as 1/step^3.
+RESOLUTION_RANGE = (0.005, 0.2)
+
+
 def _add_scene_arguments(parser: argparse.ArgumentParser) -> None:
     from drake_push.planning.search.planners import ALGORITHMS  # loaded on use: keeps the CLI start-up fast
-    from drake_push.planning.search.problem_file import (  # loaded on use: keeps the CLI start-up fast
-        _positive,  # loaded on use: keeps the CLI start-up fast
-    )
     parser.add_argument("scenario", help="scenario YAML with a camera and task.search_target")
     parser.add_argument("--algorithm", default="all",
                         help=f"planner: {', '.join(ALGORITHMS)} or all (default %(default)s)")
-    parser.add_argument("--resolution", type=_positive(float, "--resolution"), default=0.02,
-                        help="target C-space grid step in m (default %(default)s)")
+    lo, hi = RESOLUTION_RANGE
+    parser.add_argument("--resolution", type=float_in(lo, hi, "--resolution", "m"), default=0.02,
+                        help=f"target C-space grid step in m, {lo:g} to {hi:g} (default %(default)s)")
     parser.add_argument("--problem-out", default=None, metavar="JSON",
                         help="also write the abstract problem here (input of 'search solve')")
     parser.add_argument("--run", action="store_true",

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from drake_push.cli.common import Command, add_json_flag, add_runner_options, add_seed, emit
+from drake_push.cli.common import Command, add_json_flag, add_runner_options, add_seed, emit, int_in
 from drake_push.core.errors import InputError
 from drake_push.validation.scenes import N_VALIDATION
 from drake_push.viz.tables import format_table
@@ -34,7 +34,7 @@ def _clutter_args(p: argparse.ArgumentParser) -> None:
     add_json_flag(p)
     add_seed(p)
     add_runner_options(p)
-    p.add_argument("--scenes", type=int, default=N_VALIDATION,
+    p.add_argument("--scenes", type=int_in(1, 100_000, "--scenes"), default=N_VALIDATION,
                    help="scenes to execute (default %(default)s)")
     p.add_argument("--scenes-dir", default="out/clutter_scenes")
     p.add_argument("--any", action="store_true",
@@ -75,7 +75,7 @@ _MCUBE_COLS = ("surface", "shape", "speed_mm_s", "n", "pos_err_mm", "ori_err_deg
 def _mcube_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("directory", metavar="DIR", help="an MCube push directory "
                    "(shapes.json + records/*.npz), e.g. shared/data/mcube_push")
-    p.add_argument("--limit", type=int, default=None,
+    p.add_argument("--limit", type=int_in(1, None, "--limit"), default=None,
                    help="only the first N records of each file (quick check)")
     p.add_argument("--limit-surface", choices=("ellipsoid", "exact"), default="ellipsoid",
                    help="the model's ellipsoidal limit surface (default) or the exact one of "

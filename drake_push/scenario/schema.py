@@ -176,7 +176,7 @@ def loads_scenario(text: str, where: str = "<scenario>") -> Scenario:
         raise InputError(f"{where}: {exc}") from None
     try:
         scenario = yaml_load_typed(schema=Scenario, data=text, allow_yaml_with_no_schema=False)
-    except (RuntimeError, TypeError, ValueError, OverflowError) as exc:  # what the structure check let through
+    except (RuntimeError, TypeError, ValueError, OverflowError) as exc:  # past the structure check
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise InputError(f"{where}: {_clip(first, 200)}") from None
     check_values(scenario, where)

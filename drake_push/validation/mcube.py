@@ -84,6 +84,7 @@ def load(directory: str | Path, limit: int | None = None) -> tuple[dict, list[Gr
                             float(R["mu_quadratic"])))
     if not groups:
         raise InputError(f"{records}: no *.npz record files")
+    _require_finite(groups)
     return shapes, groups
 
 
@@ -155,3 +156,15 @@ def validate(directory: str | Path, limit: int | None = None,
     overall.update({k: float(allrec[:, i].mean()) for i, k in enumerate(ERROR_KEYS)})
     return {"groups": rows, "overall": overall, "limit_surface": limit_surface,
             "seconds": time.perf_counter() - t0}
+
+
+def _require_finite(groups: list[Group]) -> None:
+    """InputError naming the first group and array that holds a NaN or an infinity."""
+    for g in groups:
+        for field in ("init_pose", "final_pose", "tip_start", "tip_end", "zhou_quadratic", "zhou_poly4"):
+            values = np.asarray(getattr(g, field), dtype=float)
+            if not np.isfinite(values).all():
+                row = int(np.flatnonzero(~np.isfinite(values).reshape(len(values), -1).all(axis=1))[0])
+                raise InputError(f"{g.surface}/{g.shape}/{g.speed_mm_s} mm/s: {field}[{row}] is not finite")
+        if not np.isfinite(g.mu):
+            raise InputError(f"{g.surface}/{g.shape}/{g.speed_mm_s} mm/s: mu is not finite")

@@ -54,6 +54,11 @@ class AStarLimits:
     max_seconds: float = 60.0
 
 
+#: The most objects A* can take at all: states are int64 bitmasks (bit 63 is the sign), whatever
+#: ``max_objects`` says; :func:`astar` gives up on more.
+MAX_OBJECTS = 62
+
+
 DEFAULT_LIMITS = AStarLimits()
 
 
@@ -147,8 +152,9 @@ class _ScalarEvaluator:
 def astar(problem: SearchProblem, limits: AStarLimits = DEFAULT_LIMITS) -> AStarResult:
     """Optimal arrangement (object indices) and its expected time, or a failure."""
     n = problem.n
-    if n > limits.max_objects:
-        return AStarResult(None, None, f"A* limit: {n} objects > max_objects={limits.max_objects}"
+    max_objects = min(limits.max_objects, MAX_OBJECTS)
+    if n > max_objects:
+        return AStarResult(None, None, f"A* limit: {n} objects > max_objects={max_objects}"
                            f" (the state space has 2^{n} subsets)", 0, 0)
     t0 = time.perf_counter()
     # numpy pays off only on wide problems; most expansions add two or three states
