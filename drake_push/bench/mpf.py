@@ -52,6 +52,7 @@ from pathlib import Path
 import numpy as np
 from scipy.stats import t
 
+from drake_push.core.paths import figure_path
 from drake_push.core.uncertainty import sigma_level
 from drake_push.estimation.observation import SensorNoise
 from drake_push.estimation.trial import EstimationConfig, TrialConfig, build_models, run_trial
@@ -252,6 +253,7 @@ def plot(out: dict, path: str | Path) -> None:
         ax.legend()
     fig.suptitle(f"{cfg['runs']} runs per set-up, {cfg['particles']} particles; mean and 95% CI")
     fig.tight_layout()
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
+    path = figure_path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120, format=path.suffix[1:])
     plt.close(fig)

@@ -30,6 +30,7 @@ import shapely
 
 from drake_push.core.errors import InputError
 from drake_push.core.objects import furniture_type, object_type
+from drake_push.core.paths import figure_path
 from drake_push.core.world import place
 from drake_push.planning.search.geometry import CandidateGrid, look_at_camera, search_problem
 from drake_push.planning.search.planners import solve
@@ -265,6 +266,7 @@ def plot(out: dict, path: str | Path) -> None:
                 title="largest component size")
     axes[2].legend()
     fig.tight_layout()
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
+    path = figure_path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120, format=path.suffix[1:])
     plt.close(fig)

@@ -24,6 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
+from drake_push.core.paths import replace_atomically
+
 #: Bump when the stored layout changes: every older file becomes stale.
 FORMAT_VERSION = 1
 
@@ -104,7 +106,7 @@ def write(kind: str, key: dict, arrays: dict[str, np.ndarray]) -> Path:
     try:
         with os.fdopen(fd, "wb") as f:
             np.savez(f, __meta__=np.array(json.dumps(meta, default=_json_default)), **arrays)
-        os.replace(tmp, path)
+        replace_atomically(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise

@@ -9,6 +9,7 @@ import math
 from drake_push.bench.settings import CLUTTER, N_SCENES, QUICK_SCENES, SCENES, SCENES_PER_CATEGORY, SIZES
 from drake_push.cli.common import Command, add_json_flag, add_runner_options, add_seed, emit, int_in
 from drake_push.core.errors import InputError
+from drake_push.core.paths import output_path
 from drake_push.viz.tables import format_table
 
 
@@ -17,7 +18,7 @@ def _clutter_bench_args(p: argparse.ArgumentParser) -> None:
     add_json_flag(p)
     add_seed(p)
     add_runner_options(p)
-    p.add_argument("--scenes", type=int_in(1, 100_000, "--scenes"), default=N_SCENES,
+    p.add_argument("--scenes", type=int_in(1, 100_000), default=N_SCENES,
                    help="number of scenes (default %(default)s)")
     p.add_argument("--scenes-dir", default="out/clutter_scenes", help="where the scene YAML files go")
     p.add_argument("--figure", default="out/clutter_bench.png", help="PNG like thesis Fig. 3.6 / 3.7")
@@ -42,8 +43,9 @@ def _clutter_bench_table(out: dict) -> str:
 def _clutter_bench_run(args: argparse.Namespace) -> int:
     from drake_push.bench.clutter import extras, run_bench  # loaded on use: keeps the CLI start-up fast
 
+    figure = output_path(args.figure, "--figure", figure=True)
     summary, rows = run_bench(args.scenes, args.seed, args.scenes_dir, args.workers, args.dask,
-                              not args.no_arm, args.figure)
+                              not args.no_arm, figure)
     out = dict(summary)
     if args.rows or not args.json:
         out["extras"] = extras(rows)
@@ -84,7 +86,7 @@ def _push_grasp_args(parser: argparse.ArgumentParser) -> None:
     add_json_flag(parser)
     add_seed(parser)
     add_runner_options(parser)
-    parser.add_argument("--scenes", type=int_in(1, 100_000, "--scenes"), default=SCENES_PER_CATEGORY,
+    parser.add_argument("--scenes", type=int_in(1, 100_000), default=SCENES_PER_CATEGORY,
                         help="scenes per clutter category (default %(default)s)")
     parser.add_argument("--scenes-dir", default="out/push_grasp_scenes",
                         help="where the generated scenario YAML files go (default %(default)s)")
@@ -130,9 +132,9 @@ def _push_grasp_run(args: argparse.Namespace) -> int:
 def _mpf_args(parser: argparse.ArgumentParser) -> None:
     add_json_flag(parser)
     parser.add_argument("--quick", action="store_true", help="2 runs, 100 particles, 2 resolutions and rates")
-    parser.add_argument("--runs", type=int_in(2, 100_000, "--runs"), default=None,
+    parser.add_argument("--runs", type=int_in(2, 100_000), default=None,
                         help="runs per set-up (default 200)")
-    parser.add_argument("--particles", type=int_in(10, 1_000_000, "--particles"), default=None,
+    parser.add_argument("--particles", type=int_in(10, 1_000_000), default=None,
                         help="particles per filter (default 500)")
     parser.add_argument("--contact-distance", type=float, default=None,
                         help="m within which a patch reads contact (default 0.0005)")
@@ -168,10 +170,11 @@ def _mpf_run(args: argparse.Namespace) -> int:
         cfg = dc.replace(cfg, sensor_error=args.sensor_error)
     if args.prior_level is not None:
         cfg = dc.replace(cfg, prior_level=args.prior_level)
+    plot = output_path(args.plot, "--plot", figure=True) if args.plot else None
     out = run_benchmark(cfg, args.workers, args.dask)
-    if args.plot:
-        mpf_bench.plot(out, args.plot)
-        out["plot"] = str(args.plot)
+    if plot is not None:
+        mpf_bench.plot(out, plot)
+        out["plot"] = str(plot)
     emit(out, args.json, _mpf_table)
     return 0
 
@@ -206,7 +209,7 @@ def _search_args(parser: argparse.ArgumentParser) -> None:
     add_json_flag(parser)
     parser.add_argument("--quick", action="store_true",
                         help=f"{QUICK_SCENES} scenes per n and a 3 cm grid (a smoke run)")
-    parser.add_argument("--scenes", type=int_in(2, 100_000, "--scenes"), default=None,
+    parser.add_argument("--scenes", type=int_in(2, 100_000), default=None,
                         help=f"scenes per n (default {SCENES}, --quick {QUICK_SCENES})")
     parser.add_argument("--resolution", type=float, default=None,
                         help="target C-space grid step in m (default 0.02, --quick 0.03)")
@@ -226,13 +229,14 @@ def _search_run(args: argparse.Namespace) -> int:
         raise InputError(f"--scenes must be >= 2, got {scenes}")
     if not 0.005 <= resolution <= 0.2:
         raise InputError(f"--resolution must be in [0.005, 0.2] m, got {resolution}")
+    plot = output_path(args.plot, "--plot", figure=True) if args.plot else None
     cases = [search_bench.Case(n, i, args.seed, resolution) for n in SIZES for i in range(scenes)]
     results = run_cases(search_bench.run_scene, cases, workers=args.workers, dask_address=args.dask,
                         desc="search scenes")
     out = {"per_n": search_bench.summarise(results), "shelf40": shelf_scene(40, args.seed, resolution)}
-    if args.plot:
-        search_bench.plot(out, args.plot)
-        out["plot"] = str(args.plot)
+    if plot is not None:
+        search_bench.plot(out, plot)
+        out["plot"] = str(plot)
     emit(out, args.json, _search_table)
     return 0
 

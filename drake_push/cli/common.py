@@ -33,42 +33,46 @@ MAX_SEED = 2**32 - 1
 MAX_WORKERS = 256
 
 
-def int_in(lo: int | None, hi: int | None, what: str) -> Callable[[str], int]:
+def int_in(lo: int | None, hi: int | None) -> Callable[[str], int]:
     """An argparse type: an integer in ``[lo, hi]`` (None: unbounded), else a one-line usage error."""
     def parse(text: str) -> int:
         try:
             value = int(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"{what} must be an integer, got {_clip(text)}") from None
+            raise argparse.ArgumentTypeError(f"must be an integer, got {_clip(text)}") from None
         if (lo is not None and value < lo) or (hi is not None and value > hi):
-            raise argparse.ArgumentTypeError(f"{what} must be {_range(lo, hi)}, got {_clip(text)}")
+            raise argparse.ArgumentTypeError(f"must be {_range(lo, hi)}, got {_clip(text)}")
         return value
     return parse
 
 
-def float_in(lo: float | None, hi: float | None, what: str, unit: str = "",
+def float_in(lo: float | None, hi: float | None, unit: str = "",
              lo_open: bool = False) -> Callable[[str], float]:
     """An argparse type: a finite float in ``[lo, hi]`` (``(lo, hi]`` with ``lo_open``)."""
     def parse(text: str) -> float:
         try:
             value = float(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"{what} must be a number, got {_clip(text)}") from None
+            raise argparse.ArgumentTypeError(f"must be a number, got {_clip(text)}") from None
         ok = math.isfinite(value) and (lo is None or (value > lo if lo_open else value >= lo)) \
             and (hi is None or value <= hi)
         if not ok:
             rng = _range(lo, hi, lo_open) + (f" {unit}" if unit else "")
-            raise argparse.ArgumentTypeError(f"{what} must be {rng}, got {_clip(text)}")
+            raise argparse.ArgumentTypeError(f"must be {rng}, got {_clip(text)}")
         return value
     return parse
 
 
 def _range(lo: float | None, hi: float | None, lo_open: bool = False) -> str:
     if lo is not None and hi is not None:
-        return f"in {'(' if lo_open else '['}{lo:g}, {hi:g}]"
+        return f"in {'(' if lo_open else '['}{_num(lo)}, {_num(hi)}]"
     if lo is not None:
-        return f"{'>' if lo_open else '>='} {lo:g}"
-    return f"<= {hi:g}" if hi is not None else "a number"
+        return f"{'>' if lo_open else '>='} {_num(lo)}"
+    return f"<= {_num(hi)}" if hi is not None else "a number"
+
+
+def _num(x: float) -> str:
+    return str(x) if isinstance(x, int) else f"{x:g}"
 
 
 def _clip(text: str, limit: int = 40) -> str:
@@ -77,14 +81,14 @@ def _clip(text: str, limit: int = 40) -> str:
 
 
 def add_seed(parser: argparse.ArgumentParser, default: int = 0) -> None:
-    parser.add_argument("--seed", type=int_in(0, MAX_SEED, "--seed"), default=default,
+    parser.add_argument("--seed", type=int_in(0, MAX_SEED), default=default,
                         help=f"random seed, 0 to {MAX_SEED} (default %(default)s)")
 
 
 def add_runner_options(parser: argparse.ArgumentParser) -> None:
     """Options of :func:`drake_push.runner.run_cases`: local workers or a Dask cluster."""
     parser.add_argument(
-        "--workers", type=int_in(1, MAX_WORKERS, "--workers"), default=1,
+        "--workers", type=int_in(1, MAX_WORKERS), default=1,
         help=f"local worker processes, 1 to {MAX_WORKERS} (default %(default)s)"
     )
     parser.add_argument(

@@ -6,6 +6,7 @@ import sys
 
 from drake_push import DIAGRAMS_DIR
 from drake_push.cli.common import Command, add_json_flag, emit
+from drake_push.core.paths import output_path
 
 
 def _add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -50,7 +51,8 @@ def _summary_lines(r: dict) -> str:
 def _run(args: argparse.Namespace) -> int:
     from drake_push.demos import DEFAULT_SCENARIO, run_any_demo  # loaded on use: keeps the CLI start-up fast
     scenario = args.scenario or DEFAULT_SCENARIO
-    result = run_any_demo(scenario, args.html)
+    html = output_path(args.html, "--html")
+    result = run_any_demo(scenario, html)
     emit(result if isinstance(result, dict) else dc.asdict(result), args.json, _table)
     sys.stdout.flush()
     return 0

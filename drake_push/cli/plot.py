@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from drake_push.cli.common import Command, add_json_flag, emit
+from drake_push.core.paths import output_path
 
 
 def _plot_capture_args(parser: argparse.ArgumentParser) -> None:
@@ -17,7 +18,8 @@ def _plot_capture_args(parser: argparse.ArgumentParser) -> None:
 
 def _plot_capture_run(args: argparse.Namespace) -> int:
     from drake_push.viz.capture_plot import plot_capture  # loaded on use: keeps the CLI start-up fast
-    out = plot_capture(args.object, args.distances, args.output, args.box)
+    figure = output_path(args.output, "-o", figure=True)
+    out = plot_capture(args.object, args.distances, figure, args.box)
     emit(out, args.json, lambda r: f"wrote {r['figure']} (region build s: {r['region_build_s']}, "
                                    f"cache: {r['cache']})")
     return 0

@@ -17,10 +17,10 @@ from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
 
 from drake_push.cli.common import Command, add_json_flag, add_seed, emit, float_in, int_in
 from drake_push.core.errors import InputError
+from drake_push.core.paths import output_path, write_text_atomically
 from drake_push.viz.tables import format_table
 
 
@@ -36,14 +36,14 @@ def _add_solve_arguments(parser: argparse.ArgumentParser) -> None:
     add_seed(parser)
     add_json_flag(parser)
     defaults = AStarLimits()
-    parser.add_argument("--max-objects", type=int_in(1, MAX_OBJECTS, "--max-objects"),
+    parser.add_argument("--max-objects", type=int_in(1, MAX_OBJECTS),
                         default=defaults.max_objects,
                         help=f"A* gives up on more objects than this, 1 to {MAX_OBJECTS} (its states are"
                              " 64-bit masks; default %(default)s)")
-    parser.add_argument("--max-states", type=int_in(1, 10**9, "--max-states"),
+    parser.add_argument("--max-states", type=int_in(1, 10**9),
                         default=defaults.max_states,
                         help="A* gives up past this many states in memory (default %(default)s)")
-    parser.add_argument("--max-seconds", type=float_in(0, 86400, "--max-seconds", "s", lo_open=True),
+    parser.add_argument("--max-seconds", type=float_in(0, 86400, "s", lo_open=True),
                         default=defaults.max_seconds,
                         help="A* gives up after this planning time (default %(default)s s)")
 
@@ -107,7 +107,7 @@ def _add_scene_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--algorithm", default="all",
                         help=f"planner: {', '.join(ALGORITHMS)} or all (default %(default)s)")
     lo, hi = RESOLUTION_RANGE
-    parser.add_argument("--resolution", type=float_in(lo, hi, "--resolution", "m"), default=0.02,
+    parser.add_argument("--resolution", type=float_in(lo, hi, "m"), default=0.02,
                         help=f"target C-space grid step in m, {lo:g} to {hi:g} (default %(default)s)")
     parser.add_argument("--problem-out", default=None, metavar="JSON",
                         help="also write the abstract problem here (input of 'search solve')")
@@ -135,6 +135,8 @@ def _run_scene(args: argparse.Namespace) -> int:
     from drake_push.scenario.resolve import load_world  # loaded on use: keeps the CLI start-up fast
 
     names = _algorithm_names(args.algorithm)
+    problem_out = output_path(args.problem_out, "--problem-out") if args.problem_out else None
+    html = output_path(args.html, "--html") if args.html else None
     world = load_world(args.scenario)
     scenario = world.scenario
     camera = world.camera
@@ -148,10 +150,8 @@ def _run_scene(args: argparse.Namespace) -> int:
     grid = CandidateGrid(resolution=args.resolution)
     scene = search_problem(others, camera, target.type, grid)
     problem = scene.problem
-    if args.problem_out:
-        path = Path(args.problem_out)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(problem.to_dict(), indent=2) + "\n")
+    if problem_out is not None:
+        write_text_atomically(problem_out, json.dumps(problem.to_dict(), indent=2) + "\n")
     result = {
         "scenario": scenario.name,
         "target": target_name,
@@ -166,10 +166,10 @@ def _run_scene(args: argparse.Namespace) -> int:
         result["run"] = {"found": run.found, "time": run.time, "replans": run.replans,
                          "initially_hidden": list(run.initially_hidden), "failure": run.failure,
                          "steps": [dc.asdict(step) for step in run.steps]}
-    if args.html:
+    if html is not None:
         from drake_push.demos.search import run_search_demo  # loaded on use: keeps the CLI start-up fast
 
-        demo = run_search_demo(world, args.html, algorithm=names[0] if len(names) == 1 else "cc",
+        demo = run_search_demo(world, html, algorithm=names[0] if len(names) == 1 else "cc",
                                resolution=args.resolution, seed=args.seed, source=args.scenario)
         result["demo"] = dc.asdict(demo)
     emit(result, args.json, _solve_table)

@@ -6,6 +6,7 @@ import argparse
 
 from drake_push.cli.common import Command, add_json_flag, add_runner_options, add_seed, emit, int_in
 from drake_push.core.errors import InputError
+from drake_push.core.paths import output_path
 from drake_push.validation.scenes import N_VALIDATION
 from drake_push.viz.tables import format_table
 
@@ -23,8 +24,9 @@ def _capture_run(args: argparse.Namespace) -> int:
     from drake_push.validation.capture import validate_capture  # loaded on use: keeps the CLI start-up fast
     if not 0 < args.distance <= 1.0:
         raise InputError(f"--distance must be in (0, 1] m, got {args.distance}")
+    plot = output_path(args.plot, "--plot", figure=True) if args.plot else None
     out = validate_capture(args.object, args.distance, seed=args.seed, workers=args.workers, dask=args.dask,
-                           plot=args.plot)
+                           plot=plot)
     emit(out, args.json, lambda r: "\n".join(f"{k:18s} {v}" for k, v in r.items()))
     return 0
 
@@ -34,7 +36,7 @@ def _clutter_args(p: argparse.ArgumentParser) -> None:
     add_json_flag(p)
     add_seed(p)
     add_runner_options(p)
-    p.add_argument("--scenes", type=int_in(1, 100_000, "--scenes"), default=N_VALIDATION,
+    p.add_argument("--scenes", type=int_in(1, 100_000), default=N_VALIDATION,
                    help="scenes to execute (default %(default)s)")
     p.add_argument("--scenes-dir", default="out/clutter_scenes")
     p.add_argument("--any", action="store_true",
@@ -75,7 +77,7 @@ _MCUBE_COLS = ("surface", "shape", "speed_mm_s", "n", "pos_err_mm", "ori_err_deg
 def _mcube_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("directory", metavar="DIR", help="an MCube push directory "
                    "(shapes.json + records/*.npz), e.g. shared/data/mcube_push")
-    p.add_argument("--limit", type=int_in(1, None, "--limit"), default=None,
+    p.add_argument("--limit", type=int_in(1, None), default=None,
                    help="only the first N records of each file (quick check)")
     p.add_argument("--limit-surface", choices=("ellipsoid", "exact"), default="ellipsoid",
                    help="the model's ellipsoidal limit surface (default) or the exact one of "

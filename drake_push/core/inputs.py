@@ -109,12 +109,17 @@ def describe_range(lo: float | None, hi: float | None, unit: str = "", lo_open: 
     """``in [lo, hi] unit`` / ``>= lo unit`` / ``<= hi unit``: the range in words."""
     u = f" {unit}" if unit else ""
     if lo is not None and hi is not None:
-        return f"in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}{u}"
+        return f"in {'(' if lo_open else '['}{_num(lo)}, {_num(hi)}{')' if hi_open else ']'}{u}"
     if lo is not None:
-        return f"{'>' if lo_open else '>='} {lo:g}{u}"
+        return f"{'>' if lo_open else '>='} {_num(lo)}{u}"
     if hi is not None:
-        return f"{'<' if hi_open else '<='} {hi:g}{u}"
+        return f"{'<' if hi_open else '<='} {_num(hi)}{u}"
     return "a number"
+
+
+def _num(x: float) -> str:
+    """A range end as written: integers in full, floats in ``%g``."""
+    return str(x) if isinstance(x, int) else f"{x:g}"
 
 
 def as_finite_float(value: Any, field: str) -> float:

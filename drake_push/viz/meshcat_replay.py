@@ -6,8 +6,6 @@ JavaScript into a single file that plays back offline in any browser.
 
 import contextlib
 import dataclasses as dc
-import os
-import tempfile
 from collections.abc import Iterator, Sequence
 from functools import cache
 from pathlib import Path
@@ -17,6 +15,7 @@ from pydrake.geometry import Box, Cylinder, Meshcat, MeshcatParams, Rgba
 from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_push.core.objects import ObjectType
+from drake_push.core.paths import write_text_atomically
 
 
 @cache
@@ -31,18 +30,7 @@ def write_replay(meshcat: Meshcat, path: str | Path) -> Path:
     """Publish the current recording and write it as a standalone HTML file (atomically)."""
     meshcat.PublishRecording()
     html = meshcat.StaticHtml()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(html)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    return write_text_atomically(path, html)
 
 
 @dc.dataclass
