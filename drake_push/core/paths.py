@@ -39,21 +39,13 @@ def output_path(path: str | Path, what: str, figure: bool = False) -> Path:
         raise InputError(f"{what} {text!r}: not a file name")
     path = Path(text)
     if figure:
+        if not path.suffix:  # a directory or a device given without a suffix: refused as given
+            _check_existing(path, what)
         path = figure_path(path)
         if path.suffix.lower() not in FIGURE_SUFFIXES:
             raise InputError(f"{what} {path}: a figure is written as {', '.join(FIGURE_SUFFIXES)},"
                              f" not {path.suffix!r}")
-    try:
-        info = path.lstat()
-    except FileNotFoundError:
-        info = None
-    except OSError as exc:
-        raise InputError(f"{what} {path}: cannot be written ({exc.strerror or exc})") from None
-    if info is not None:
-        if stat.S_ISDIR(info.st_mode):
-            raise InputError(f"{what} {path}: is a directory; give a file name")
-        if not stat.S_ISREG(info.st_mode):
-            raise InputError(f"{what} {path}: exists and is not a regular file; it is not replaced")
+    _check_existing(path, what)
     ancestor = path.parent
     while not ancestor.exists() and ancestor != ancestor.parent:
         if ancestor.is_symlink():  # a dangling link
@@ -64,6 +56,20 @@ def output_path(path: str | Path, what: str, figure: bool = False) -> Path:
     if not os.access(ancestor, os.W_OK | os.X_OK):
         raise InputError(f"{what} {path}: directory {ancestor} is not writable")
     return path
+
+
+def _check_existing(path: Path, what: str) -> None:
+    """InputError unless ``path`` is absent or a regular file."""
+    try:
+        info = path.lstat()
+    except (FileNotFoundError, NotADirectoryError):  # the ancestors are checked by the caller
+        return
+    except OSError as exc:
+        raise InputError(f"{what} {path}: cannot be written ({exc.strerror or exc})") from None
+    if stat.S_ISDIR(info.st_mode):
+        raise InputError(f"{what} {path}: is a directory; give a file name")
+    if not stat.S_ISREG(info.st_mode):
+        raise InputError(f"{what} {path}: exists and is not a regular file; it is not replaced")
 
 
 def replace_atomically(tmp: str | Path, path: str | Path) -> None:

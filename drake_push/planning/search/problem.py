@@ -128,7 +128,7 @@ class SearchProblem:
                 raise InputError(f"{source}: volumes[{k}].volume: the volumes sum to more than a float"
                                  f" holds ({excerpt(volume)}); use a smaller unit")
         groups = {k: v for k, v in groups.items() if v > 0}
-        if not math.isfinite(math.fsum(groups.values())):
+        if not math.isfinite(sum(groups.values())):
             raise InputError(f"{source}: volumes: the volumes sum to more than a float holds; use a"
                              " smaller unit")
         if not groups:
