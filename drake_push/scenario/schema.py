@@ -519,16 +519,28 @@ def _check_camera(camera: SceneCamera, where: str) -> None:
             if not 0 < v < 180:
                 raise InputError(f"{field}.focal.{k}: must be in (0, 180) degrees, got {v}")
     else:
+        if focal.x is None and focal.y is None:
+            raise InputError(f"{field}.focal: give x or y (pixels)")
         for k, v in (("x", focal.x), ("y", focal.y)):
             if v is not None:
                 check_number(v, f"{field}.focal.{k}", "camera.focal_px")
     if c.X_PB.base_frame not in (None, "world", "WorldBody"):
         raise InputError(f"{field}.X_PB.base_frame: the scene camera is posed in the world,"
                          f" got {excerpt(c.X_PB.base_frame)}")
+    for name in ("X_PB", "X_BC", "X_BD"):
+        try:
+            X = getattr(c, name).GetDeterministicValue()
+        except RuntimeError:
+            raise InputError(f"{field}.{name}: must be deterministic (no random distributions)") from None
+        if not np.isfinite(X.GetAsMatrix4()).all():
+            raise InputError(f"{field}.{name}: not a finite transform (a zero rotation axis?)")
+        if name == "X_PB":
+            p_WC = X.translation()
     try:
-        p_WC = c.X_PB.GetDeterministicValue().translation()
-    except RuntimeError:
-        raise InputError(f"{field}.X_PB: must be deterministic (no random distributions)") from None
+        c.MakeCameras()  # Drake's own checks: principal point inside the image, ranges, ...
+    except RuntimeError as exc:
+        problem = " ".join(str(exc).split()).removeprefix("Invalid camera configuration: ")
+        raise InputError(f"{field}: {_clip(problem, 160)}") from None
     for i, v in enumerate(p_WC):
         check_number(float(v), f"{field}.X_PB.translation[{i}]", "position")
     renderer = c.renderer_class

@@ -87,6 +87,8 @@ def test_malformed_files_are_one_short_line(text, expected):
     (CAMERA % "{width: 100000000}", "camera.config.width: must be in [16, 4096] px, got 100000000"),
     (CAMERA % "{height: 8}", "camera.config.height: must be in [16, 4096] px, got 8"),
     (CAMERA % "{clipping_near: 2.0, clipping_far: 1.0}", "clipping_near: must be less than clipping_far"),
+    (CAMERA % "{focal: !FocalLength {}}", "camera.config.focal: give x or y (pixels)"),
+    (CAMERA % "{center_x: -5}", "camera.config: Center X (-5) should lie in the range (0, 640)"),
     (CAMERA % "{X_PB: {translation: [1.0e9, 0, 1]}}",
      "camera.config.X_PB.translation[0]: must be in [-100, 100] m"),
     ("robot: {initial_arm_q: [100, 100, 100, 100, 100, 100, 100]}\n",
