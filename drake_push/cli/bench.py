@@ -9,7 +9,7 @@ import math
 from drake_push.bench.settings import CLUTTER, N_SCENES, QUICK_SCENES, SCENES, SCENES_PER_CATEGORY, SIZES
 from drake_push.cli.common import Command, add_json_flag, add_runner_options, add_seed, emit, int_in
 from drake_push.core.errors import InputError
-from drake_push.core.paths import output_path
+from drake_push.core.paths import output_dir, output_path
 from drake_push.viz.tables import format_table
 
 
@@ -44,7 +44,8 @@ def _clutter_bench_run(args: argparse.Namespace) -> int:
     from drake_push.bench.clutter import extras, run_bench  # loaded on use: keeps the CLI start-up fast
 
     figure = output_path(args.figure, "--figure", figure=True)
-    summary, rows = run_bench(args.scenes, args.seed, args.scenes_dir, args.workers, args.dask,
+    scenes_dir = output_dir(args.scenes_dir, "--scenes-dir")
+    summary, rows = run_bench(args.scenes, args.seed, scenes_dir, args.workers, args.dask,
                               not args.no_arm, figure)
     out = dict(summary)
     if args.rows or not args.json:
@@ -120,7 +121,8 @@ def _push_grasp_run(args: argparse.Namespace) -> int:
     if args.directions is not None and not 1 <= args.directions <= 360:
         raise InputError(f"--directions must be in [1, 360], got {args.directions}")
     offsets = search_offsets(*args.offsets) if args.offsets else None
-    out = run_bench(args.scenes, args.seed, args.scenes_dir, args.workers, args.dask, tuple(args.clutter),
+    scenes_dir = output_dir(args.scenes_dir, "--scenes-dir")
+    out = run_bench(args.scenes, args.seed, scenes_dir, args.workers, args.dask, tuple(args.clutter),
                     args.directions, offsets)
     if not args.rows:
         out.pop("rows")

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import argparse
 
-from drake_push.cli.common import Command, add_json_flag, emit
+from drake_push.cli.common import Command, add_json_flag, emit, float_in
 from drake_push.core.paths import output_path
 
 
 def _plot_capture_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("object", help="a rotationally symmetric object type, e.g. juice_bottle")
-    parser.add_argument("--distances", type=float, nargs="+", default=[0.05, 0.1, 0.2, 0.4])
+    parser.add_argument("--distances", type=float_in(0, 1, "m", lo_open=True), nargs="+",
+                        default=[0.05, 0.1, 0.2, 0.4], help="push distances, in (0, 1] m")
     parser.add_argument("-o", "--output", default="out/capture.png")
     parser.add_argument("--box", default="poptart_box", help="object of panel (d) (default %(default)s)")
     add_json_flag(parser)

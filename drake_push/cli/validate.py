@@ -6,7 +6,7 @@ import argparse
 
 from drake_push.cli.common import Command, add_json_flag, add_runner_options, add_seed, emit, int_in
 from drake_push.core.errors import InputError
-from drake_push.core.paths import output_path
+from drake_push.core.paths import output_dir, output_path
 from drake_push.validation.scenes import N_VALIDATION
 from drake_push.viz.tables import format_table
 
@@ -55,7 +55,8 @@ def _clutter_table(out: dict) -> str:
 
 def _clutter_run(args: argparse.Namespace) -> int:
     from drake_push.validation.clutter import validate_clutter  # loaded on use: keeps the CLI start-up fast
-    out = validate_clutter(args.scenes, args.seed, args.scenes_dir, args.workers, args.dask,
+    scenes_dir = output_dir(args.scenes_dir, "--scenes-dir")
+    out = validate_clutter(args.scenes, args.seed, scenes_dir, args.workers, args.dask,
                            pushing_only=not args.any)
     if args.json:
         keep = {k: v for k, v in out.items() if not k.startswith("_")}

@@ -58,6 +58,25 @@ def output_path(path: str | Path, what: str, figure: bool = False) -> Path:
     return path
 
 
+def output_dir(path: str | Path, what: str) -> Path:
+    """Check, before any work, that directory ``path`` can be written into: absent (it is created)
+    or a directory, its nearest existing ancestor a writable directory."""
+    text = str(path)
+    if not text:
+        raise InputError(f"{what}: give a directory")
+    path = Path(text)
+    if path.exists() and not path.is_dir():
+        raise InputError(f"{what} {path}: exists and is not a directory")
+    ancestor = path
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise InputError(f"{what} {path}: {ancestor} is not a directory")
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        raise InputError(f"{what} {path}: directory {ancestor} is not writable")
+    return path
+
+
 def _check_existing(path: Path, what: str) -> None:
     """InputError unless ``path`` is absent or a regular file."""
     try:

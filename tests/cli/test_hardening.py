@@ -3,6 +3,7 @@ no traceback, checked before the work; strict JSON; output paths that never clob
 
 import json
 import os
+import resource
 import subprocess
 import sys
 from pathlib import Path
@@ -104,6 +105,9 @@ def test_validate_mcube_with_a_non_finite_pose_is_one_line(tmp_path, capsys, bad
     (["bench", "mpf", "--seed", "-1"], "argument --seed"),
     (["bench", "mpf", "--particles", "1000000000"], "argument --particles: must be in [10, 1000000]"),
     (["bench", "clutter", "--scenes", "0"], "argument --scenes: must be in [1, 100000]"),
+    (["plot", "capture", "juice_bottle", "--distances", "0.1", "-1"],
+     "argument --distances: must be in (0, 1] m"),
+    (["plot", "capture", "juice_bottle", "--distances", "nan"], "argument --distances: must be in (0, 1] m"),
     (["search", "solve"], "the following arguments are required: problem"),
     (["frobnicate"], "argument COMMAND: invalid choice: 'frobnicate'"),
     (["search", "solve", FIG5_4, "--no-such-flag"], "unrecognized arguments: --no-such-flag"),
@@ -184,6 +188,10 @@ def test_atomic_writes_replace_only_regular_files(tmp_path):
     (["bench", "search", "--plot", "{tmp}"], "is a directory"),
     (["bench", "mpf", "--plot", "{tmp}/x.gif"], "a figure is written as"),
     (["bench", "clutter", "--figure", "{tmp}"], "is a directory"),
+    (["bench", "clutter", "--scenes-dir", "{tmp}/file"],
+     "--scenes-dir {tmp}/file: exists and is not a directory"),
+    (["bench", "push-grasp", "--scenes-dir", "{tmp}/file/x"], "is not a directory"),
+    (["validate", "clutter", "--scenes-dir", "{tmp}/file"], "exists and is not a directory"),
 ])
 def test_output_paths_are_checked_before_the_run(tmp_path, capsys, argv, expected):
     (tmp_path / "file").write_text("keep")
@@ -200,6 +208,12 @@ ALIAS_BOMB = ('a: &a ["lol","lol","lol","lol","lol","lol","lol","lol","lol"]\n'
                                                                                 strict=True)))
 
 
+def _bounded() -> None:
+    """In the child: 4 GiB of address space (Drake loads in about 2) and 60 s of CPU."""
+    resource.setrlimit(resource.RLIMIT_AS, (4 * 2**30, 4 * 2**30))
+    resource.setrlimit(resource.RLIMIT_CPU, (60, 60))
+
+
 @pytest.mark.parametrize(("name", "content", "command", "expected"), [
     ("bomb.yaml", ALIAS_BOMB, ["scenario", "check"], "YAML aliases (*a) are not allowed"),
     ("passwd", "root:x:0:0:root:/root:/bin/bash\ndaemon:x:1:1:daemon:/usr/sbin:/usr/sbin/nologin\n",
@@ -214,7 +228,8 @@ def test_cli_subprocess_one_line_exit_2(tmp_path, name, content, command, expect
     path.write_text(content)
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     proc = subprocess.run([sys.executable, "-m", "drake_push.cli", *command, str(path)],
-                          capture_output=True, text=True, timeout=120, env=env, cwd=tmp_path)
+                          capture_output=True, text=True, timeout=120, env=env, cwd=tmp_path,
+                          preexec_fn=_bounded)
     assert proc.returncode == 2, proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("drake-push: error: "), proc.stderr
