@@ -2,10 +2,14 @@
 
 Conventions shared by every subcommand:
 
-* ``--json`` prints exactly one JSON object on stdout; otherwise a readable table.
-* ``--seed S`` makes a run reproducible.
+* ``--json`` prints exactly one strict JSON object on stdout (no NaN or Infinity: they become
+  ``null``, listed under ``"nonfinite"``; see :func:`~drake_push.cli.common.emit`); otherwise a
+  readable table.
+* ``--seed S`` (0 to 2**32 - 1) makes a run reproducible.
 * progress bars go to stderr, so ``--json`` output stays parseable.
-* bad input -> one line ``drake-push: error: ...`` on stderr and exit code 2.
+* bad input -> one line ``drake-push: error: ...`` on stderr and exit code 2, usage errors
+  included; numeric options have ranges (``int_in`` / ``float_in`` in ``cli/common.py``) and
+  output paths are checked before the run (:func:`drake_push.core.paths.output_path`).
 
 One module per command group (``cli/bench.py``, ``cli/validate.py``, ...) holds the
 group's argument code and a ``COMMANDS`` list of :class:`~drake_push.cli.common.Command`;

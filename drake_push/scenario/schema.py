@@ -377,6 +377,9 @@ RANGES: dict[str, tuple[float, float, str]] = {
     "task.push.height": (0.0, 0.5, "m"),
     "task.push.speed": (0.01, 1.0, "m/s"),
     "simulation.plant.time_step": (1e-4, 0.01, "s"),
+    "simulation.plant.penetration_allowance": (1e-6, 0.1, "m"),
+    "simulation.plant.stiction_tolerance": (1e-7, 0.1, "m/s"),
+    "simulation.plant.sap_near_rigid_threshold": (0.0, 1.0, ""),
     "simulation.publish_period": (1e-3, 1.0, "s"),
 }
 
@@ -469,7 +472,12 @@ def _check_values(s: Scenario, where: str) -> None:
         if target is not None and target not in object_names:
             raise InputError(f"{field}: no object named {excerpt(target)}")
     plant = s.simulation.plant
-    check_number(plant.time_step, "simulation.plant.time_step", "simulation.plant.time_step")
+    for name in ("time_step", "penetration_allowance", "stiction_tolerance", "sap_near_rigid_threshold"):
+        check_number(getattr(plant, name), f"simulation.plant.{name}", f"simulation.plant.{name}")
+    if plant.contact_surface_representation not in SURFACE_REPRESENTATIONS:
+        raise InputError(f"simulation.plant.contact_surface_representation: must be one of"
+                         f" {', '.join(SURFACE_REPRESENTATIONS)},"
+                         f" got {excerpt(plant.contact_surface_representation)}")
     for field, value, choices in (
         ("discrete_contact_approximation", plant.discrete_contact_approximation, DISCRETE_APPROXIMATIONS),
         ("contact_model", plant.contact_model, CONTACT_MODELS),
@@ -496,6 +504,9 @@ DISCRETE_APPROXIMATIONS = ("", "tamsi", "sap", "similar", "lagged")
 
 
 CONTACT_MODELS = ("point", "hydroelastic", "hydroelastic_with_fallback")
+
+
+SURFACE_REPRESENTATIONS = ("polygon", "triangle")
 
 
 def _check_camera(camera: SceneCamera, where: str) -> None:

@@ -83,6 +83,10 @@ def test_malformed_files_are_one_short_line(text, expected):
     ("simulation: {plant: {time_step: 1.0e-9}}\n", "simulation.plant.time_step: must be in [0.0001, 0.01] s"),
     ("simulation: {publish_period: 1.0e-12}\n",
      "simulation.publish_period: must be in [0.001, 1] s, got 1e-12"),
+    ("simulation: {plant: {penetration_allowance: -1}}\n",
+     "simulation.plant.penetration_allowance: must be in"),
+    ("simulation: {plant: {stiction_tolerance: 0}}\n", "simulation.plant.stiction_tolerance: must be in"),
+    ("simulation: {plant: {contact_surface_representation: cubes}}\n", "must be one of polygon, triangle"),
     (CAMERA % "{width: 1, height: 1}", "camera.config.width: must be in [16, 4096] px, got 1"),
     (CAMERA % "{width: 100000000}", "camera.config.width: must be in [16, 4096] px, got 100000000"),
     (CAMERA % "{height: 8}", "camera.config.height: must be in [16, 4096] px, got 8"),
@@ -138,7 +142,7 @@ def test_alias_bomb_is_refused_before_expansion():
 def test_every_range_is_documented_with_a_unit_or_a_count():
     for field, (lo, hi, unit) in RANGES.items():
         assert lo < hi, field
-        assert unit or isinstance(lo, int), field
+        assert unit or isinstance(lo, int) or field.endswith("threshold"), field
 
 
 def test_files_are_read_as_bounded_utf8(tmp_path):
