@@ -354,8 +354,11 @@ _LENGTHS: dict[tuple[typing.Any, str], int] = {
     (ObstacleConfig, "size"): 3, (ObstacleConfig, "center"): 3, (SceneCamera, "look_at"): 3,
 }
 
-#: Longest string accepted anywhere in a scenario (names, types, descriptions).
+#: Longest string accepted anywhere in a scenario (descriptions).
 MAX_STRING = 4096
+
+#: Longest type, support or demo name (no real one is half as long).
+MAX_IDENTIFIER = 64
 
 _SCENARIO_FIELDS = {f.name: f.type for f in dc.fields(Scenario)}
 
@@ -438,6 +441,13 @@ def _check_values(s: Scenario, where: str) -> None:
             if item.name in names:
                 raise InputError(f"{field}: {item.name!r} already names {names[item.name]}")
             names[item.name] = field
+    identifiers = [(f"furniture[{i}].type", f.type) for i, f in enumerate(s.furniture)]
+    identifiers += [(f"objects[{i}].type", o.type) for i, o in enumerate(s.objects)]
+    identifiers += [(f"objects[{i}].support", o.support) for i, o in enumerate(s.objects)]
+    identifiers += [("task.demo", s.task.demo)]
+    for field, value in identifiers:  # names of types, supports, demos: echoed in later messages
+        if value is not None and len(value) > MAX_IDENTIFIER:
+            raise InputError(f"{field}: at most {MAX_IDENTIFIER} characters, got {excerpt(value)}")
     for i, f in enumerate(s.furniture):
         planar(f.pose, f"furniture[{i}].pose")
     for i, o in enumerate(s.objects):

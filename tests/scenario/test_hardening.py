@@ -59,6 +59,10 @@ def error_of(text: str) -> str:
     (BASE + "description: " + "x" * 5000 + "\n", "description: string of 5000 characters"),
     (BASE.replace("name: a,", "name: " + "é" * 3 + ","), "names must be non-empty [A-Za-z0-9_]"),
     (BASE.replace("name: a,", "name: " + "a" * 65 + ","), "at most 64 characters"),
+    (BASE.replace("type: juice_bottle", "type: " + "t" * 3000),
+     "objects[0].type: at most 64 characters, got 'ttt"),
+    (BASE.replace("y: 0}", "y: 0}, support: " + "s" * 3000), "objects[0].support: at most 64 characters"),
+    (BASE + "task: {demo: " + "d" * 3000 + "}\n", "task.demo: at most 64 characters"),
     (BASE + CAMERA % ("{focal: !" + "X" * 300 + " {y: 50}}"), "unknown tag !XXXX"),
     # lists of the wrong length: one line naming the field, before Drake's loader sees them
     (BASE + CAMERA % "{X_PB: {translation: [0, 0]}}",
