@@ -47,6 +47,9 @@ MAX_TIME = 86400.0
 #: Most objects in one problem.
 MAX_OBJECTS = 10000
 
+#: Most cells of the (volume groups x objects) occluder table (one byte each): 32 MiB.
+MAX_OCCLUDER_CELLS = 2**25
+
 
 @dc.dataclass(frozen=True, eq=False)
 class SearchProblem:
@@ -138,6 +141,9 @@ class SearchProblem:
             path = " -> ".join(_name(names[i]) for i in cycle[:8]) + (" -> ..." if len(cycle) > 8 else "")
             raise InputError(f"{source}: blocked_by has a cycle: {path}")
         keys = list(groups)
+        if len(keys) * len(names) > MAX_OCCLUDER_CELLS:
+            raise InputError(f"{source}: {len(keys)} distinct occluder sets x {len(names)} objects is more"
+                             f" than {MAX_OCCLUDER_CELLS} cells")
         occluders = np.zeros((len(keys), len(names)), dtype=bool)
         for v, key in enumerate(keys):
             occluders[v, sorted(key)] = True
@@ -152,6 +158,8 @@ class SearchProblem:
         if not isinstance(data, dict):
             raise InputError(f"{source}: top level must be a JSON object")
         _only_keys(data, {"objects", "volumes", "description"}, source)
+        if not isinstance(data.get("description", ""), str):
+            raise InputError(f"{source}: 'description' must be a string")
         objects = data.get("objects")
         vols = data.get("volumes")
         if not isinstance(objects, dict) or not objects:

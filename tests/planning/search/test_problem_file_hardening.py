@@ -4,6 +4,7 @@ import json
 
 import pytest
 
+import drake_push.planning.search.problem as problem_module
 from drake_push.core.errors import InputError
 from drake_push.core.inputs import MAX_FILE_BYTES
 from drake_push.planning.search.astar import MAX_OBJECTS, AStarLimits, astar
@@ -62,6 +63,18 @@ def test_files_are_read_as_bounded_utf8(tmp_path):
     path = tmp_path / "ok.json"
     path.write_text(json.dumps(GOOD))
     assert load_problem(path).names == ("A", "B")
+
+
+def test_the_occluder_table_is_bounded(monkeypatch):
+    monkeypatch.setattr(problem_module, "MAX_OCCLUDER_CELLS", 100)
+    objects = {f"o{i}": (1.0, []) for i in range(20)}
+    with pytest.raises(InputError, match="10 distinct occluder sets x 20 objects is more than 100 cells"):
+        SearchProblem.build(objects, [([f"o{i}"], 1.0) for i in range(10)])
+    assert SearchProblem.build(objects, [([f"o{i}"], 1.0) for i in range(5)]).n == 20
+
+
+def test_description_must_be_a_string(tmp_path):
+    assert "'description' must be a string" in error_of(tmp_path, json.dumps({**GOOD, "description": [1]}))
 
 
 def test_times_at_the_bound_are_accepted():
