@@ -106,7 +106,8 @@ def test_scenario_value_mutations_load_or_raise_input_error(path, data):
 @given(data=st.data())
 def test_scenario_text_mutations_load_or_raise_input_error(path, data):
     lines = path.read_bytes().splitlines(keepends=True)
-    kind = data.draw(st.sampled_from(["duplicate", "delete", "bytes", "insert", "alias", "indent"]))
+    kind = data.draw(st.sampled_from(["duplicate", "delete", "bytes", "insert", "alias", "indent",
+                                      "encoding"]))
     i = data.draw(st.integers(0, len(lines) - 1))
     if kind == "duplicate":  # duplicate keys, repeated list items
         lines.insert(i, lines[i])
@@ -120,9 +121,11 @@ def test_scenario_text_mutations_load_or_raise_input_error(path, data):
                                                    b"objects: null\n", b"? [a, b]\n: 1\n", b"%YAML 1.1\n"])))
     elif kind == "alias":
         lines[i] = lines[i].replace(b"0", b"*zero", 1)
-    else:
+    elif kind == "indent":
         lines[i] = b" " * data.draw(st.integers(1, 40)) + lines[i]
     blob = b"".join(lines)
+    if kind == "encoding":
+        blob = blob.decode().encode(data.draw(st.sampled_from(["utf-16", "utf-32", "latin-1", "utf-8-sig"])))
     try:
         text = decode_utf8(blob, "fuzz.yaml")
     except InputError as exc:
