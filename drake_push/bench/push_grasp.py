@@ -34,7 +34,6 @@ from pathlib import Path
 
 import numpy as np
 import shapely
-import yaml
 
 from drake_push.bench.settings import CLUTTER, SCENES_PER_CATEGORY, SIGMAS
 from drake_push.core.errors import InputError
@@ -49,6 +48,7 @@ from drake_push.planning.push_grasp import GraspPlanner, plan_push_grasp
 from drake_push.planning.static_grasp import plan_static_grasp
 from drake_push.runner import run_cases
 from drake_push.scenario.resolve import load_world
+from drake_push.scenario.schema import dumps_scenario
 from drake_push.validation.scenes import OBSTACLE_TYPES, TABLE_X, TARGET_TYPES
 
 #: (number of obstacles, outline distance to the target (m), min distance between obstacles (m))
@@ -136,7 +136,7 @@ def scene_dict(clutter: str, index: int, seed: int = 0) -> dict:
 def write_scene(clutter: str, index: int, directory: Path, seed: int = 0) -> Path:
     directory.mkdir(parents=True, exist_ok=True)
     path = directory / f"{clutter}_{index:02d}.yaml"
-    path.write_text(yaml.safe_dump(scene_dict(clutter, index, seed), sort_keys=False))
+    path.write_text(dumps_scenario(scene_dict(clutter, index, seed)))
     return path
 
 

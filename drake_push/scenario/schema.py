@@ -183,6 +183,18 @@ def loads_scenario(text: str, where: str = "<scenario>") -> Scenario:
     return scenario
 
 
+class _NoAliasDumper(yaml.SafeDumper):
+    """PyYAML's safe dumper, writing a value shared by two fields twice (the loader refuses aliases)."""
+
+    def ignore_aliases(self, data: typing.Any) -> bool:
+        return True
+
+
+def dumps_scenario(data: dict) -> str:
+    """YAML text of a scenario given as plain data (what the scene generators write); no aliases."""
+    return yaml.dump(data, Dumper=_NoAliasDumper, sort_keys=False)
+
+
 def _check_events(text: str, where: str) -> None:
     """Before anything is built: no aliases (``*name``: a tiny file could expand to gigabytes),
     nesting at most :data:`MAX_DEPTH` deep (PyYAML's parser is iterative, its composer is not)."""

@@ -10,7 +10,6 @@ import math
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from drake_push.core.errors import InputError
 from drake_push.core.objects import object_type
@@ -62,5 +61,7 @@ def scene_dict(index: int, seed: int = 0, n_objects: int = N_OBJECTS) -> dict:
 def write_scene(index: int, directory: Path, seed: int = 0) -> Path:
     directory.mkdir(parents=True, exist_ok=True)
     path = directory / f"clutter_{index:03d}.yaml"
-    path.write_text(yaml.safe_dump(scene_dict(index, seed), sort_keys=False))
+    from drake_push.scenario.schema import dumps_scenario  # loads Drake: kept off the CLI's start-up path
+
+    path.write_text(dumps_scenario(scene_dict(index, seed)))
     return path

@@ -9,7 +9,7 @@ import pytest
 from drake_push.core.errors import InputError
 from drake_push.core.inputs import MAX_FILE_BYTES
 from drake_push.scenario.resolve import build_world, load_world
-from drake_push.scenario.schema import RANGES, load_scenario, loads_scenario
+from drake_push.scenario.schema import RANGES, dumps_scenario, load_scenario, loads_scenario
 
 BASE = ("furniture:\n  - {name: table, type: table, pose: {x: 0.75, y: 0.0, theta_deg: 0}}\n"
         "objects:\n  - {name: a, type: juice_bottle, pose: {x: 0.6, y: 0}}\n")
@@ -179,3 +179,11 @@ def test_a_long_value_is_quoted_as_a_short_excerpt():
     message = error_of(BASE + "simulation: {object_mode: " + "q" * 1000 + "}\n")
     assert "simulation.object_mode: must be kinematic or physics, got 'qqq" in message
     assert message.count("q") < 60
+
+
+def test_generated_scenes_are_written_without_aliases():
+    shared = [0.0, 0.0, 0.6]
+    text = dumps_scenario({"robot": {"base": {"xyz": shared, "rpy_deg": [0, 0, 0]}},
+                           "obstacles": [{"name": "w", "size": [0.1, 0.1, 0.1], "center": shared}]})
+    assert "&" not in text and "*" not in text
+    assert loads_scenario(text, "gen.yaml").obstacles[0].center == shared
