@@ -48,7 +48,6 @@ from drake_push.systems.plant_positions import PlantPositionsAssembler
 #: PD gains of the joints in physics mode (stiff enough to track, gentle enough to be stable).
 ARM_GAINS = PdControllerGains(p=800.0, d=80.0)
 
-
 HAND_GAINS = PdControllerGains(p=5.0, d=0.5)
 
 

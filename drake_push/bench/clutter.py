@@ -35,7 +35,6 @@ from drake_push.validation.scenes import OBSTACLE_TYPES, TARGET_TYPES, write_sce
 
 TOP_COMPLEX = 60
 
-
 #: Thesis Table 3.1: (s per grasp evaluation, s to the first feasible grasp).
 THESIS = {"clutter": (0.14, 0.62), "push": (0.08, 2.43), "static": (0.03, 2.44)}
 

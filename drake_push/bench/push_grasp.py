@@ -58,15 +58,11 @@ CLUTTER_RULES = {
     "high": ((4, 4), (0.0175, 0.0475), 0.02),
 }
 
-
 TABLE_MARGIN = 0.05
-
 
 EXEC_SAMPLES = 20
 
-
 EXEC_TRUNCATE = 2.0
-
 
 #: Thesis Table 2.1: (TSR plans, PG plans, TSR mean s, PG mean s) per (clutter, sigma).
 THESIS = {

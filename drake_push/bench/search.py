@@ -38,19 +38,14 @@ from drake_push.scenario.schema import FurnitureConfig, ObjectConfig, PlanarPose
 
 TABLE_Z = 0.73  # top of the library's table
 
-
 #: Camera on the robot's side of the table (the robot reaches along +x), looking down.
 CAMERA_P = (-1.3, 0.0, TABLE_Z + 0.8)
 
-
 CAMERA_LOOK = (0.0, 0.0, TABLE_Z)
-
 
 TARGET_TYPE = "salt_shaker"
 
-
 ALGOS = ("random", "greedy", "astar", "cc")
-
 
 REL_TOL = 1e-9
 

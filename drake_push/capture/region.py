@@ -59,26 +59,20 @@ from drake_push.plant.hand import hand_footprint
 #: Outcome codes per grid cell (for figures and diagnostics).
 OUTCOMES = ("captured", "slid_off", "jammed", "stuck", "missed", "unsettled")
 
-
 CAPTURED, SLID_OFF, JAMMED, STUCK, MISSED, UNSETTLED = range(6)
 
-
 D_MAX = 1.0
-
 
 #: Palm-centre height above the support while pushing (m): the planners' and their regions'.
 PUSH_HEIGHT = 0.06
 
-
 #: Proximal flex of the preshape of ``plot capture`` and ``validate capture`` (rad).
 DEFAULT_PROXIMAL = 0.5
-
 
 #: Extra push (m) added to every minimum push distance: the quasi-static model and
 #: Drake's contact simulation disagree by a few mm at the region's edges (measured
 #: by ``drake-push validate capture``); pushing 1 cm further keeps predictions conservative.
 PUSH_MARGIN = 0.01
-
 
 #: Where a sample is grasped without being touched, the hand still comes this much
 #: closer than the bare minimum, so that poses a little beyond the samples are grasped too.

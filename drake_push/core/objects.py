@@ -26,7 +26,6 @@ from drake_push.core.errors import InputError
 
 PRESSURE_KINDS = ("uniform", "rim", "centre")
 
-
 #: Polygon resolution of cylinders in planar footprints (vertices per circle).
 CIRCLE_VERTICES = 64
 

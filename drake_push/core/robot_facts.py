@@ -110,12 +110,9 @@ __all__ = [
     "wam_forward_kinematics",
 ]
 
-
 PACKAGE_NAME = "drake_push"
 
-
 WAM_URL = f"package://{PACKAGE_NAME}/wam7/wam7.sdf"
-
 
 BH_URL = f"package://{PACKAGE_NAME}/bh280/bh280.sdf"
 
@@ -145,43 +142,31 @@ WAM_DH: tuple[DHParams, ...] = (
     DHParams(0.0, 0.0, 0.060),
 )
 
-
 #: Height of the J1/J2 intersection (DH frame 0) above the base mounting face [m].
 WAM_SHOULDER_HEIGHT = 0.346
-
 
 #: HERB's wrist force/torque sensor between flange and hand [m].
 FT_SENSOR_THICKNESS = 0.012
 
-
 WAM_LINK_NAMES: tuple[str, ...] = ("wam_base", *(f"wam_link_{i}" for i in range(1, 8)))
-
 
 WAM_JOINT_NAMES: tuple[str, ...] = tuple(f"wam_joint_{i}" for i in range(1, 8))
 
-
 WAM_FLANGE_FRAME_NAME = "wam_flange"
-
 
 WAM_DH0_FRAME_NAME = "wam_dh_frame_0"
 
-
 WAM_POSITION_LOWER = _readonly([-2.6, -2.0, -2.8, -0.9, -4.76, -1.6, -3.0])  #: [rad]
 
-
 WAM_POSITION_UPPER = _readonly([2.6, 2.0, 2.8, 3.1, 1.24, 1.6, 3.0])  #: [rad]
-
 
 #: Joint speed limits used on HERB [rad/s] (symmetric).
 WAM_VELOCITY_LIMITS = _readonly([0.75, 0.75, 2.0, 2.0, 2.5, 2.5, 2.5])
 
-
 WAM_BASE_MASS = 9.9706  #: [kg]
-
 
 #: Masses of links 1..7 [kg].
 WAM_LINK_MASSES = _readonly([10.7677, 3.8749, 1.8023, 2.4002, 0.1238, 0.4180, 0.0686])
-
 
 #: Centres of mass of links 1..7 in their DH frames [m].
 WAM_LINK_COMS = _readonly(
@@ -195,7 +180,6 @@ WAM_LINK_COMS = _readonly(
         [0.00015, 0.00007, -0.00335],
     ]
 )
-
 
 #: Principal moments of inertia about the COM, axes parallel to the DH frame
 #: (Ixx, Iyy, Izz) [kg m^2], links 1..7.
@@ -211,101 +195,74 @@ WAM_LINK_INERTIAS = _readonly(
     ]
 )
 
-
 BH_AW = 0.025  #: spread pivots of fingers 1/2 from the palm axis [m]
-
 
 BH_A1 = 0.050  #: spread pivot (palm axis for finger 3) to proximal flex joint [m]
 
-
 BH_A2 = 0.070  #: proximal link, flex joint to distal joint [m]
 
-
 BH_A3 = 0.050  #: distal link, distal joint to fingertip [m]
-
 
 #: Fingertip offset normal to the distal link, towards the grasp side [m]
 #: (Barrett's D3); the distal link is modelled 2*D3 thick, so the fingertip
 #: pad lies D3 from the link's axis.
 BH_D3 = 0.0095
 
-
 #: Fixed bend of the distal link relative to the proximal at zero flex (Barrett's
 #: phi3 = 42 deg); it puts the open fingertips 0.158 m from the palm axis and
 #: reproduces the published finger spans at 0.5 and 1.0 rad of flex.
 BH_DISTAL_OFFSET = math.radians(42.0)
 
-
 BH_KNUCKLE_HEIGHT = 0.076  #: knuckle plane (palm face) above the mount face [m]
 
-
 BH_PALM_RADIUS = 0.0445  #: [m]
-
 
 #: Palm height including the knuckle housings that stand above the palm face [m].
 BH_PALM_HEIGHT = 0.090
 
-
 BH_SPREAD_LIMITS = (0.0, math.pi)  #: [rad], fingers 1 and 2 (mirrored)
-
 
 BH_PROXIMAL_LIMITS = (0.0, 2.443)  #: [rad] (140 deg)
 
-
 BH_DISTAL_LIMITS = (0.0, 0.838)  #: [rad] (48 deg)
-
 
 #: Distal flex = DISTAL_COUPLING_RATIO * proximal flex (TorqueSwitch engaged).
 DISTAL_COUPLING_RATIO = 1.0 / 3.0
 
-
 BH_PALM_MASS = 0.61  #: [kg], includes finger 3's fixed knuckle
-
 
 BH_SPREAD_LINK_MASS = 0.14  #: [kg], fingers 1 and 2 each
 
-
 BH_PROXIMAL_MASS = 0.062  #: [kg], each finger
-
 
 BH_DISTAL_MASS = 0.042  #: [kg], each finger
 
-
 BH_TOTAL_MASS = BH_PALM_MASS + 2 * BH_SPREAD_LINK_MASS + 3 * (BH_PROXIMAL_MASS + BH_DISTAL_MASS)
-
 
 PALM_BODY_NAME = "bh_palm"
 
-
 HAND_FRAME_NAME = "bh_hand_frame"
 
-
 FINGERS = (1, 2, 3)
-
 
 HAND_SPREAD_JOINT_NAMES: tuple[str, ...] = (
     "bh_finger_1_spread_joint",
     "bh_finger_2_spread_joint",
 )
 
-
 HAND_PROXIMAL_JOINT_NAMES: tuple[str, ...] = tuple(f"bh_finger_{k}_proximal_joint" for k in FINGERS)
 
-
 HAND_DISTAL_JOINT_NAMES: tuple[str, ...] = tuple(f"bh_finger_{k}_distal_joint" for k in FINGERS)
-
 
 HAND_JOINT_NAMES: tuple[str, ...] = (
     HAND_SPREAD_JOINT_NAMES + HAND_PROXIMAL_JOINT_NAMES + HAND_DISTAL_JOINT_NAMES
 )
-
 
 #: The hand's independent degrees of freedom (the others are couplers).
 HAND_ACTUATED_JOINT_NAMES: tuple[str, ...] = (
     HAND_SPREAD_JOINT_NAMES[0],
     *HAND_PROXIMAL_JOINT_NAMES,
 )
-
 
 #: Bodies of each finger, from the palm outwards (finger 3's knuckle is part
 #: of the palm).
@@ -315,27 +272,22 @@ HAND_FINGER_BODY_NAMES: tuple[tuple[str, ...], ...] = (
     ("bh_finger_3_proximal", "bh_finger_3_distal"),
 )
 
-
 HAND_BODY_NAMES: tuple[str, ...] = (
     PALM_BODY_NAME,
     *(name for finger in HAND_FINGER_BODY_NAMES for name in finger),
 )
 
-
 #: Frames at the end of each distal link, on its axis (the outermost point
 #: of the fingertip when the finger is open).
 HAND_TIP_FRAME_NAMES: tuple[str, ...] = tuple(f"bh_finger_{k}_tip" for k in FINGERS)
 
-
 #: Pose of the hand's mount face in the flange frame: F/T sensor, +90 deg about z.
 X_FLANGE_HANDBASE = RigidTransform(RotationMatrix.MakeZRotation(math.pi / 2), [0, 0, 0.012])
-
 
 #: Pose of the planning hand frame H in the hand's mount-face frame.
 X_HANDBASE_H = RigidTransform(
     RotationMatrix.MakeZRotation(-math.pi / 2), [0.0, 0.0, BH_KNUCKLE_HEIGHT]
 )
-
 
 # Collision geometries of the hand are named ``bh_<part>_collision`` with
 # <part> one of ``palm`` or ``finger_<k>_<link>``, link in {knuckle, proximal,
@@ -437,6 +389,5 @@ class Preshape:
 
 #: The hand fully open, and the preshape the demos push with (aperture about 0.24 m).
 OPEN_HAND = Preshape(0.0, 0.0)
-
 
 PUSH_PRESHAPE = Preshape(0.0, 0.5)

@@ -68,7 +68,6 @@ if TYPE_CHECKING:  # the world keeps the scenario it was resolved from; nothing 
 #: Overlap (m^2) of two footprints above which objects count as interpenetrating.
 OVERLAP_AREA_TOL = 1e-6
 
-
 #: Vertical overlap (m) below which two shapes merely touch.
 TOUCH_TOL = 1e-3
 

@@ -23,7 +23,6 @@ def scenario_name(world: WorldModel, source: str | Path | None) -> str:
 #: `make demo` / `drake-push demo`: a push-grasp under pose uncertainty in high clutter.
 DEFAULT_SCENARIO = DIAGRAMS_DIR / "push_grasp_clutter.yaml"
 
-
 #: The demos a scenario can ask for with ``task.demo``: name -> "module:function". Each function takes
 #: (world, html path, meshcat=None, *, source=scenario path) and returns a summary (dataclass or dict).
 DEMOS: dict[str, str] = {

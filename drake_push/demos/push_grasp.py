@@ -48,7 +48,6 @@ class PushGraspDemoResult:
 #: Seconds of the replay's phases.
 APPROACH_S, DESCEND_S, CLOSE_S, HOLD_S = 2.0, 1.0, 0.8, 0.7
 
-
 PUSH_SPEED = 0.1
 
 

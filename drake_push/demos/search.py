@@ -80,58 +80,45 @@ from drake_push.viz.meshcat_replay import fresh_meshcat, recording
 #: object whose edge touches the silhouette's edge).
 VISIBLE_FRACTION = 0.99
 
-
 #: Arm configuration for looking (unless the scenario gives ``robot.initial_arm_q``): the
 #: arm swung to the robot's left and folded, out of the camera's view of the furniture.
 LOOK_Q = np.array([1.9, -0.8, 0.0, 2.9, 0.0, 0.0, 0.0])
-
 
 #: Via configurations for transits that would hit furniture in a straight joint-space line:
 #: home, and the arm folded up over the base facing the front and the right.
 VIA_Q = (WAM_HOME, np.array([0.0, -1.2, 0.0, 2.9, 0.0, 0.6, 0.0]),
          np.array([-1.0, -1.2, 0.0, 2.9, 0.0, 0.6, 0.0]))
 
-
 #: Palm-centre height above the support while grasping (m), capped by the object.
 GRASP_HEIGHT = 0.07
 
-
 #: Gap between palm and object at the grasp (m).
 PALM_GAP = 0.01
-
 
 #: Palm x before a reach: this far in front of the support's front edge (m), so
 #: that the fingertips (8 cm ahead of the palm at the open preshape) stay outside.
 FRONT_CLEARANCE = 0.10
 
-
 #: Free height above a support (m) from which on it counts as open from above.
 OPEN_TOP = 1.0
 
-
 #: Lift before backing out with the object (m).
 LIFT = 0.03
-
 
 #: Height above the grasp at which the hand comes to and leaves the front of a
 #: support, so that transits pass over furniture rather than through it (m).
 RAISE = 0.25
 
-
 #: Height from which the hand descends onto the placement surface (m).
 DROP_HEIGHT = 0.10
-
 
 #: Joint-space speed of transit moves (rad/s, largest joint), seconds to close or open the hand.
 TRANSIT_SPEED = 1.0
 
-
 CLOSE_S, OPEN_S, HOLD_S, LOOK_S = 1.0, 0.5, 0.2, 0.5
-
 
 #: Waypoint spacing along straight hand motions (m).
 PATH_STEP = 0.02
-
 
 #: The hand opens this much wider than the object it reaches for (m).
 OPEN_MARGIN = 0.07

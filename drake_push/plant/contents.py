@@ -11,7 +11,6 @@ from drake_push.plant.robot import WamBh280, add_wam_bh280
 
 OBSTACLE_RGBA = (0.5, 0.5, 0.55, 1.0)
 
-
 PEDESTAL_RGBA = (0.3, 0.3, 0.32, 1.0)
 
 

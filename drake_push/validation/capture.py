@@ -49,7 +49,6 @@ from drake_push.viz.capture_plot import plot_validation
 #: Push speed (m/s): slow enough to be quasi-static for these masses and frictions.
 PUSH_SPEED = 0.1
 
-
 #: Simulated time after the push (s), for the object to come to rest.
 SETTLE_S = 0.2
 

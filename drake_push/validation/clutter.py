@@ -29,17 +29,13 @@ from drake_push.viz.meshcat_replay import recording
 #: Hand speed along the push (m/s): slow, so that Drake's dynamics stay near quasi-static.
 SPEED = 0.08
 
-
 #: Seconds to let the PD-tracked arm settle at the end of the push, to close the fingers, and to
 #: hold still afterwards.
 SETTLE_S = 0.4
 
-
 CLOSE_S = 0.6
 
-
 HOLD_S = 0.3
-
 
 #: Proximal flex of the closed hand (rad).
 CLOSED_PROXIMAL = 1.35

@@ -50,12 +50,9 @@ from drake_push.viz.tables import format_table
 #: Pusher-object and object-table friction of every case.
 MU_C, MU_S = 0.5, 0.4
 
-
 HEIGHT = 0.05  # object height, m
 
-
 SPEED = 0.02  # pusher speed, m/s (quasi-static: inertial forces ~1e-4 of friction)
-
 
 PUSH = 0.1  # push length, m
 
