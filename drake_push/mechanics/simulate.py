@@ -125,6 +125,16 @@ def _per_sample(name: str, value, N: int, low: float, strict: bool) -> np.ndarra
     return _plain(a)
 
 
+def _centre(footprint: Footprint, centre) -> np.ndarray:
+    """A given centre of friction as a (2,) float array, checked inside the footprint."""
+    p = np.asarray(centre, dtype=float)
+    if p.shape != (2,) or not np.isfinite(p).all():
+        raise InputError(f"centre must be a finite (2,) point in the object frame, got {centre!r}")
+    if not bool(np.asarray(footprint.contains(p[None])).reshape(-1)[0]):
+        raise InputError(f"centre of friction {p.tolist()} is outside the footprint")
+    return p
+
+
 def simulate_push(
     footprint: Footprint,
     pusher: Pusher,
@@ -134,6 +144,7 @@ def simulate_push(
     mu_c: float | np.ndarray = 0.5,
     c: float | np.ndarray | None = None,
     pressure: Pressure = "uniform",
+    centre: np.ndarray | None = None,
     max_step: float = 1e-3,
     margin: float | None = None,
     max_sweeps: int = 800,
@@ -145,8 +156,9 @@ def simulate_push(
     points' largest displacement) are subdivided internally. X_WO: (N, 3) or
     (3,) initial object poses. mu_c: pusher-object friction, scalar or (N,).
     c: limit surface m_max / f_max (m), scalar or (N,); default from
-    ``pressure`` over the footprint. The centre of friction is the pressure
-    centroid of ``pressure``.
+    ``pressure`` over the footprint. The centre of friction C is the pressure
+    centroid of ``pressure`` unless ``centre`` (2,) gives it in O (a calibrated
+    pressure centre, ``mechanics.calibration``); it must lie inside the footprint.
     """
     X_WH = _plain(X_WH)
     if X_WH.ndim != 2 or X_WH.shape[1] != 3 or len(X_WH) < 1:
@@ -163,7 +175,7 @@ def simulate_push(
     mu = _per_sample("mu_c (friction coefficient mu)", mu_c, N, 0.0, strict=False)
     ls = _limit_surface(footprint, pressure)
     cs = _per_sample("limit surface c", ls.c if c is None else c, N, 0.0, strict=True)
-    p_OC = np.asarray(ls.p_OC, dtype=float)
+    p_OC = np.asarray(ls.p_OC, dtype=float) if centre is None else _centre(footprint, centre)
     prep = _prepare(footprint, pusher)
     shape, pshape = prep.shape, prep.pshape
     R_push, R_obj = prep.R_push, shape.bounding_radius

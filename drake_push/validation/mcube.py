@@ -23,14 +23,8 @@ import numpy as np
 from drake_push.core import se2
 from drake_push.core.errors import InputError
 from drake_push.core.footprint import Ellipse, Footprint, Polygon
-from drake_push.mechanics.exact_probe import probe_push_exact
+from drake_push.mechanics.calibration import STEP, Pushes, predict_pushes
 from drake_push.mechanics.pusher import Pusher
-from drake_push.mechanics.simulate import simulate_push
-
-#: Path resolution of the simulated probe push, m (a quarter of it changes the mean
-#: errors by under 0.005 mm and 0.002 deg).
-STEP = 1e-3
-
 
 ERROR_KEYS = ("pos_err_mm", "ori_err_deg", "zhou_quadratic_pos_err_mm",
               "zhou_quadratic_ori_err_deg", "zhou_poly4_pos_err_mm", "zhou_poly4_ori_err_deg")
@@ -91,36 +85,18 @@ def load(directory: str | Path, limit: int | None = None) -> tuple[dict, list[Gr
 LIMIT_SURFACES = ("ellipsoid", "exact")
 
 
+def pushes_of(g: Group, radius: float) -> Pushes:
+    """A group's records as calibration / prediction input."""
+    return Pushes(g.init_pose, g.final_pose, g.tip_start, g.tip_end, radius, g.mu)
+
+
 def simulate_group(footprint: Footprint, pusher: Pusher, g: Group,
                    limit_surface: str = "ellipsoid") -> np.ndarray:
-    """Predicted final object poses (n, 3) for every record of a group.
-
-    Each record is expressed in its own push frame P (origin at tip_start, +x
-    along the tip motion), so that all records share one straight pusher path;
-    each record's final pose is read at its own tip travel.
-    """
-    d = g.tip_end - g.tip_start
-    L = np.hypot(d[:, 0], d[:, 1])
-    th = np.arctan2(d[:, 1], d[:, 0])
-    X_WP = np.column_stack([g.tip_start, th])
-    # X_PO = X_WP^-1 X_WO, its angle left unwrapped as measured minus th.
-    X_PO = np.column_stack([se2.rotate(-th, g.init_pose[:, :2] - g.tip_start), g.init_pose[:, 2] - th])
-    n_steps = max(1, int(np.ceil(L.max() / STEP)))
-    path = np.column_stack([np.arange(n_steps + 1) * STEP, np.zeros(n_steps + 1),
-                            np.zeros(n_steps + 1)])
-    if limit_surface == "exact":
-        radius = float(pusher.circles[0, 2])
-        poses = probe_push_exact(footprint, radius, path[:, :2], X_PO, mu_c=g.mu)
-    else:
-        poses = simulate_push(footprint, pusher, path, X_PO, mu_c=g.mu, pressure="uniform",
-                              max_step=STEP).poses
-    # Pose at each record's own travel, linearly between the two bracketing steps.
-    u = L / STEP
-    i0 = np.minimum(np.floor(u).astype(int), n_steps - 1)
-    w = (u - i0)[:, None]
-    rows = np.arange(len(L))
-    P = (1 - w) * poses[rows, i0] + w * poses[rows, i0 + 1]
-    return se2.compose_unwrapped(X_WP, P)  # X_WO
+    """Predicted final object poses (n, 3) for every record of a group (uniform
+    pressure, the record's mu; ``calibration.predict_pushes``)."""
+    radius = float(pusher.circles[0, 2])
+    return predict_pushes(footprint, pushes_of(g, radius), mu_c=g.mu,
+                          limit_surface=limit_surface, step=STEP)
 
 
 def _errors(pred: np.ndarray, truth: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
