@@ -80,6 +80,15 @@ def _mcube_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--limit-surface", choices=("ellipsoid", "exact"), default="ellipsoid",
                    help="the model's ellipsoidal limit surface (default) or the exact one of "
                    "the same uniform pressure (slower; separates the ellipsoid's error)")
+    p.add_argument("--calibrate", type=float, default=None, metavar="FRACTION",
+                   help="calibrate the model on a seeded random FRACTION of each group's records "
+                   "and report errors (ours and Zhou's) on the others only")
+    p.add_argument("--bootstrap", type=int, default=None,
+                   help="with --calibrate: bootstrap replicates for the parameter intervals "
+                   "(default 30)")
+    p.add_argument("--plot", default=None, help="with --calibrate: also compute the test error at "
+                   "training fractions 0.02-0.5 and draw the curve in this file")
+    add_seed(p)
     add_json_flag(p)
 
 
@@ -91,10 +100,43 @@ def _mcube_table(result: dict) -> str:
                       f"{result['seconds']:.2f} s"])
 
 
-def _mcube_run(args: argparse.Namespace) -> int:
-    from drake_push.validation.mcube import validate  # loaded on use: keeps the CLI start-up fast
+def _calibration_table(result: dict) -> str:
+    cal = result["calibration"]
+    rows = []
+    for p in cal["params"]:
+        row = {k: p[k] for k in ("surface", "shape", "speed_mm_s", "train_records")}
+        for name in ("centre_x_mm", "centre_y_mm", "c_ratio", "mu_c"):
+            v = p[name]
+            row[name] = f"{v['value']:.3g} [{v['low']:.3g}, {v['high']:.3g}]"
+        rows.append(row)
+    lines = [_mcube_table(result), "",
+             f"calibrated on {cal['train_records']} records ({cal['fraction']:g} of each group), "
+             f"tested on {cal['test_records']}; calibration {cal['seconds']:.1f} s; "
+             f"{cal['interval_level']:.0%} bootstrap intervals ({cal['bootstrap']} replicates):",
+             format_table(rows)]
+    if "curve" in result:
+        lines += ["", "test error vs training fraction:", format_table(result["curve"]),
+                  f"figure: {result['figure']}"]
+    return "\n".join(lines)
 
-    emit(validate(args.directory, args.limit, args.limit_surface), args.json, _mcube_table)
+
+def _mcube_run(args: argparse.Namespace) -> int:
+    from drake_push.validation.mcube import (  # loaded on use: keeps the CLI start-up fast
+        CV_BOOTSTRAP,
+        cross_validate,
+        validate,
+    )
+
+    if args.calibrate is None:
+        if args.plot is not None or args.bootstrap is not None:
+            raise InputError("--plot and --bootstrap need --calibrate FRACTION")
+        emit(validate(args.directory, args.limit, args.limit_surface), args.json, _mcube_table)
+        return 0
+    if args.limit_surface != "ellipsoid":
+        raise InputError("--calibrate calibrates the ellipsoidal model; drop --limit-surface")
+    boot = CV_BOOTSTRAP if args.bootstrap is None else args.bootstrap
+    emit(cross_validate(args.directory, args.calibrate, args.seed, args.limit, boot, args.plot),
+         args.json, _calibration_table)
     return 0
 
 
