@@ -29,6 +29,7 @@ from drake_push.core.errors import InputError
 #: ``drake-push --help`` starts without loading Drake.
 COMMAND_MODULES: tuple[str, ...] = (
     "drake_push.cli.bench",
+    "drake_push.cli.calibrate",
     "drake_push.cli.demo",
     "drake_push.cli.plot",
     "drake_push.cli.scenario",
@@ -43,6 +44,7 @@ GROUP_HELP = {
     "search": "object search by manipulation",
     "plot": "figures",
     "scenario": "scenario files",
+    "calibrate": "fit the push model to your own objects' pushes",
 }
 
 

@@ -31,8 +31,10 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
+import yaml
 from scipy.optimize import least_squares
 from shapely.geometry import LineString, Point
 
@@ -365,3 +367,162 @@ def calibrate(footprint: Footprint, pushes: Pushes, *, bootstrap: int = 20, seed
                         "pos_err_mm": float(after[0].mean()), "ori_err_deg": float(after[1].mean())}
     cal.seconds = time.perf_counter() - t0
     return cal
+
+
+#: CSV columns of a push file (one row per push; metres, radians), in this order; ``radius``
+#: and ``mu`` may be omitted (then given on the command line / unknown).
+CSV_COLUMNS = ("init_x", "init_y", "init_theta", "final_x", "final_y", "final_theta",
+               "tip_start_x", "tip_start_y", "tip_end_x", "tip_end_y", "radius", "mu")
+_REQUIRED = CSV_COLUMNS[:10]
+
+
+def load_pushes(path: str | Path, radius: float | None = None) -> Pushes:
+    """Read a push file (see ``docs/calibration.md``).
+
+    NPZ: arrays ``init_pose`` (n, 3), ``final_pose`` (n, 3), ``tip_start`` (n, 2),
+    ``tip_end`` (n, 2), optional scalars ``radius`` (probe radius) and ``mu``.
+    CSV: a header row naming at least the first ten :data:`CSV_COLUMNS`, then one row
+    per push; optional ``radius`` and ``mu`` columns must hold one value for all rows.
+    ``radius`` overrides the file's probe radius. Lengths in metres, angles in radians.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"{p}: no such file")
+    file_radius = file_mu = None
+    if p.suffix.lower() == ".npz":
+        try:
+            data = np.load(p)
+        except (OSError, ValueError) as exc:
+            raise InputError(f"{p}: not a readable NPZ file ({exc})") from exc
+        missing = [k for k in ("init_pose", "final_pose", "tip_start", "tip_end") if k not in data]
+        if missing:
+            raise InputError(f"{p}: missing arrays {', '.join(missing)}")
+        arrays = {k: np.asarray(data[k], dtype=float)
+                  for k in ("init_pose", "final_pose", "tip_start", "tip_end")}
+        file_radius = _one_value(p, data, "radius")
+        file_mu = _one_value(p, data, "mu")
+    elif p.suffix.lower() == ".csv":
+        lines = [ln for ln in p.read_text().splitlines() if ln.strip() and not ln.startswith("#")]
+        if not lines:
+            raise InputError(f"{p}: empty")
+        header = [h.strip() for h in lines[0].split(",")]
+        missing = [c for c in _REQUIRED if c not in header]
+        if missing:
+            raise InputError(f"{p}: header lacks columns {', '.join(missing)} "
+                             f"(expected {', '.join(CSV_COLUMNS)})")
+        try:
+            table = np.array([[float(v) for v in ln.split(",")] for ln in lines[1:]], dtype=float)
+        except ValueError as exc:
+            raise InputError(f"{p}: a value is not a number ({exc})") from exc
+        if table.ndim != 2 or table.shape[1] != len(header):
+            raise InputError(f"{p}: every row needs {len(header)} values")
+        col = {h: table[:, i] for i, h in enumerate(header)}
+        arrays = {"init_pose": np.column_stack([col["init_x"], col["init_y"], col["init_theta"]]),
+                  "final_pose": np.column_stack([col["final_x"], col["final_y"],
+                                                 col["final_theta"]]),
+                  "tip_start": np.column_stack([col["tip_start_x"], col["tip_start_y"]]),
+                  "tip_end": np.column_stack([col["tip_end_x"], col["tip_end_y"]])}
+        file_radius = _one_value(p, col, "radius")
+        file_mu = _one_value(p, col, "mu")
+    else:
+        raise InputError(f"{p}: push files are .npz or .csv")
+    r = radius if radius is not None else file_radius
+    if r is None:
+        raise InputError(f"{p}: no probe radius in the file; give --radius")
+    return Pushes(arrays["init_pose"], arrays["final_pose"], arrays["tip_start"],
+                  arrays["tip_end"], float(r), file_mu)
+
+
+def _one_value(path: Path, data, key: str) -> float | None:
+    if key not in data:
+        return None
+    v = np.asarray(data[key], dtype=float).reshape(-1)
+    if v.size == 0:
+        return None
+    if not np.isfinite(v).all():
+        raise InputError(f"{path}: {key} is NaN or infinite")
+    if np.ptp(v) > 1e-12 * max(1.0, float(np.abs(v).max())):
+        raise InputError(f"{path}: {key} differs between pushes; one object and probe per file")
+    return float(v[0])
+
+
+def save_pushes_csv(path: str | Path, pushes: Pushes) -> None:
+    """Write ``pushes`` in the CSV push format (with radius and mu columns where known)."""
+    cols = [pushes.init_pose, pushes.final_pose, pushes.tip_start, pushes.tip_end,
+            np.full((len(pushes), 1), pushes.radius)]
+    names = list(CSV_COLUMNS[:11])
+    if pushes.mu is not None:
+        cols.append(np.full((len(pushes), 1), pushes.mu))
+        names.append("mu")
+    table = np.hstack(cols)
+    rows = [",".join(names)] + [",".join(f"{v:.9g}" for v in row) for row in table]
+    Path(path).write_text("\n".join(rows) + "\n")
+
+
+def calibration_document(cal: Calibration, object_name: str, source: str) -> dict:
+    """What ``drake-push calibrate pushes`` writes (YAML): the object type, the push
+    file, the model, the parameters and their intervals (:meth:`Calibration.to_dict`)."""
+    return {"object": object_name, "source": source, "model": "ellipsoidal limit surface",
+            "units": "lengths in mm unless *_m (m); centre_* relative to the outline's area "
+                     "centroid in the object frame", **cal.to_dict()}
+
+
+def save_calibration(path: str | Path, document: dict) -> None:
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    Path(path).write_text(yaml.safe_dump(document, sort_keys=False))
+
+
+def load_calibration(path: str | Path) -> Calibration:
+    """A calibration written by :func:`save_calibration`."""
+    p = Path(path)
+    try:
+        doc = yaml.safe_load(p.read_text())
+        centre = np.asarray(doc["centre_m"], dtype=float)
+        par = doc["parameters"]
+        c_uniform = float(doc["c_uniform_m"])
+        cal = Calibration(centre=centre,
+                          offset=np.array([par["centre_x_mm"], par["centre_y_mm"]]) / 1000.0,
+                          c=float(doc["c_m"]), c_uniform=c_uniform, mu_c=float(par["mu_c"]),
+                          intervals={k: (float(a), float(b)) for k, (a, b)
+                                     in doc.get("intervals", {}).items()},
+                          level=float(doc.get("interval_level", 0.95)),
+                          n_pushes=int(doc.get("n_pushes", 0)),
+                          bootstrap=int(doc.get("bootstrap", 0)))
+    except (OSError, yaml.YAMLError, KeyError, TypeError, ValueError) as exc:
+        raise InputError(f"{p}: not a calibration file ({exc})") from exc
+    if centre.shape != (2,) or not (cal.c > 0 and cal.mu_c > 0):
+        raise InputError(f"{p}: calibration parameters out of range")
+    return cal
+
+
+def synthetic_pushes(footprint: Footprint, n: int, *, offset=(0.0, 0.0), c_ratio: float = 1.0,
+                     mu_c: float = 0.25, radius: float = 0.00475, travel: float = 0.05,
+                     noise_mm: float = 0.0, noise_deg: float = 0.0, seed: int = 0) -> Pushes:
+    """``n`` probe pushes of ``footprint`` simulated by our own model with the given centre
+    offset (m), c (as a ratio to the uniform pressure's) and mu_c, plus Gaussian noise on
+    the final poses: MCube-like pushes (start 0.5 mm off the outline, along the inward
+    normal turned by up to 60 deg) for tests and examples."""
+    rng = np.random.default_rng(seed)
+    ring = np.vstack(footprint.rings()[:1])
+    a, b = ring, np.roll(ring, -1, axis=0)
+    edge = b - a
+    length = np.hypot(*edge.T)
+    k = rng.choice(len(a), size=n, p=length / length.sum())
+    p = a[k] + rng.uniform(0, 1, (n, 1)) * edge[k]
+    normal = np.column_stack([edge[k, 1], -edge[k, 0]]) / length[k, None]
+    centroid = np.asarray(footprint.centroid, dtype=float)
+    flip = np.einsum("ij,ij->i", normal, p - centroid) < 0
+    normal[flip] *= -1  # outward
+    t = rng.uniform(-np.pi / 3, np.pi / 3, n)
+    d = se2.rotate(t, -normal)
+    init = np.column_stack([rng.uniform(-0.2, 0.2, (n, 2)), rng.uniform(-np.pi, np.pi, n)])
+    start_O = p + (radius + 5e-4) * normal
+    start = se2.transform_points(init, start_O[:, None, :])[:, 0]
+    end = start + travel * se2.rotate(init[:, 2], d)
+    pushes = Pushes(init, init.copy(), start, end, radius, mu_c)
+    c0 = limit_surface(footprint, "uniform").c
+    final = predict_pushes(footprint, pushes, mu_c=mu_c, c=c0 * c_ratio,
+                           centre=centroid + np.asarray(offset, dtype=float))
+    final[:, :2] += rng.normal(0, noise_mm / 1000.0, (n, 2))
+    final[:, 2] = se2.wrap(final[:, 2] + rng.normal(0, np.radians(noise_deg), n))
+    return Pushes(init, final, start, end, radius, mu_c)

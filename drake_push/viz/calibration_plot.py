@@ -23,6 +23,9 @@ def plot_curve(curve: list[dict], path: str | Path) -> str:
         ax.plot(f, [r[f"zhou_poly4_{kind}"] for r in curve], "^--",
                 label="Zhou poly4 (fitted on all records)")
         ax.set_xscale("log")
+        ax.set_xticks(f)
+        ax.set_xticklabels([f"{x:g}" for x in f])
+        ax.minorticks_off()
         ax.set_xlabel("training fraction of each group")
         ax.set_ylabel(f"mean test error ({unit})")
         ax.grid(True, alpha=0.3)
