@@ -98,3 +98,38 @@ def test_exact_limit_surface_predicts_real_pushes_better_than_the_ellipsoid():
     ell = validate(MCUBE, limit=8)["overall"]
     ex = validate(MCUBE, limit=8, limit_surface="exact")["overall"]
     assert ex["pos_err_mm"] < ell["pos_err_mm"] and ex["ori_err_deg"] < ell["ori_err_deg"]
+
+
+def test_cross_validation_on_own_simulations(tmp_path, capsys):
+    assert main(["validate", "mcube", str(_synthetic_dir(tmp_path)), "--calibrate", "0.5",
+                 "--bootstrap", "2", "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    cal = r["calibration"]
+    assert cal["train_records"] == 5 and cal["test_records"] == 1 == r["overall"]["n"]
+    p = cal["params"][0]
+    assert {"surface", "shape", "speed_mm_s", "train_records", "centre_x_mm", "centre_y_mm",
+            "c_mm", "c_ratio", "mu_c"} <= set(p)
+    assert set(p["mu_c"]) == {"value", "low", "high"}
+    # The records are uniform-pressure simulations: the calibration keeps close to them.
+    assert r["overall"]["pos_err_mm"] < 1.0
+
+
+def test_cross_validation_rejects_bad_fractions(tmp_path, capsys):
+    d = str(_synthetic_dir(tmp_path))
+    for f in ("0", "1.5"):
+        assert main(["validate", "mcube", d, "--calibrate", f]) == 2
+        assert "FRACTION" in capsys.readouterr().err
+    assert main(["validate", "mcube", d, "--plot", "x.png"]) == 2
+
+
+@pytest.mark.skipif(not MCUBE.is_dir(), reason=f"MCube data not found at {MCUBE}")
+def test_calibrated_model_beats_zhou_on_held_out_real_pushes(capsys, tmp_path):
+    # 5 % of each group trains (18-20 pushes); docs/calibration.md has the full command's
+    # numbers (10 %: 2.69 mm / 4.13 deg against Zhou's quadratic 3.37 / 5.12).
+    assert main(["validate", "mcube", str(MCUBE), "--calibrate", "0.05", "--bootstrap", "2",
+                 "--seed", "1", "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    o, cal = r["overall"], r["calibration"]
+    assert o["n"] == cal["test_records"] == 4536 - cal["train_records"]
+    assert o["pos_err_mm"] < o["zhou_quadratic_pos_err_mm"]
+    assert o["ori_err_deg"] < o["zhou_quadratic_ori_err_deg"]
