@@ -13,6 +13,7 @@ from pydrake.systems.framework import BasicVector, Context, DiscreteValues, Leaf
 from drake_push.core import se2
 from drake_push.core.errors import InputError
 from drake_push.core.footprint import Footprint
+from drake_push.mechanics.calibration import Calibration
 from drake_push.mechanics.limit_surface import Pressure, limit_surface
 from drake_push.mechanics.pusher import Pusher
 from drake_push.mechanics.simulate import simulate_push
@@ -22,7 +23,9 @@ from drake_push.mechanics.simulate import simulate_push
 class PushedObject:
     """One object the pusher may move: its footprint (frame O), initial planar
     pose X_WO (x, y, theta), pusher friction, pressure distribution and the
-    height of O above the support (for the 3-D poses)."""
+    height of O above the support (for the 3-D poses). ``c`` and ``centre`` (the
+    centre of friction in O), where given, replace the pressure's limit surface
+    c and centroid: a calibrated object (:meth:`calibrated`)."""
 
     name: str
     footprint: Footprint
@@ -30,6 +33,16 @@ class PushedObject:
     mu_c: float = 0.5
     pressure: Pressure = "uniform"
     z: float = 0.0
+    c: float | None = None
+    centre: tuple[float, float] | None = None
+
+    @classmethod
+    def calibrated(cls, name: str, footprint: Footprint, X_WO: tuple[float, float, float],
+                   calibration: Calibration, z: float = 0.0) -> PushedObject:
+        """The object with a calibration's centre of friction, c and mu_c
+        (``mechanics.calibration``, e.g. from ``drake-push calibrate pushes``)."""
+        return cls(name, footprint, X_WO, mu_c=calibration.mu_c, z=z, c=calibration.c,
+                   centre=(float(calibration.centre[0]), float(calibration.centre[1])))
 
 
 class QuasiStaticPusher(LeafSystem):
@@ -82,7 +95,8 @@ class QuasiStaticPusher(LeafSystem):
         self._cache: dict[float, Pusher] = {}
         self._max_step = max_step
         # Limit surfaces once, not per update.
-        self._c = [limit_surface(o.footprint, o.pressure).c for o in self._objects]
+        self._c = [limit_surface(o.footprint, o.pressure).c if o.c is None else o.c
+                   for o in self._objects]
         n = len(self._objects)
         self._n = n
         x0 = np.concatenate([np.asarray(o.X_WO, dtype=float) for o in self._objects]
@@ -123,7 +137,8 @@ class QuasiStaticPusher(LeafSystem):
             pusher = self._current_pusher(context)
             for i, obj in enumerate(self._objects):
                 r = simulate_push(obj.footprint, pusher, path, x[3 * i:3 * i + 3], mu_c=obj.mu_c,
-                                  c=self._c[i], pressure=obj.pressure, max_step=self._max_step)
+                                  c=self._c[i], pressure=obj.pressure, centre=obj.centre,
+                                  max_step=self._max_step)
                 x[3 * i:3 * i + 3] = r.final_poses[0]
         x[3 * n:3 * n + 3] = hand
         x[3 * n + 3] = 1.0

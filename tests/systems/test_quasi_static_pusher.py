@@ -7,6 +7,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from drake_push.core.errors import InputError
 from drake_push.core.footprint import Circle, Rectangle
+from drake_push.mechanics.calibration import Calibration
 from drake_push.mechanics.pusher import Pusher
 from drake_push.mechanics.simulate import simulate_push, straight_path
 from drake_push.systems.quasi_static_pusher import PushedObject, QuasiStaticPusher
@@ -79,3 +80,26 @@ def test_bad_construction():
         QuasiStaticPusher(OBJECTS, pusher=Pusher.palm(0.1), pusher_for_aperture=lambda a: None)
     with pytest.raises(InputError):
         QuasiStaticPusher(OBJECTS, pusher=Pusher.palm(0.1), period=0.0)
+
+
+def test_a_calibrated_object_moves_as_its_calibration_says():
+    box = Rectangle(0.06, 0.04)
+    cal = Calibration(centre=np.array([0.004, -0.002]), offset=np.array([0.004, -0.002]),
+                      c=0.01, c_uniform=0.0135, mu_c=0.2)
+    obj = PushedObject.calibrated("box", box, (0.06, 0.012, 0.0), cal, z=0.02)
+    assert (obj.mu_c, obj.c, obj.centre) == (0.2, 0.01, (0.004, -0.002))
+    pusher = Pusher.probe(0.005)
+    dut = QuasiStaticPusher([obj], pusher=pusher)
+    ctx = dut.CreateDefaultContext()
+    state = dut.AllocateDiscreteVariables()
+    for x in (0.0, 0.03):
+        dut.get_input_port(0).FixValue(ctx, [x, 0.0, 0.0])
+        dut.CalcForcedDiscreteVariableUpdate(ctx, state)
+        ctx.SetDiscreteState(state.get_vector(0).get_value())
+    got = dut.GetOutputPort("object_poses").Eval(ctx)
+    path = np.array([[0.0, 0.0, 0.0], [0.03, 0.0, 0.0]])
+    want = simulate_push(box, pusher, path, np.array(obj.X_WO), mu_c=0.2, c=0.01,
+                         centre=[0.004, -0.002]).final_poses[0]
+    default = simulate_push(box, pusher, path, np.array(obj.X_WO), mu_c=0.2).final_poses[0]
+    assert got == pytest.approx(want, abs=1e-12)
+    assert not np.allclose(want, default, atol=1e-4)
