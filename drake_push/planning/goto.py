@@ -1,0 +1,333 @@
+"""GoTo (thesis ch. 4): collision-free arm motion between two configurations.
+
+A bidirectional RRT (OMPL's ``RRTConnect``, from the ``ompl`` package on PyPI: the maintained
+reference implementation of sampling-based planners, with Python bindings and wheels for
+Python 3.12) in the 7-D joint space of the WAM within its joint limits, the hand held at the
+planning model's preshape. Validity comes from Drake's ``SceneGraphCollisionChecker`` of a
+:class:`~drake_push.plant.kinematics.RobotPlanningModel` (every object welded at its mean pose):
+states with ``CheckConfigCollisionFree``, motions with ``CheckEdgeCollisionFree`` at the checker's
+edge step (0.02 rad, Euclidean in joint space: :data:`EDGE_STEP`). The raw path is shortcut
+(random pairs of waypoints joined where the straight joint segment is free, a seeded generator and a
+fixed number of tries), so a seed gives the same path every time.
+
+When no free path exists (``penetrate="if_blocked"``) or always (``"always"``), GoTo plans again with
+the robot's collisions against the *movable* objects filtered out (only the furniture, the
+obstacles, the immovable objects and the objects in ``avoid`` block it), then reports the movable
+objects that the path penetrates: those whose uncertainty volume (Volume(o, U)) the path's swept
+volume (Volume(robot, tau)) overlaps, both from :mod:`drake_push.planning.volumes`. Those are the
+objects a rearrangement planner must move first. Every result, free or not, carries the penetrated
+set (a free path may still sweep through pose samples away from an object's mean pose).
+
+Budget: wall-clock seconds (``time_limit``) and state checks (``max_checks``, deterministic); the
+first reached stops the RRT with a failure reason.
+
+Measured cost (2-core dev machine, ``table_push.yaml``): model and checker ~0.15 s once per
+planner; a GoTo of ~1.5 rad around the table clutter ~0.05-0.3 s of RRT-Connect plus shortcutting,
+and ~0.1 s for the path's volume and FindPenetrated.
+
+Not done here: a held object attached to the hand (the planning model welds objects; a held object
+would need its geometry added to the hand body of the checker's model).
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+import time
+from collections.abc import Iterable
+
+import numpy as np
+from ompl import base as ob
+from ompl import geometric as og
+from ompl import util as ou
+
+from drake_push.core.errors import InputError
+from drake_push.core.robot_facts import OPEN_HAND, WAM_POSITION_LOWER, WAM_POSITION_UPPER, Preshape
+from drake_push.core.world import WorldModel
+from drake_push.plant.kinematics import RobotPlanningModel
+from drake_push.planning.result import PlanResult
+from drake_push.planning.volumes import (
+    DEFAULT_VOXEL,
+    Grid,
+    RobotShapes,
+    Volume,
+    find_penetrated,
+    object_volumes,
+)
+
+#: The collision checker's edge step (rad, Euclidean in the arm's joint space) GoTo builds on.
+EDGE_STEP = 0.02
+
+#: Penetration modes: ``"never"`` (a free path or a failure), ``"if_blocked"`` (free first, else
+#: through movable objects), ``"always"`` (straight away through movable objects).
+PENETRATE_MODES = ("never", "if_blocked", "always")
+
+ou.setLogLevel(ou.LOG_NONE)  # OMPL's own log: the results say what went wrong
+
+
+@dc.dataclass(kw_only=True)
+class GoToResult(PlanResult):
+    """A GoTo plan: ``path`` (n, 7) joint waypoints from start to goal (piecewise linear; empty on
+    failure), ``penetrated`` the movable objects whose uncertainty volume its swept volume may
+    overlap, ``through_movable`` whether it was planned with the movable objects ignored, ``volume``
+    Volume(robot, tau) (None when not computed), ``raw_waypoints`` before shortcutting, ``checks``
+    the state and motion checks of the RRT."""
+
+    path: np.ndarray = dc.field(default_factory=lambda: np.zeros((0, 7)))
+    penetrated: list[str] = dc.field(default_factory=list)
+    through_movable: bool = False
+    volume: Volume | None = None
+    raw_waypoints: int = 0
+    checks: int = 0
+
+    @property
+    def length(self) -> float:
+        """Joint-space length of the path (rad)."""
+        return float(np.sum(np.linalg.norm(np.diff(self.path, axis=0), axis=1))) if len(self.path) else 0.0
+
+
+class _EdgeValidator(ob.MotionValidator):
+    """OMPL motion checks through the Drake checker's edge check (its edge step)."""
+
+    def __init__(self, si, check_edge) -> None:
+        super().__init__(si)
+        self._check_edge = check_edge
+
+    def checkMotion(self, s1, s2, *last_valid) -> bool:  # noqa: N802 - OMPL's name
+        return self._check_edge(_q(s1), _q(s2))
+
+
+def _q(state) -> np.ndarray:
+    return np.array([state[i] for i in range(7)])
+
+
+class GoToPlanner:
+    """GoTo for one arrangement of ``world`` (objects at their mean poses).
+
+    Builds (once) the planning model, its collision checker, the voxel grid, the robot's covering
+    points and the movable objects' uncertainty volumes; :meth:`plan` then answers GoTo queries.
+    ``model`` may be passed to share one (its checker's edge step must be :data:`EDGE_STEP`).
+    """
+
+    def __init__(self, world: WorldModel, preshape: Preshape = OPEN_HAND, *, h: float = DEFAULT_VOXEL,
+                 model: RobotPlanningModel | None = None, grid: Grid | None = None) -> None:
+        self.world = world
+        self.model = model or RobotPlanningModel(world, preshape)
+        self.checker = self.model.checker
+        if abs(self.checker.edge_step_size() - EDGE_STEP) > 1e-12:
+            raise InputError(f"GoTo: the checker's edge step is {self.checker.edge_step_size()}, "
+                             f"expected {EDGE_STEP}")
+        self.grid = grid or Grid.for_world(world, h)
+        self._shapes: RobotShapes | None = None
+        self._object_volumes: dict[str, Volume] | None = None
+        plant = self.model.plant
+        self._robot_bodies = [plant.get_body(i) for inst in (self.model.robot.arm, self.model.robot.hand)
+                              for i in plant.GetBodyIndices(inst)]
+        self._object_bodies = {name: plant.GetBodyByName(name) for name, o in world.objects.items()
+                               if o.movable}
+        self._nominal_filter = self.checker.GetFilteredCollisionMatrix().copy()
+        self._checks = 0
+        self.last_shortcut_s = 0.0
+
+    # volumes, built on first use
+    @property
+    def shapes(self) -> RobotShapes:
+        if self._shapes is None:
+            self._shapes = RobotShapes(self.model, self.grid.h)
+        return self._shapes
+
+    @property
+    def object_volumes(self) -> dict[str, Volume]:
+        """Movable object name -> its uncertainty volume Volume(o, U)."""
+        if self._object_volumes is None:
+            self._object_volumes = object_volumes(self.world, self.grid)
+        return self._object_volumes
+
+    def path_volume(self, path: np.ndarray) -> Volume:
+        """Volume(robot, tau) of a joint path, at the checker's edge resolution."""
+        return self.shapes.volume(path, self.grid)
+
+    # validity
+    def _set_ignored(self, ignored: Iterable[str]) -> None:
+        """Filters the robot's collisions with the named movable objects (and no others)."""
+        self.checker.SetCollisionFilterMatrix(self._nominal_filter)
+        for name in ignored:
+            for body in self._robot_bodies:
+                self.checker.SetCollisionFilteredBetween(body, self._object_bodies[name], True)
+
+    def _state_free(self, q: np.ndarray) -> bool:
+        self._checks += 1
+        return bool(self.checker.CheckConfigCollisionFree(self.model.full_q(q)))
+
+    def _edge_free(self, qa: np.ndarray, qb: np.ndarray) -> bool:
+        self._checks += 1
+        return bool(self.checker.CheckEdgeCollisionFree(self.model.full_q(qa), self.model.full_q(qb)))
+
+    def path_free(self, path: np.ndarray, ignored: Iterable[str] = ()) -> bool:
+        """Whether the piecewise-linear joint path is free at the checker's edge step, the robot's
+        collisions with the ``ignored`` movable objects filtered."""
+        self._set_ignored(ignored)
+        try:
+            path = np.atleast_2d(path)
+            if len(path) == 1:
+                return self._state_free(path[0])
+            return all(self._edge_free(a, b) for a, b in zip(path[:-1], path[1:], strict=True))
+        finally:
+            self._set_ignored(())
+
+    # planning
+    def plan(self, q_start, q_goal, *, seed: int = 0, time_limit: float = 2.0,
+             max_checks: int = 20_000, penetrate: str = "if_blocked", avoid: Iterable[str] = (),
+             shortcut_tries: int = 30, rrt_range: float = 1.0, compute_volume: bool = True) -> GoToResult:
+        """A joint path from ``q_start`` to ``q_goal`` (7 each).
+
+        ``penetrate``: one of :data:`PENETRATE_MODES`. ``avoid``: movable objects that stay obstacles
+        even when penetrating, and whose uncertainty volume the path may not overlap. ``seed`` seeds
+        OMPL's generator and the shortcutting. ``time_limit`` (s) and ``max_checks`` bound each RRT
+        run (with ``"if_blocked"``, the free attempt and the penetrating one each).
+        ``rrt_range``: RRT-Connect's extension step (rad).
+        """
+        t0 = time.perf_counter()
+        if penetrate not in PENETRATE_MODES:
+            raise InputError(f"GoTo: penetrate must be one of {PENETRATE_MODES}, not {penetrate!r}")
+        avoid = list(avoid)
+        for name in avoid:
+            if name not in self._object_bodies:
+                raise InputError(f"GoTo: no movable object named {name!r} to avoid")
+        q_start, q_goal = (np.asarray(q, dtype=float).reshape(-1) for q in (q_start, q_goal))
+        if q_start.shape != (7,) or q_goal.shape != (7,) or not np.all(np.isfinite([*q_start, *q_goal])):
+            raise InputError("GoTo: start and goal must be 7 finite joint angles")
+        for label, q in (("start", q_start), ("goal", q_goal)):
+            if np.any(q < WAM_POSITION_LOWER - 1e-9) or np.any(q > WAM_POSITION_UPPER + 1e-9):
+                return self._failure(t0, f"{label} configuration outside the joint limits")
+
+        timings: dict[str, float] = {}
+        attempts = [()] if penetrate == "never" else []
+        if penetrate == "if_blocked":
+            attempts.append(())
+        if penetrate != "never":
+            attempts.append(tuple(n for n in self._object_bodies if n not in avoid))
+        reasons = []
+        for ignored in attempts:
+            label = "through movable" if ignored else "free"
+            ts = time.perf_counter()
+            path, raw, checks, reason = self._rrt(q_start, q_goal, ignored, seed, time_limit, max_checks,
+                                                  shortcut_tries, rrt_range)
+            timings[f"rrt {label}"] = time.perf_counter() - ts
+            if path is not None and len(path) > 2:
+                timings["shortcut"] = self.last_shortcut_s
+            if path is None:
+                reasons.append(f"{label}: {reason}")
+                continue
+            result = GoToResult(success=True, planner="goto", path=path, through_movable=bool(ignored),
+                                raw_waypoints=raw, checks=checks, timings=timings)
+            if compute_volume:
+                tv = time.perf_counter()
+                result.volume = self.path_volume(path)
+                result.penetrated = find_penetrated(result.volume, self.object_volumes)
+                timings["volume"] = time.perf_counter() - tv
+                hit = [n for n in result.penetrated if n in avoid]
+                if hit:
+                    result.success = False
+                    result.reason = f"the path's volume overlaps avoided object(s) {', '.join(hit)}"
+            timings["total"] = time.perf_counter() - t0
+            return result
+        return self._failure(t0, "; ".join(reasons), timings)
+
+    def _failure(self, t0: float, reason: str, timings: dict[str, float] | None = None) -> GoToResult:
+        timings = dict(timings or {})
+        timings["total"] = time.perf_counter() - t0
+        return GoToResult(success=False, reason=reason, planner="goto", timings=timings)
+
+    def _rrt(self, q_start, q_goal, ignored, seed, time_limit, max_checks, shortcut_tries, rrt_range):
+        """(path, raw waypoints, checks, None) or (None, 0, checks, reason)."""
+        self._set_ignored(ignored)
+        self._checks = 0
+        try:
+            for label, q in (("start", q_start), ("goal", q_goal)):
+                if not self._state_free(q):
+                    bodies = self.model.colliding_bodies(q)
+                    return None, 0, self._checks, f"{label} configuration in collision ({bodies})"
+            if self._edge_free(q_start, q_goal):
+                return np.array([q_start, q_goal]), 2, self._checks, None
+            ou.RNG.setSeed(int(seed) + 1)  # OMPL's seed (0 is not allowed); its samplers draw from it
+            space = ob.RealVectorStateSpace(7)
+            bounds = ob.RealVectorBounds(7)
+            for i in range(7):
+                bounds.setLow(i, float(WAM_POSITION_LOWER[i]))
+                bounds.setHigh(i, float(WAM_POSITION_UPPER[i]))
+            space.setBounds(bounds)
+            setup = og.SimpleSetup(space)
+            setup.setStateValidityChecker(lambda s: self._state_free(_q(s)))
+            si = setup.getSpaceInformation()
+            validator = _EdgeValidator(si, self._edge_free)
+            si.setMotionValidator(validator)
+            start, goal = space.allocState(), space.allocState()
+            for i in range(7):
+                start[i], goal[i] = float(q_start[i]), float(q_goal[i])
+            setup.setStartAndGoalStates(start, goal)
+            planner = og.RRTConnect(si)
+            planner.setRange(float(rrt_range))
+            setup.setPlanner(planner)
+            t_end = time.perf_counter() + time_limit
+            ptc = ob.PlannerTerminationCondition(
+                lambda: self._checks >= max_checks or time.perf_counter() >= t_end)
+            status = setup.solve(ptc)
+            if status.getStatus() != ob.PlannerStatus.EXACT_SOLUTION:
+                why = (f"RRT-Connect budget exhausted ({self._checks} checks, limit {max_checks})"
+                       if self._checks >= max_checks else
+                       f"RRT-Connect found no path in {time_limit:.2f} s ({self._checks} checks)")
+                return None, 0, self._checks, why
+            sol = setup.getSolutionPath()
+            raw = np.array([_q(sol.getState(k)) for k in range(sol.getStateCount())])
+            raw[0], raw[-1] = q_start, q_goal
+            checks = self._checks
+            ts = time.perf_counter()
+            path = shortcut(raw, self._edge_free, np.random.default_rng(seed), shortcut_tries)
+            self.last_shortcut_s = time.perf_counter() - ts
+            return path, len(raw), checks, None
+        finally:
+            self._set_ignored(())
+
+
+def shortcut(path: np.ndarray, edge_free, rng: np.random.Generator, tries: int = 30) -> np.ndarray:
+    """Shortens a joint path: first drops every waypoint that the straight segment between its
+    neighbours makes redundant (greedy, from the start), then ``tries`` times joins two random
+    points on the path (on segments, not only waypoints) where ``edge_free(qa, qb)`` holds, then
+    drops the waypoints made redundant. Each new segment is checked, so a free path stays free."""
+    path = np.asarray(path, dtype=float)
+    out = [path[0]]
+    i = 0
+    while i < len(path) - 1:
+        j = len(path) - 1
+        while j > i + 1 and not edge_free(path[i], path[j]):
+            j -= 1
+        out.append(path[j])
+        i = j
+    path = np.array(out)
+    for _ in range(tries):
+        if len(path) < 3:
+            break
+        seg = np.sort(rng.choice(len(path) - 1, size=2, replace=True))
+        if seg[1] - seg[0] < 1:
+            continue
+        ta, tb = rng.uniform(size=2)
+        qa = path[seg[0]] + ta * (path[seg[0] + 1] - path[seg[0]])
+        qb = path[seg[1]] + tb * (path[seg[1] + 1] - path[seg[1]])
+        if edge_free(qa, qb):
+            path = np.concatenate([path[:seg[0] + 1], [qa, qb], path[seg[1] + 1:]])
+    return _reduce_vertices(_drop_duplicates(path), edge_free)
+
+
+def _reduce_vertices(path: np.ndarray, edge_free) -> np.ndarray:
+    """Drops each interior waypoint whose neighbours see each other (one pass)."""
+    out = [path[0]]
+    for i in range(1, len(path) - 1):
+        if not edge_free(out[-1], path[i + 1]):
+            out.append(path[i])
+    out.append(path[-1])
+    return np.array(out)
+
+
+def _drop_duplicates(path: np.ndarray, tol: float = 1e-9) -> np.ndarray:
+    keep = np.concatenate([[True], np.linalg.norm(np.diff(path, axis=0), axis=1) > tol])
+    return path[keep]
