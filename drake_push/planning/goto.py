@@ -32,6 +32,7 @@ would need its geometry added to the hand body of the checker's model).
 from __future__ import annotations
 
 import dataclasses as dc
+import itertools
 import time
 from collections.abc import Iterable
 
@@ -43,7 +44,6 @@ from ompl import util as ou
 from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import OPEN_HAND, WAM_POSITION_LOWER, WAM_POSITION_UPPER, Preshape
 from drake_push.core.world import WorldModel
-from drake_push.plant.kinematics import RobotPlanningModel
 from drake_push.planning.result import PlanResult
 from drake_push.planning.volumes import (
     DEFAULT_VOXEL,
@@ -53,6 +53,7 @@ from drake_push.planning.volumes import (
     find_penetrated,
     object_volumes,
 )
+from drake_push.plant.kinematics import RobotPlanningModel
 
 #: The collision checker's edge step (rad, Euclidean in the arm's joint space) GoTo builds on.
 EDGE_STEP = 0.02
@@ -92,7 +93,7 @@ class _EdgeValidator(ob.MotionValidator):
         super().__init__(si)
         self._check_edge = check_edge
 
-    def checkMotion(self, s1, s2, *last_valid) -> bool:  # noqa: N802 - OMPL's name
+    def checkMotion(self, s1, s2, *last_valid) -> bool:
         return self._check_edge(_q(s1), _q(s2))
 
 
@@ -170,7 +171,7 @@ class GoToPlanner:
             path = np.atleast_2d(path)
             if len(path) == 1:
                 return self._state_free(path[0])
-            return all(self._edge_free(a, b) for a, b in zip(path[:-1], path[1:], strict=True))
+            return all(self._edge_free(a, b) for a, b in itertools.pairwise(path))
         finally:
             self._set_ignored(())
 

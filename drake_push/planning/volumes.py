@@ -39,6 +39,7 @@ Measured cost (one core of the 2-core dev machine, ``h = 1 cm``, grid for ``tabl
 from __future__ import annotations
 
 import dataclasses as dc
+import itertools
 import math
 from collections.abc import Iterable, Mapping, Sequence
 
@@ -291,7 +292,8 @@ def box_points(size: Sequence[float], h: float, padding: float = 0.0, coarse: bo
     return _cover(dist, half + padding, h, coarse)
 
 
-def cylinder_points(radius: float, length: float, h: float, padding: float = 0.0, coarse: bool = False) -> np.ndarray:
+def cylinder_points(radius: float, length: float, h: float, padding: float = 0.0,
+                    coarse: bool = False) -> np.ndarray:
     """Points covering a cylinder about z centred at the origin, grown by ``padding``."""
 
     def dist(p):
@@ -308,7 +310,8 @@ def sphere_points(radius: float, h: float, padding: float = 0.0, coarse: bool = 
     return _cover(lambda p: np.linalg.norm(p, axis=1) - r, np.full(3, r), h, coarse)
 
 
-def capsule_points(radius: float, length: float, h: float, padding: float = 0.0, coarse: bool = False) -> np.ndarray:
+def capsule_points(radius: float, length: float, h: float, padding: float = 0.0,
+                   coarse: bool = False) -> np.ndarray:
     """Points covering a capsule about z (``length`` between the cap centres), grown by ``padding``."""
     r = radius + padding
 
@@ -410,7 +413,7 @@ def densify_path(model: RobotPlanningModel, qs: np.ndarray, step: float | None =
     qs = np.atleast_2d(np.asarray(qs, dtype=float))
     step = model.checker.edge_step_size() if step is None else float(step)
     out = [qs[:1]]
-    for a, b in zip(qs[:-1], qs[1:], strict=True):
+    for a, b in itertools.pairwise(qs):
         n = max(1, math.ceil(np.linalg.norm(b - a) / step))
         t = np.arange(1, n + 1)[:, None] / n
         out.append(a + t * (b - a))
