@@ -79,6 +79,9 @@ class GoToResult(PlanResult):
     volume: Volume | None = None
     raw_waypoints: int = 0
     checks: int = 0
+    #: The movable objects the path collides with at their mean poses, where the planner knows them
+    #: (the minimum-constraint GoTo's search minimises this set); empty otherwise.
+    collided: list[str] = dc.field(default_factory=list)
 
     @property
     def length(self) -> float:
