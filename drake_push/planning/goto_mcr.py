@@ -87,14 +87,19 @@ class MinConstraintGoTo:
         return mask
 
     def plan(self, q_start, q_goal, *, seed: int = 0, samples: int = 300, k: int = 10,
-             avoid: Iterable[str] = (), try_free_first: bool = True, time_limit: float = 10.0,
+             avoid: Iterable[str] = (), try_free_first: bool = True, seed_with_rrt: bool = True,
+             local_fraction: float = 0.3, local_sigma: float = 0.3, time_limit: float = 10.0,
              shortcut_tries: int = 30, compute_volume: bool = True) -> GoToResult:
         """A joint path through the fewest movable objects (``planner="goto_mcr"``).
 
         With ``try_free_first``, a free RRT-Connect GoTo first (``time_limit`` for it is a tenth
         of the whole); if it finds a path that is returned. ``avoid``: movable objects that count as
         immovable. ``samples``, ``k``: the roadmap's size and connectivity; ``seed`` seeds its
-        samples and the shortcutting. ``time_limit`` (s) bounds the whole call; when it runs out the
+        samples and the shortcutting; ``local_fraction`` of the samples are drawn from normal
+        distributions (``local_sigma`` rad) about the start and the goal, the rest uniformly in the
+        joint limits. With ``seed_with_rrt`` the roadmap also holds the go-through-anything
+        RRT-Connect path (its waypoints joined in order), so the cover found is never larger than
+        that path's. ``time_limit`` (s) bounds the whole call; when it runs out the
         result fails with a reason.
         """
         t0 = time.perf_counter()
@@ -119,8 +124,17 @@ class MinConstraintGoTo:
         ignored = [n for n in self.names if n not in avoid]
         goto._set_ignored(ignored)
         try:
+            seed_path = None
+            if seed_with_rrt:
+                tr = time.perf_counter()
+                seed_path, _, _, _ = goto._rrt(q_start, q_goal, tuple(ignored), seed,
+                                               max(0.0, (t0 + time_limit - tr) / 4), 20_000,
+                                               shortcut_tries, 1.0)
+                timings["rrt through movable"] = time.perf_counter() - tr
+                goto._set_ignored(ignored)  # _rrt resets the filters
             ts = time.perf_counter()
-            found = self._search(q_start, q_goal, seed, samples, k, t0 + time_limit)
+            found = self._search(q_start, q_goal, seed, samples, k, t0 + time_limit, seed_path,
+                                 local_fraction, local_sigma)
             timings["roadmap search"] = time.perf_counter() - ts
             if isinstance(found, str):
                 timings["total"] = time.perf_counter() - t0
@@ -152,20 +166,31 @@ class MinConstraintGoTo:
         timings["total"] = time.perf_counter() - t0
         return result
 
-    def _search(self, q_start, q_goal, seed, samples, k, deadline):
+    def _search(self, q_start, q_goal, seed, samples, k, deadline, seed_path=None,
+                local_fraction=0.3, local_sigma=0.3):
         """(waypoints, mask) of a minimum-cover roadmap path, or a failure reason."""
         goto = self.goto
         for label, q in (("start", q_start), ("goal", q_goal)):
             if np.any(q < WAM_POSITION_LOWER - 1e-9) or np.any(q > WAM_POSITION_UPPER + 1e-9):
                 return f"{label} configuration outside the joint limits"
             if not goto._state_free(q):
-                return f"{label} configuration collides with the immovable world"
+                return f"{label} configuration collides with the immovable world or an avoided object"
         rng = np.random.default_rng(seed)
         nodes = [q_start, q_goal]
+        chain: list[int] = []
+        if seed_path is not None:  # the go-through-anything path: its waypoints, joined in order
+            chain = [0, *range(2, len(seed_path)), 1]
+            nodes.extend(seed_path[1:-1])
+        n_local = round(local_fraction * samples)
         tries = 0
-        while len(nodes) < samples + 2 and tries < 20 * samples:
+        while len(nodes) < samples + 2 + max(0, len(chain) - 2) and tries < 20 * samples:
             tries += 1
-            q = rng.uniform(WAM_POSITION_LOWER, WAM_POSITION_UPPER)
+            if tries <= 2 * n_local:  # near the start or the goal (narrow places: shelves, clutter)
+                q = rng.normal(nodes[tries % 2], local_sigma)
+                if np.any(q < WAM_POSITION_LOWER) or np.any(q > WAM_POSITION_UPPER):
+                    continue
+            else:
+                q = rng.uniform(WAM_POSITION_LOWER, WAM_POSITION_UPPER)
             if goto._state_free(q):
                 nodes.append(q)
             if time.perf_counter() > deadline:
@@ -178,6 +203,9 @@ class MinConstraintGoTo:
             for j in row[1:]:
                 adjacency[i].add(int(j))
                 adjacency[int(j)].add(i)
+        for a, b in itertools.pairwise(chain):
+            adjacency[a].add(b)
+            adjacency[b].add(a)
         exact: dict[tuple[int, int], int | None] = {}  # edge -> label, None when blocked
 
         def edge(i, j):
