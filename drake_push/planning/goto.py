@@ -25,8 +25,9 @@ Measured cost (2-core dev machine, ``table_push.yaml``): model and checker ~0.15
 planner; a GoTo of ~1.5 rad around the table clutter ~0.05-0.3 s of RRT-Connect plus shortcutting,
 and ~0.1 s for the path's volume and FindPenetrated.
 
-Not done here: a held object attached to the hand (the planning model welds objects; a held object
-would need its geometry added to the hand body of the checker's model).
+A held object (:class:`HeldObject`) moves with the hand: its parts are added to the hand's body in
+the checker (``AddCollisionShapeToBody``) and to the robot's volume, and its welded copy at its old
+pose is ignored.
 """
 
 from __future__ import annotations
@@ -40,6 +41,7 @@ import numpy as np
 from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
+from pydrake.math import RigidTransform
 
 from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import OPEN_HAND, WAM_POSITION_LOWER, WAM_POSITION_UPPER, Preshape
@@ -51,12 +53,16 @@ from drake_push.planning.volumes import (
     RobotShapes,
     Volume,
     find_penetrated,
+    object_part_shapes,
     object_volumes,
 )
 from drake_push.plant.kinematics import RobotPlanningModel
 
 #: The collision checker's edge step (rad, Euclidean in the arm's joint space) GoTo builds on.
 EDGE_STEP = 0.02
+
+#: The checker's geometry group of a held object's shapes.
+_HELD_GROUP = "goto_held_object"
 
 #: Penetration modes: ``"never"`` (a free path or a failure), ``"if_blocked"`` (free first, else
 #: through movable objects), ``"always"`` (straight away through movable objects).
@@ -87,6 +93,17 @@ class GoToResult(PlanResult):
     def length(self) -> float:
         """Joint-space length of the path (rad)."""
         return float(np.sum(np.linalg.norm(np.diff(self.path, axis=0), axis=1))) if len(self.path) else 0.0
+
+
+@dc.dataclass(frozen=True)
+class HeldObject:
+    """An object in the hand: the world object ``name`` (its type gives the shape), at ``X_HO`` (O
+    the object's frame, z up from its base) in the hand frame H. While held, its welded copy at its
+    old pose is ignored and its parts move with the hand: in the collision checks (shapes added to
+    the hand's body in the checker) and in the path's volume."""
+
+    name: str
+    X_HO: RigidTransform
 
 
 class _EdgeValidator(ob.MotionValidator):
@@ -131,6 +148,7 @@ class GoToPlanner:
         self._nominal_filter = self.checker.GetFilteredCollisionMatrix().copy()
         self._checks = 0
         self.last_shortcut_s = 0.0
+        self._always_ignored: tuple[str, ...] = ()  # the held object's welded copy
 
     # volumes, built on first use
     @property
@@ -146,15 +164,41 @@ class GoToPlanner:
             self._object_volumes = object_volumes(self.world, self.grid)
         return self._object_volumes
 
-    def path_volume(self, path: np.ndarray) -> Volume:
-        """Volume(robot, tau) of a joint path, at the checker's edge resolution."""
-        return self.shapes.volume(path, self.grid)
+    def path_volume(self, path: np.ndarray, held: HeldObject | None = None) -> Volume:
+        """Volume(robot, tau) of a joint path, at the checker's edge resolution (with the held
+        object, if any, moving with the hand)."""
+        shapes = self.shapes
+        if held is not None:
+            shapes = shapes.with_held(self.world.object(held.name).type, self._X_PO(held))
+        return shapes.volume(path, self.grid)
+
+    def _X_PO(self, held: HeldObject) -> np.ndarray:
+        """X_PO (4 x 4): the held object's frame in the body P of the hand frame."""
+        X_PH = self.model.robot.hand_frame.GetFixedPoseInBodyFrame()
+        return (X_PH @ held.X_HO).GetAsMatrix4()
+
+    def _attach(self, held: HeldObject | None) -> None:
+        """Adds the held object's parts to the hand's body in the checker; its welded copy is
+        ignored from now until :meth:`_detach`."""
+        if held is None:
+            return
+        if held.name not in self._object_bodies:
+            raise InputError(f"GoTo: no movable object named {held.name!r} to hold")
+        body = self.model.robot.hand_frame.body()
+        X_PO = self._X_PO(held)
+        for shape, X_OG in object_part_shapes(self.world.object(held.name).type):
+            self.checker.AddCollisionShapeToBody(_HELD_GROUP, body, shape, RigidTransform(X_PO @ X_OG))
+        self._always_ignored = (held.name,)
+
+    def _detach(self) -> None:
+        self.checker.RemoveAllAddedCollisionShapes(_HELD_GROUP)
+        self._always_ignored = ()
 
     # validity
     def _set_ignored(self, ignored: Iterable[str]) -> None:
         """Filters the robot's collisions with the named movable objects (and no others)."""
         self.checker.SetCollisionFilterMatrix(self._nominal_filter)
-        for name in ignored:
+        for name in {*ignored, *self._always_ignored}:
             for body in self._robot_bodies:
                 self.checker.SetCollisionFilteredBetween(body, self._object_bodies[name], True)
 
@@ -166,9 +210,11 @@ class GoToPlanner:
         self._checks += 1
         return bool(self.checker.CheckEdgeCollisionFree(self.model.full_q(qa), self.model.full_q(qb)))
 
-    def path_free(self, path: np.ndarray, ignored: Iterable[str] = ()) -> bool:
+    def path_free(self, path: np.ndarray, ignored: Iterable[str] = (),
+                  held: HeldObject | None = None) -> bool:
         """Whether the piecewise-linear joint path is free at the checker's edge step, the robot's
-        collisions with the ``ignored`` movable objects filtered."""
+        collisions with the ``ignored`` movable objects filtered (and ``held`` in the hand)."""
+        self._attach(held)
         self._set_ignored(ignored)
         try:
             path = np.atleast_2d(path)
@@ -176,19 +222,22 @@ class GoToPlanner:
                 return self._state_free(path[0])
             return all(self._edge_free(a, b) for a, b in itertools.pairwise(path))
         finally:
+            self._detach()
             self._set_ignored(())
 
     # planning
     def plan(self, q_start, q_goal, *, seed: int = 0, time_limit: float = 2.0,
              max_checks: int = 20_000, penetrate: str = "if_blocked", avoid: Iterable[str] = (),
-             shortcut_tries: int = 30, rrt_range: float = 1.0, compute_volume: bool = True) -> GoToResult:
+             shortcut_tries: int = 30, rrt_range: float = 1.0, compute_volume: bool = True,
+             held: HeldObject | None = None) -> GoToResult:
         """A joint path from ``q_start`` to ``q_goal`` (7 each).
 
         ``penetrate``: one of :data:`PENETRATE_MODES`. ``avoid``: movable objects that stay obstacles
         even when penetrating, and whose uncertainty volume the path may not overlap. ``seed`` seeds
         OMPL's generator and the shortcutting. ``time_limit`` (s) and ``max_checks`` bound each RRT
         run (with ``"if_blocked"``, the free attempt and the penetrating one each).
-        ``rrt_range``: RRT-Connect's extension step (rad).
+        ``rrt_range``: RRT-Connect's extension step (rad). ``held``: an object in the hand (it moves
+        with the hand, is never reported penetrated, and may not be in ``avoid``).
         """
         t0 = time.perf_counter()
         if penetrate not in PENETRATE_MODES:
@@ -204,12 +253,24 @@ class GoToPlanner:
             if np.any(q < WAM_POSITION_LOWER - 1e-9) or np.any(q > WAM_POSITION_UPPER + 1e-9):
                 return self._failure(t0, f"{label} configuration outside the joint limits")
 
+        if held is not None and held.name in avoid:
+            raise InputError(f"GoTo: the held object {held.name!r} cannot be avoided")
+        self._attach(held)
+        try:
+            return self._plan(t0, q_start, q_goal, seed, time_limit, max_checks, penetrate, avoid,
+                              shortcut_tries, rrt_range, compute_volume, held)
+        finally:
+            self._detach()
+
+    def _plan(self, t0, q_start, q_goal, seed, time_limit, max_checks, penetrate, avoid, shortcut_tries,
+              rrt_range, compute_volume, held) -> GoToResult:
         timings: dict[str, float] = {}
         attempts = [()] if penetrate == "never" else []
         if penetrate == "if_blocked":
             attempts.append(())
         if penetrate != "never":
-            attempts.append(tuple(n for n in self._object_bodies if n not in avoid))
+            attempts.append(tuple(n for n in self._object_bodies if n not in avoid and n not in
+                                  self._always_ignored))
         reasons = []
         for ignored in attempts:
             label = "through movable" if ignored else "free"
@@ -226,8 +287,9 @@ class GoToPlanner:
                                 raw_waypoints=raw, checks=checks, timings=timings)
             if compute_volume:
                 tv = time.perf_counter()
-                result.volume = self.path_volume(path)
-                result.penetrated = find_penetrated(result.volume, self.object_volumes)
+                result.volume = self.path_volume(path, held)
+                others = {n: v for n, v in self.object_volumes.items() if held is None or n != held.name}
+                result.penetrated = find_penetrated(result.volume, others)
                 timings["volume"] = time.perf_counter() - tv
                 hit = [n for n in result.penetrated if n in avoid]
                 if hit:
@@ -249,7 +311,7 @@ class GoToPlanner:
         try:
             for label, q in (("start", q_start), ("goal", q_goal)):
                 if not self._state_free(q):
-                    bodies = self.model.colliding_bodies(q)
+                    bodies = self.model.colliding_bodies(q) or "the held object"
                     return None, 0, self._checks, f"{label} configuration in collision ({bodies})"
             if self._edge_free(q_start, q_goal):
                 return np.array([q_start, q_goal]), 2, self._checks, None

@@ -3,18 +3,25 @@ union, and FindPenetrated.
 
 Representation: a dense boolean voxel occupancy grid over an axis-aligned box of the world
 (:class:`Grid`, cubic voxels of edge ``h``). Every volume is **conservative**: each point of the
-solid it stands for lies in an occupied voxel. A solid is rasterised as follows:
+solid it stands for lies in an occupied voxel. Each shape (in its own frame) is covered by a
+lattice of points with spacing at most ``s`` along each axis, keeping the lattice points within
+``rho = s sqrt(3) / 2`` of the shape (exact distance functions for boxes, cylinders, spheres and
+capsules), so every point of the shape lies within ``rho`` of a kept point. The kept points, moved
+to the world, are rasterised in one of two ways:
 
-* each shape (in its own frame) is covered by a lattice of points with spacing at most
-  ``s = h / sqrt(3)`` along each axis, keeping the lattice points within ``rho = s * sqrt(3) / 2
-  = h / 2`` of the shape (exact distance functions for boxes, cylinders, spheres and capsules),
-  so every point of the shape lies within ``rho`` of a kept point;
-* each kept point, moved to the world, marks every voxel that its axis-aligned cube of half
-  side ``rho`` touches (at most 2 per axis, since ``2 rho = h``): the voxel of any point within
-  ``rho`` of it is among them.
+* objects (:meth:`Grid.rasterise`): ``s = h / sqrt(3)``, so ``rho = h / 2``, and each point marks
+  every voxel its axis-aligned cube of half side ``rho`` touches (at most 2 per axis): the voxel of
+  any point within ``rho`` of it is among them. Over-approximation at most ``rho + h = 1.5 h`` per
+  axis;
+* the robot (:meth:`Grid.rasterise_dilated`, ~40 times fewer writes, since it runs for every
+  configuration of a path): ``s`` just under ``h``, so ``rho < h``; each point marks its own voxel
+  and the result is dilated once by one voxel (a 3 x 3 x 3 cube): a point within ``rho < h`` of a
+  kept point lies in a voxel at most one index away along each axis. Over-approximation at most
+  ``rho + 2 h`` (about 2.9 h) per axis.
 
-The over-approximation is at most ``rho + h = 1.5 h`` per axis (about 1.5 cm at the default
-``h = 1 cm``).
+With the default ``h = 1 cm``, FindPenetrated may so report an object whose samples pass within
+about 3-4 cm of the arm (measured on ``table_push.yaml``: a free GoTo path 2.9 cm from the can and
+3.9 cm from the bottle's mean pose reported both); pass a finer grid for tighter volumes.
 
 Volume(robot, tau) samples the joint path at the collision checker's edge resolution (the
 configurations ``SceneGraphCollisionChecker.CheckEdgeCollisionFree`` checks: each segment cut into
@@ -38,6 +45,7 @@ Measured cost (one core of the 2-core dev machine, ``h = 1 cm``, grid for ``tabl
 
 from __future__ import annotations
 
+import copy
 import dataclasses as dc
 import itertools
 import math
@@ -375,6 +383,24 @@ class RobotShapes:
                 self.points.append(np.concatenate(pts))
                 self.shapes.append(shapes)
 
+    def with_held(self, obj_type: ObjectType, X_BO: np.ndarray, body=None) -> RobotShapes:
+        """A copy with an object rigidly attached to ``body`` (default: the body of the hand frame
+        H) at X_BO (4 x 4; O the object's frame, z up from its base): its parts join that body's
+        covering points and shapes."""
+        body = self.model.robot.hand_frame.body() if body is None else body
+        j = next((i for i, b in enumerate(self.bodies) if b.index() == body.index()), None)
+        if j is None:
+            raise InputError(f"volumes: {body.name()} has no collision geometry to attach to")
+        out = copy.copy(self)
+        out.points = list(self.points)
+        out.shapes = list(self.shapes)
+        out.points[j] = np.concatenate([self.points[j],
+                                        _transform(X_BO, object_part_points(obj_type, self.h, self.padding,
+                                                                            coarse=True))])
+        held = [(shape, X_BO @ X_OG) for shape, X_OG in object_part_shapes(obj_type)]
+        out.shapes[j] = [*self.shapes[j], *held]
+        return out
+
     def body_poses(self, qs: np.ndarray) -> np.ndarray:
         """X_WB (n, bodies, 4, 4) of the bodies at arm configurations ``qs`` (n, 7)."""
         m = self.model
@@ -424,17 +450,31 @@ def densify_path(model: RobotPlanningModel, qs: np.ndarray, step: float | None =
 # objects
 
 
-def object_part_points(obj_type: ObjectType, h: float, padding: float = 0.0) -> np.ndarray:
-    """Points (k, 3) in O (z from the support surface up) covering the object's parts."""
+def object_part_points(obj_type: ObjectType, h: float, padding: float = 0.0,
+                       coarse: bool = False) -> np.ndarray:
+    """Points (k, 3) in O (z from the support surface up) covering the object's parts (``coarse``:
+    the lattice for :meth:`Grid.rasterise_dilated`)."""
     pts = []
     for part in obj_type.parts:
         centre = np.array([part.xy[0], part.xy[1], (part.z[0] + part.z[1]) / 2])
         if part.kind == "cylinder":
-            p = cylinder_points(part.size[0], part.height, h, padding)
+            p = cylinder_points(part.size[0], part.height, h, padding, coarse)
         else:
-            p = box_points([part.size[0], part.size[1], part.height], h, padding)
+            p = box_points([part.size[0], part.size[1], part.height], h, padding, coarse)
         pts.append(p + centre)
     return np.concatenate(pts)
+
+
+def object_part_shapes(obj_type: ObjectType) -> list[tuple[Shape, np.ndarray]]:
+    """The object's parts as Drake shapes with their poses X_OG (4 x 4) in O."""
+    out = []
+    for part in obj_type.parts:
+        X = np.eye(4)
+        X[:3, 3] = [part.xy[0], part.xy[1], (part.z[0] + part.z[1]) / 2]
+        shape = (Cylinder(part.size[0], part.height) if part.kind == "cylinder"
+                 else Box(part.size[0], part.size[1], part.height))
+        out.append((shape, X))
+    return out
 
 
 def object_volume(obj_type: ObjectType, poses: np.ndarray, z: float, grid: Grid,

@@ -5,11 +5,12 @@ import itertools
 
 import numpy as np
 import pytest
+from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_push import DIAGRAMS_DIR
 from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import WAM_HOME, WAM_POSITION_LOWER, WAM_POSITION_UPPER
-from drake_push.planning.goto import EDGE_STEP, GoToPlanner, GoToResult, shortcut
+from drake_push.planning.goto import EDGE_STEP, GoToPlanner, GoToResult, HeldObject, shortcut
 from drake_push.planning.result import PlanResult
 from drake_push.planning.volumes import densify_path
 from drake_push.scenario.resolve import load_world
@@ -120,3 +121,45 @@ def test_bad_input(planner):
     far[0] = 10.0
     result = planner.plan(HOME, far)
     assert not result.success and "joint limits" in result.reason
+
+
+def _held_can(drop: float) -> HeldObject:
+    """The soda can upright in front of the palm (H: +z out of the palm, +y up at push poses), its
+    base ``drop`` metres below the palm centre."""
+    R_HO = RotationMatrix(np.array([[1.0, 0, 0], [0, 0, 1.0], [0, -1.0, 0]]))  # O's z along H's y
+    return HeldObject("can", RigidTransform(R_HO, [0.0, -drop, 0.08]))
+
+
+def test_a_held_object_moves_with_the_hand(planner):
+    held = _held_can(0.05)  # 1 cm above the table at BEHIND_TARGET
+    result = planner.plan(HOME, BEHIND_TARGET, seed=0, held=held)
+    assert result.success, result.reason
+    assert "can" not in result.penetrated  # the held object is not an obstacle to itself
+    assert planner.checker.GetAllAddedCollisionShapes() == {}  # detached after planning
+    assert planner.path_free(result.path, held=held)
+    # its volume moves with the hand: every point of the can, at every checked configuration
+    X_PO = planner._X_PO(held)
+    shapes = planner.shapes.with_held(planner.world.objects["can"].type, X_PO)
+    vol = shapes.volume(result.path, planner.grid)
+    can = planner.world.objects["can"].type.parts[0]
+    rng = np.random.default_rng(0)
+    a = rng.uniform(0, 2 * np.pi, 300)
+    r = can.size[0] * np.sqrt(rng.uniform(size=300))
+    p_O = np.column_stack([r * np.cos(a), r * np.sin(a), rng.uniform(*can.z, 300)])
+    palm = planner.model.robot.hand_frame.body()
+    j = [b.index() for b in shapes.bodies].index(palm.index())
+    X_WP = shapes.body_poses(densify_path(planner.model, result.path))[:, j]
+    for X in X_WP @ X_PO:
+        assert vol.contains(p_O @ X[:3, :3].T + X[:3, 3]).all()
+    assert vol.count > planner.path_volume(result.path).count
+
+
+def test_a_held_object_collides_with_the_world(planner):
+    low = _held_can(0.10)  # 4 cm into the table at BEHIND_TARGET
+    result = planner.plan(HOME, BEHIND_TARGET, seed=0, held=low, penetrate="always")
+    assert not result.success and "goal configuration in collision" in result.reason
+    assert planner.plan(HOME, BEHIND_TARGET, seed=0, compute_volume=False).success
+    with pytest.raises(InputError):
+        planner.plan(HOME, BEHIND_TARGET, held=HeldObject("nothing", RigidTransform()))
+    with pytest.raises(InputError):
+        planner.plan(HOME, BEHIND_TARGET, held=low, avoid=["can"])
