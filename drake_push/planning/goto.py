@@ -21,9 +21,11 @@ set (a free path may still sweep through pose samples away from an object's mean
 Budget: wall-clock seconds (``time_limit``) and state checks (``max_checks``, deterministic); the
 first reached stops the RRT with a failure reason.
 
-Measured cost (2-core dev machine, ``table_push.yaml``): model and checker ~0.15 s once per
-planner; a GoTo of ~1.5 rad around the table clutter ~0.05-0.3 s of RRT-Connect plus shortcutting,
-and ~0.1 s for the path's volume and FindPenetrated.
+Measured cost (2-core dev machine shared with other jobs, ``table_push.yaml``, seeds 0-4): the
+planner (model, checker) 0.12 s once; HOME to the hand behind the juice bottle (4.4 rad, no straight
+path): RRT-Connect 0.02-0.05 s, shortcutting 0.07-0.16 s, the path's volume and FindPenetrated
+0.17-0.28 s, 0.35 s in all on average; HOME into the soda can through movable objects 0.2 s. A
+state check costs ~65 us, an edge check ~45 us per 0.02 rad step.
 
 A held object (:class:`HeldObject`) moves with the hand: its parts are added to the hand's body in
 the checker (``AddCollisionShapeToBody``) and to the robot's volume, and its welded copy at its old
@@ -149,6 +151,7 @@ class GoToPlanner:
         self._checks = 0
         self.last_shortcut_s = 0.0
         self._always_ignored: tuple[str, ...] = ()  # the held object's welded copy
+        self._current_ignored: frozenset[str] = frozenset()
 
     # volumes, built on first use
     @property
@@ -193,14 +196,23 @@ class GoToPlanner:
     def _detach(self) -> None:
         self.checker.RemoveAllAddedCollisionShapes(_HELD_GROUP)
         self._always_ignored = ()
+        self._set_ignored(())
 
     # validity
     def _set_ignored(self, ignored: Iterable[str]) -> None:
-        """Filters the robot's collisions with the named movable objects (and no others)."""
-        self.checker.SetCollisionFilterMatrix(self._nominal_filter)
-        for name in {*ignored, *self._always_ignored}:
-            for body in self._robot_bodies:
-                self.checker.SetCollisionFilteredBetween(body, self._object_bodies[name], True)
+        """Filters the robot's collisions with the named movable objects and the held one (and no
+        others). The planner owns its checker's filters: it remembers the set it last applied."""
+        names = frozenset({*ignored, *self._always_ignored})
+        if names == self._current_ignored:
+            return
+        matrix = self._nominal_filter.copy()
+        robot = [int(b.index()) for b in self._robot_bodies]
+        for name in names:
+            j = int(self._object_bodies[name].index())
+            matrix[robot, j] = 1
+            matrix[j, robot] = 1
+        self.checker.SetCollisionFilterMatrix(matrix)  # one update (not one per body pair)
+        self._current_ignored = names
 
     def _state_free(self, q: np.ndarray) -> bool:
         self._checks += 1
@@ -278,7 +290,8 @@ class GoToPlanner:
             path, raw, checks, reason = self._rrt(q_start, q_goal, ignored, seed, time_limit, max_checks,
                                                   shortcut_tries, rrt_range)
             timings[f"rrt {label}"] = time.perf_counter() - ts
-            if path is not None and len(path) > 2:
+            if path is not None and raw > 2:  # shortcutting ran: its own entry
+                timings[f"rrt {label}"] -= self.last_shortcut_s
                 timings["shortcut"] = self.last_shortcut_s
             if path is None:
                 reasons.append(f"{label}: {reason}")

@@ -37,10 +37,13 @@ Points outside the grid are counted in :attr:`Volume.outside` (their voxels cann
 :meth:`Volume.intersects` answers True when both volumes spill outside, so the test stays
 conservative. :meth:`Grid.for_world` sizes the grid to the arm's reach, so the robot never spills.
 
-Measured cost (one core of the 2-core dev machine, ``h = 1 cm``, grid for ``table_push.yaml``,
-2.6 m x 2.6 m x 1.96 m, 13 M voxels): Volume(robot, tau) ~6 ms per configuration sample
-(a 1.5 rad joint-space GoTo at the checker's 0.02 step: 76 samples, ~0.45 s); Volume(o, U) of a
-30-sample juice bottle ~15 ms; union / intersection tests ~5 ms each (whole-grid bit operations).
+Measured cost (2-core dev machine shared with other jobs, ``table_push.yaml``, grid from
+:meth:`Grid.for_world`): at ``h = 1 cm`` (260 x 260 x 225 voxels, 15 M), Volume(robot, tau) costs
+about 0.7 ms per configuration sample (30 k covering points each): a 4.4 rad GoTo path, 222 samples
+at the checker's 0.02 step, in 0.15 s; the six objects' uncertainty volumes (the bottle with 30
+samples) 0.09 s together, once per arrangement; FindPenetrated against six objects 35 ms; a union
+of seven volumes 25 ms. At ``h = 5 mm`` (122 M voxels): 3.9 ms per configuration, 0.56 s for the
+six objects, 145 ms for FindPenetrated.
 """
 
 from __future__ import annotations

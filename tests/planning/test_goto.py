@@ -163,3 +163,10 @@ def test_a_held_object_collides_with_the_world(planner):
         planner.plan(HOME, BEHIND_TARGET, held=HeldObject("nothing", RigidTransform()))
     with pytest.raises(InputError):
         planner.plan(HOME, BEHIND_TARGET, held=low, avoid=["can"])
+
+
+def test_filters_are_restored_after_holding(planner):
+    planner.plan(HOME, BEHIND_TARGET, seed=0, held=_held_can(0.05), compute_volume=False)
+    np.testing.assert_array_equal(planner.checker.GetFilteredCollisionMatrix(), planner._nominal_filter)
+    assert not planner.model.collision_free(AT_CAN)  # the can is an obstacle again
+    assert not planner.path_free(np.array([AT_CAN]))
