@@ -22,10 +22,11 @@ Budget: wall-clock seconds (``time_limit``) and state checks (``max_checks``, de
 first reached stops the RRT with a failure reason.
 
 Measured cost (2-core dev machine shared with other jobs, ``table_push.yaml``, seeds 0-4): the
-planner (model, checker) 0.12 s once; HOME to the hand behind the juice bottle (4.4 rad, no straight
-path): RRT-Connect 0.02-0.05 s, shortcutting 0.07-0.16 s, the path's volume and FindPenetrated
-0.17-0.28 s, 0.35 s in all on average; HOME into the soda can through movable objects 0.2 s. A
-state check costs ~65 us, an edge check ~45 us per 0.02 rad step.
+planner (model, checker) 0.12-0.19 s once; HOME to the hand behind the juice bottle (4.4 rad, no
+straight path): RRT-Connect 0.01-0.03 s, shortcutting 0.07-0.08 s, the path's volume and
+FindPenetrated 0.17 s, 0.26 s in all; HOME into the soda can through movable objects 0.12 s (0.11 s
+of it the volume). A state check costs ~65 us, an edge check ~45 us per 0.02 rad step. Pass
+``compute_volume=False`` where the penetrated set is not needed.
 
 A held object (:class:`HeldObject`) moves with the hand: its parts are added to the hand's body in
 the checker (``AddCollisionShapeToBody``) and to the robot's volume, and its welded copy at its old

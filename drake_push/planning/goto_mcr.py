@@ -26,6 +26,11 @@ The path is then shortcut with segments that stay free of the immovable world an
 to its set, and its penetrated objects are reported, as for every GoTo, from the volumes
 (Volume(robot, tau) against each object's uncertainty volume): the search minimises collisions at
 the mean poses; the volumes may add objects that are only near the path.
+
+Measured (2-core dev machine, ``tools/compare_goto_mcr.py``, 3 seeds): into the juice bottle at the
+back of ``clutter_shelf.yaml``, go-through-anything collides with 2, 3, 3 objects (0.3 s each), this
+GoTo with 2, 2, 2 (1.3-2.4 s: 300 samples, k = 10; the lazy search repeats ~85 times); on
+``table_push.yaml`` both take the straight segment and tie.
 """
 
 from __future__ import annotations
@@ -198,68 +203,67 @@ class MinConstraintGoTo:
         Q = np.array(nodes)
         labels = [self.label(q) for q in Q]
         _, nbrs = cKDTree(Q).query(Q, k=min(k + 1, len(Q)))
-        adjacency: dict[int, set[int]] = {i: set() for i in range(len(Q))}
-        for i, row in enumerate(nbrs):
-            for j in row[1:]:
-                adjacency[i].add(int(j))
-                adjacency[int(j)].add(i)
-        for a, b in itertools.pairwise(chain):
-            adjacency[a].add(b)
-            adjacency[b].add(a)
-        exact: dict[tuple[int, int], int | None] = {}  # edge -> label, None when blocked
-
-        def edge(i, j):
-            key = (min(i, j), max(i, j))
-            return key, exact.get(key, -1)
+        pairs = {(min(i, int(j)), max(i, int(j))) for i, row in enumerate(nbrs) for j in row[1:] if i != j}
+        pairs |= {(min(a, b), max(a, b)) for a, b in itertools.pairwise(chain)}
+        adjacency: dict[int, list[tuple[int, float]]] = {i: [] for i in range(len(Q))}
+        bound: dict[tuple[int, int], int | None] = {}  # edge -> label (a lower bound until evaluated)
+        for a, b in pairs:
+            length = float(np.linalg.norm(Q[a] - Q[b]))
+            adjacency[a].append((b, length))
+            adjacency[b].append((a, length))
+            bound[(a, b)] = bound[(b, a)] = labels[a] | labels[b]
+        evaluated: set[tuple[int, int]] = set()
 
         while True:
             if time.perf_counter() > deadline:
                 return "time limit reached while searching"
-            path, mask = _min_cover_search(len(Q), adjacency, labels, Q, edge)
+            path, mask = _min_cover_search(adjacency, labels, bound)
             if path is None:
                 return (f"no path on a roadmap of {len(Q)} nodes free of the immovable world "
                         f"(k = {k})")
-            lazy = [(a, b) for a, b in itertools.pairwise(path) if edge(a, b)[1] == -1]
+            lazy = [(min(a, b), max(a, b)) for a, b in itertools.pairwise(path)
+                    if (min(a, b), max(a, b)) not in evaluated]
             if not lazy:
                 return Q[path], mask
             for a, b in lazy:
-                key = (min(a, b), max(a, b))
-                exact[key] = (self.edge_label(Q[a], Q[b]) | labels[a] | labels[b]
-                              if goto._edge_free(Q[a], Q[b]) else None)
+                evaluated.add((a, b))
+                bound[(a, b)] = bound[(b, a)] = (self.edge_label(Q[a], Q[b]) | labels[a] | labels[b]
+                                                 if goto._edge_free(Q[a], Q[b]) else None)
 
 
-def _min_cover_search(n, adjacency, labels, Q, edge):
+def _min_cover_search(adjacency, labels, edge_labels):
     """Best-first search over (node, mask) from node 0 to node 1: fewest objects, then shortest.
-    ``edge(i, j)`` -> (key, label) with label -1 for unevaluated (taken as labels[i] | labels[j]) and
-    None for blocked. Returns (node path, mask) or (None, 0)."""
-    start = (bin(labels[0]).count("1"), 0.0, 0, labels[0])
-    heap = [start]
-    reached: dict[int, list[int]] = {i: [] for i in range(n)}
+
+    ``adjacency``: node -> [(neighbour, length)]; ``labels``: node -> mask; ``edge_labels[(u, v)]``:
+    the edge's mask, None when it is blocked. Returns (node path, mask) or (None, 0).
+    """
+    heap = [(labels[0].bit_count(), 0.0, 0, labels[0])]
+    reached: dict[int, list[int]] = {}
     parent: dict[tuple[int, int], tuple[int, int] | None] = {(0, labels[0]): None}
     best: dict[tuple[int, int], float] = {(0, labels[0]): 0.0}
     while heap:
         _, dist, u, mask = heapq.heappop(heap)
-        if dist > best[(u, mask)] or any(m & ~mask == 0 for m in reached[u]):
+        seen = reached.setdefault(u, [])
+        if dist > best[(u, mask)] or any(m & ~mask == 0 for m in seen):
             continue
-        reached[u].append(mask)
+        seen.append(mask)
         if u == 1:
             path, state = [], (u, mask)
             while state is not None:
                 path.append(state[0])
                 state = parent[state]
             return path[::-1], mask
-        for v in adjacency[u]:
-            _, lab = edge(u, v)
+        for v, length in adjacency[u]:
+            lab = edge_labels[(u, v)]
             if lab is None:
                 continue
-            lab = labels[u] | labels[v] if lab == -1 else lab
             m2 = mask | lab
-            if any(m & ~m2 == 0 for m in reached[v]):
+            if any(m & ~m2 == 0 for m in reached.get(v, ())):
                 continue
-            d2 = dist + float(np.linalg.norm(Q[v] - Q[u]))
+            d2 = dist + length
             if best.get((v, m2), np.inf) <= d2:
                 continue
             best[(v, m2)] = d2
             parent[(v, m2)] = (u, mask)
-            heapq.heappush(heap, (bin(m2).count("1"), d2, v, m2))
+            heapq.heappush(heap, (m2.bit_count(), d2, v, m2))
     return None, 0

@@ -29,20 +29,26 @@ def test_search_prefers_fewer_objects_to_a_shorter_path():
     # 0 = start, 1 = goal; 0-2-1 short through objects a and b; 0-3-4-1 long through a only
     Q = np.array([[0, 0], [4, 0], [2, 0.1], [0, 3], [4, 3]], float)
     labels = [0, 0, 0b01, 0b01, 0]
-    adjacency = {0: {2, 3}, 1: {2, 4}, 2: {0, 1}, 3: {0, 4}, 4: {3, 1}}
     edge_labels = {(0, 2): 0b11, (1, 2): 0b11, (0, 3): 0b01, (3, 4): 0b01, (1, 4): 0}
+    adjacency = {i: [] for i in range(len(Q))}
+    for a, b in edge_labels:
+        length = float(np.linalg.norm(Q[a] - Q[b]))
+        adjacency[a].append((b, length))
+        adjacency[b].append((a, length))
 
-    def edge(i, j):
-        key = (min(i, j), max(i, j))
-        return key, edge_labels[key]
+    def search():
+        both = {**edge_labels, **{(b, a): v for (a, b), v in edge_labels.items()}}
+        return _min_cover_search(adjacency, labels, both)
 
-    path, mask = _min_cover_search(len(Q), adjacency, labels, Q, edge)
-    assert path == [0, 3, 4, 1] and mask == 0b01
+    assert search() == ([0, 3, 4, 1], 0b01)
     edge_labels[(3, 4)] = None  # blocked: only the path through both is left
-    path, mask = _min_cover_search(len(Q), adjacency, labels, Q, edge)
-    assert path == [0, 2, 1] and mask == 0b11
+    assert search() == ([0, 2, 1], 0b11)
     edge_labels[(0, 2)] = None
-    assert _min_cover_search(len(Q), adjacency, labels, Q, edge) == (None, 0)
+    assert search() == (None, 0)
+    edge_labels.update({(0, 2): 0b11, (3, 4): 0b01})  # equal covers: the shorter wins
+    labels[2] = 0
+    edge_labels.update({(0, 2): 0b01, (1, 2): 0b01})
+    assert search() == ([0, 2, 1], 0b01)
 
 
 @pytest.fixture(scope="module")
