@@ -27,6 +27,8 @@ to its set, and its penetrated objects are reported, as for every GoTo, from the
 (Volume(robot, tau) against each object's uncertainty volume): the search minimises collisions at
 the mean poses; the volumes may add objects that are only near the path.
 
+Not supported here: a held object (use :class:`GoToPlanner` for moves with an object in the hand).
+
 Measured (2-core dev machine, ``tools/compare_goto_mcr.py``, 3 seeds): into the juice bottle at the
 back of ``clutter_shelf.yaml``, go-through-anything collides with 2, 3, 3 objects (0.3 s each), this
 GoTo with 2, 2, 2 (1.3-2.4 s: 300 samples, k = 10; the lazy search repeats ~85 times); on
