@@ -25,7 +25,7 @@ from drake_push.plant.kinematics import push_hand_pose
 from drake_push.scenario.resolve import load_world
 
 SCENES = [("table_push", "target"), ("table_push", "shaker"), ("clutter_shelf", "target"),
-          ("clutter_shelf", "battery")]
+          ("clutter_shelf", "shaker")]
 
 
 def collided(mcr: MinConstraintGoTo, path: np.ndarray) -> list[str]:
