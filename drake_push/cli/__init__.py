@@ -22,6 +22,8 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
+import signal
 import sys
 import typing
 from collections.abc import Sequence
@@ -91,6 +93,32 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run one command; returns the exit code (2: bad input, 130: interrupted, 141: stdout closed)."""
+    interrupted: list[int] = []
+
+    def on_signal(signum, frame):
+        interrupted.append(signum)
+        raise KeyboardInterrupt
+
+    previous = _install_signal_handlers(on_signal)
+    try:
+        return _main(argv)
+    except BaseException as exc:  # mapped to the documented exit codes below
+        if interrupted or isinstance(exc, KeyboardInterrupt):
+            # Python code called from C++ (Drake's bindings) can turn the KeyboardInterrupt into
+            # another exception, e.g. a TypeError from pybind11's overload resolution; the flag
+            # says that an interrupt caused it.
+            print("drake-push: interrupted", file=sys.stderr)
+            return 130
+        if isinstance(exc, BrokenPipeError):
+            _silence_stdout()
+            return 141
+        raise
+    finally:
+        _restore_signal_handlers(previous)
+
+
+def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -98,13 +126,38 @@ def main(argv: Sequence[str] | None = None) -> int:
         return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
     try:
         code = args._run(args)
+        sys.stdout.flush()  # a closed pipe shows here, inside the handler, not at exit
     except InputError as exc:
         print(f"drake-push: error: {_one_line(str(exc))}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("drake-push: interrupted", file=sys.stderr)
-        return 130
     return int(code or 0)
+
+
+def _install_signal_handlers(handler) -> dict:
+    """SIGINT and SIGTERM raise KeyboardInterrupt (main thread only; elsewhere left as they are)."""
+    previous = {}
+    try:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            previous[sig] = signal.signal(sig, handler)
+    except ValueError:  # not the main thread
+        pass
+    return previous
+
+
+def _restore_signal_handlers(previous: dict) -> None:
+    for sig, handler in previous.items():
+        signal.signal(sig, handler)
+
+
+def _silence_stdout() -> None:
+    """Stdout's reader went away (``... | head``): send what is left to /dev/null, so the
+    interpreter's final flush does not fail with a second BrokenPipeError."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError):
+        pass
 
 
 def _one_line(message: str) -> str:

@@ -10,6 +10,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from drake_push.core.errors import InputError
+
 
 @dataclass(frozen=True)
 class Command:
@@ -92,9 +94,19 @@ def add_runner_options(parser: argparse.ArgumentParser) -> None:
         help=f"local worker processes, 1 to {MAX_WORKERS} (default %(default)s)"
     )
     parser.add_argument(
-        "--dask", metavar="ADDRESS", default=None,
-        help="run the cases on an existing Dask distributed scheduler instead",
+        "--dask", metavar="ADDRESS", default=None, type=dask_address,
+        help="run the cases on an existing Dask distributed scheduler instead (tcp://HOST:PORT)",
     )
+
+
+def dask_address(text: str) -> str:
+    """An argparse type: a ``tcp://HOST:PORT`` address, checked before any work."""
+    from drake_push.runner import parse_dask_address  # loaded on use: keeps the CLI start-up fast
+    try:
+        parse_dask_address(text)
+    except InputError as exc:
+        raise argparse.ArgumentTypeError(str(exc).removeprefix("--dask: ")) from None
+    return text
 
 
 def emit(result: dict[str, Any], as_json: bool, table: Callable[[dict], str] | None = None) -> None:

@@ -1,0 +1,132 @@
+"""Interrupts and closed pipes (issue 16): SIGINT or SIGTERM during a ``--workers 2`` run stops the
+workers at once, prints one line ``drake-push: interrupted`` and exits 130, writing nothing; a
+stdout whose reader went away ends the run quietly."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from drake_push import DIAGRAMS_DIR
+from drake_push.runner import run_cases
+
+ROOT = Path(__file__).resolve().parents[2]
+FIG5_4 = str(DIAGRAMS_DIR / "search" / "fig5_4_accessibility.json")
+
+pytestmark = pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="reads /proc (Linux)")
+
+
+def _env() -> dict:
+    return {**os.environ, "PYTHONPATH": str(ROOT)}
+
+
+def _descendants(pid: int) -> set[int]:
+    """Every live descendant of ``pid`` (the forkserver and its worker processes)."""
+    found, todo = set(), [pid]
+    while todo:
+        p = todo.pop()
+        try:
+            tasks = os.listdir(f"/proc/{p}/task")
+        except FileNotFoundError:
+            continue
+        for task in tasks:
+            try:
+                children = Path(f"/proc/{p}/task/{task}/children").read_text().split()
+            except (FileNotFoundError, ProcessLookupError):
+                continue
+            for c in map(int, children):
+                if c not in found:
+                    found.add(c)
+                    todo.append(c)
+    return found
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except FileNotFoundError:
+        return False
+    return state != "Z"
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_signal_during_workers_stops_them_and_exits_130(tmp_path, sig):
+    plot = tmp_path / "fig.png"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "drake_push.cli", "bench", "search", "--quick", "--workers", "2",
+         "--json", "--plot", str(plot)],
+        cwd=tmp_path, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        # Working: the forkserver and at least two workers under it (the forkserver's children).
+        deadline = time.monotonic() + 60
+        while len(_descendants(proc.pid)) < 3:
+            assert proc.poll() is None, proc.communicate()
+            assert time.monotonic() < deadline, "the workers never started"
+            time.sleep(0.05)
+        time.sleep(0.3)
+        workers = _descendants(proc.pid)
+        sent = time.monotonic()
+        proc.send_signal(sig)
+        out, err = proc.communicate(timeout=10)
+        elapsed = time.monotonic() - sent
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 130, err
+    assert elapsed < 3.0, elapsed
+    assert err.strip().splitlines() == ["drake-push: interrupted"], err
+    assert out == ""
+    assert list(tmp_path.iterdir()) == []  # no figure, no temporary file
+    deadline = time.monotonic() + 2
+    while any(_alive(p) for p in workers) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not any(_alive(p) for p in workers), "worker processes outlived the interrupt"
+
+
+def _slow_case(i: int) -> int:
+    time.sleep(30)
+    return i
+
+
+def test_run_cases_interrupt_stops_pool_without_waiting():
+    """In-process: a KeyboardInterrupt while waiting for results kills the pool at once."""
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGALRM, interrupt)
+    start = time.monotonic()
+    try:
+        signal.setitimer(signal.ITIMER_REAL, 1.0)
+        with pytest.raises(KeyboardInterrupt):
+            run_cases(_slow_case, list(range(8)), workers=2)
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+    assert time.monotonic() - start < 10.0
+    assert not [p for p in _descendants(os.getpid()) if _alive(p) and _is_pool_worker(p)]
+
+
+def _is_pool_worker(pid: int) -> bool:
+    try:
+        cmd = Path(f"/proc/{pid}/cmdline").read_bytes()
+    except FileNotFoundError:
+        return False
+    return b"forkserver" not in cmd and b"resource_tracker" not in cmd
+
+
+def test_closed_stdout_pipe_exits_quietly():
+    read_end, write_end = os.pipe()
+    os.close(read_end)  # the reader went away, as after `| head -c 1`
+    try:
+        proc = subprocess.run([sys.executable, "-m", "drake_push.cli", "search", "solve", FIG5_4,
+                               "--json"], cwd=ROOT, env=_env(), stdout=write_end,
+                              stderr=subprocess.PIPE, text=True, timeout=120)
+    finally:
+        os.close(write_end)
+    assert proc.returncode == 141, proc.stderr
+    assert proc.stderr == ""
