@@ -168,7 +168,7 @@ def _run_dask(fn, cases, address, desc, disable, timeout_s, result_timeout_s):
     try:
         from dask.distributed import Client  # dask is optional: only with --dask
         from dask.distributed import TimeoutError as DaskTimeoutError  # dask is optional: only with --dask
-        from dask.distributed import as_completed as dask_as_completed  # dask is optional: only with --dask
+        from dask.distributed import wait as dask_wait  # dask is optional: only with --dask
     except ImportError as exc:  # pragma: no cover - depends on the environment
         raise InputError("--dask needs dask[distributed]: pip install 'drake-push[dask]'") from exc
     try:
@@ -180,14 +180,19 @@ def _run_dask(fn, cases, address, desc, disable, timeout_s, result_timeout_s):
         futures = client.map(fn, cases, pure=False)
         index = {f.key: i for i, f in enumerate(futures)}
         results: list[Any] = [None] * len(cases)
-        # The timeout bounds the wait for the next result (as_completed's counts from the start).
-        done = dask_as_completed(futures)
-        for fut in progress(done, total=len(cases), desc=desc, disable=disable):
-            try:
-                results[index[fut.key]] = fut.result(timeout=result_timeout_s)
-            except DaskTimeoutError:
-                raise InputError(f"--dask: no result from {address!r} within "
-                                 f"{result_timeout_s:g} s") from None
+        pending = set(futures)
+        with progress(None, total=len(cases), desc=desc, disable=disable) as bar:
+            while pending:
+                # The timeout bounds the wait for the next result, not the whole run.
+                try:
+                    done, pending = dask_wait(pending, timeout=result_timeout_s,
+                                              return_when="FIRST_COMPLETED")
+                except DaskTimeoutError:
+                    raise InputError(f"--dask: no result from {address!r} within "
+                                     f"{result_timeout_s:g} s") from None
+                for fut in done:
+                    results[index[fut.key]] = fut.result()
+                bar.update(len(done))
         return results
     except BaseException:
         if futures:

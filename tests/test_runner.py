@@ -28,6 +28,21 @@ def test_dask_local_cluster_matches_serial():
         assert run_cases(_case, CASES, dask_address=cluster.scheduler_address) == run_cases(_case, CASES)
 
 
+def _slow(x: int) -> int:
+    import time  # a task body run on the Dask workers
+
+    time.sleep(4)
+    return x
+
+
+def test_dask_result_wait_is_bounded():
+    distributed = pytest.importorskip("dask.distributed")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None, protocol="tcp://", host="127.0.0.1") as cluster, \
+            pytest.raises(InputError, match=r"no result .* within 1 s"):
+        run_cases(_slow, [1, 2], dask_address=cluster.scheduler_address, dask_result_timeout_s=1.0)
+
+
 def test_bad_options_are_input_errors():
     with pytest.raises(InputError, match="--workers"):
         run_cases(_case, CASES, workers=0)
