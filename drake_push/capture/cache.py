@@ -5,7 +5,11 @@ JSON-able description of everything the result depends on: object, hand
 geometry, parameters, grid, and the source of the mechanics that computed
 it). The file stores the full key and a checksum of its arrays. On load, an
 unreadable file (truncated, not an npz), a checksum mismatch (corrupt) or a
-different key (stale: e.g. the mechanics changed) is reported and rebuilt.
+different key (stale: e.g. the mechanics changed) is reported and rebuilt; so is anything else
+at the entry's path that is not such a file (a plain ``.npy``, a ``__meta__`` that is not a JSON
+object, arrays missing or of the wrong number of dimensions, a directory). A cache root that
+cannot be used (a file, or a folder that cannot be written) gives one :class:`CacheWarning` before
+the work, which is then built in memory and not stored.
 Writes go to a temporary file in the same folder and are renamed into place,
 so readers never see half a file and concurrent builders do not clash.
 
@@ -17,13 +21,16 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import stat
 import tempfile
+import warnings
 import zipfile
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 
 import numpy as np
 
+from drake_push.core.errors import CacheWarning, InputError
 from drake_push.core.paths import replace_atomically
 
 #: Bump when the stored layout changes: every older file becomes stale.
@@ -81,21 +88,70 @@ def path_for(kind: str, key: dict) -> Path:
     return cache_dir() / kind / f"{key_hash(key)[:32]}.npz"
 
 
-def read(kind: str, key: dict) -> tuple[dict[str, np.ndarray] | None, CacheStatus]:
+def read(kind: str, key: dict, expect: Mapping[str, int] | None = None,
+         ) -> tuple[dict[str, np.ndarray] | None, CacheStatus]:
+    """The arrays stored for ``key``, or None and why (miss, corrupt, stale).
+
+    ``expect`` maps array names that must be present to their number of dimensions; an entry
+    without them is corrupt.
+    """
     path = path_for(kind, key)
-    if not path.exists():
-        return None, CacheStatus("miss", path)
     try:
-        with np.load(path, allow_pickle=False) as data:
-            arrays = {k: data[k] for k in data.files}
-        meta = json.loads(str(arrays.pop("__meta__")))
-    except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError, json.JSONDecodeError) as exc:
+        info = os.stat(path)
+    except (FileNotFoundError, NotADirectoryError):
+        return None, CacheStatus("miss", path)
+    except OSError as exc:
         return None, CacheStatus("corrupt", path, f"unreadable ({type(exc).__name__})")
+    if not stat.S_ISREG(info.st_mode):
+        return None, CacheStatus("corrupt", path, "not a regular file")
+    try:
+        loaded = np.load(path, allow_pickle=False)
+        if not isinstance(loaded, np.lib.npyio.NpzFile):
+            return None, CacheStatus("corrupt", path, "not an npz archive")
+        with loaded as data:
+            arrays = {k: data[k] for k in data.files}
+        raw = arrays.pop("__meta__")
+        if raw.ndim != 0 or raw.dtype.kind != "U":
+            return None, CacheStatus("corrupt", path, "__meta__ is not a string")
+        meta = json.loads(str(raw))
+    except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError, json.JSONDecodeError,
+            RecursionError) as exc:
+        return None, CacheStatus("corrupt", path, f"unreadable ({type(exc).__name__})")
+    if not isinstance(meta, dict):
+        return None, CacheStatus("corrupt", path, "__meta__ is not a JSON object")
     if meta.get("checksum") != _checksum(arrays):
         return None, CacheStatus("corrupt", path, "checksum mismatch")
     if meta.get("key_hash") != key_hash(key):
         return None, CacheStatus("stale", path, "key changed")
+    for name, ndim in (expect or {}).items():
+        if name not in arrays:
+            return None, CacheStatus("corrupt", path, f"no array {name!r}")
+        if arrays[name].ndim != ndim:
+            return None, CacheStatus("corrupt", path, f"array {name!r} has {arrays[name].ndim} "
+                                     f"dimensions, not {ndim}")
     return arrays, CacheStatus("hit", path)
+
+
+def unusable_reason(kind: str) -> str | None:
+    """Why the cache folder of ``kind`` cannot hold new entries (None: it can)."""
+    folder = cache_dir() / kind
+    probe = folder
+    while True:
+        try:
+            info = os.stat(probe)
+        except (FileNotFoundError, NotADirectoryError):
+            if probe.parent == probe:
+                return f"{folder}: no existing ancestor"
+            probe = probe.parent
+            continue
+        except OSError as exc:
+            return f"{probe}: {exc.strerror or type(exc).__name__}"
+        break
+    if not stat.S_ISDIR(info.st_mode):
+        return f"{probe} is not a directory"
+    if not os.access(probe, os.W_OK | os.X_OK):
+        return f"{probe} cannot be written"
+    return None
 
 
 def write(kind: str, key: dict, arrays: dict[str, np.ndarray]) -> Path:
@@ -114,13 +170,29 @@ def write(kind: str, key: dict, arrays: dict[str, np.ndarray]) -> Path:
 
 
 def load_or_build(kind: str, key: dict, build: Callable[[], dict[str, np.ndarray]],
-                  use_cache: bool = True) -> tuple[dict[str, np.ndarray], CacheStatus]:
-    """The cached arrays for ``key``, building (and storing) them on a miss, corrupt or stale file."""
+                  use_cache: bool = True, expect: Mapping[str, int] | None = None,
+                  ) -> tuple[dict[str, np.ndarray], CacheStatus]:
+    """The cached arrays for ``key``, building (and storing) them on a miss, corrupt or stale file.
+
+    ``expect``: see :func:`read`. A cache that cannot be used gives a :class:`CacheWarning`
+    before the build, whose result is then returned without being stored (status "unusable").
+    """
     if not use_cache:
         return build(), CacheStatus("disabled", path_for(kind, key))
-    arrays, status = read(kind, key)
+    arrays, status = read(kind, key, expect)
     if arrays is not None:
         return arrays, status
+    reason = unusable_reason(kind)
+    if reason is not None:
+        warnings.warn(f"cache not used ({reason}); building in memory", CacheWarning, stacklevel=2)
+        return build(), CacheStatus("unusable", status.path, reason)
     arrays = build()
-    write(kind, key, arrays)
+    path = status.path
+    try:
+        if status.state == "corrupt" and path.is_dir() and not path.is_symlink():
+            path.rmdir()  # an empty directory where the entry belongs; a full one is left alone
+        write(kind, key, arrays)
+    except (OSError, InputError) as exc:
+        warnings.warn(f"cache entry {path} not stored ({exc}); built in memory", CacheWarning,
+                      stacklevel=2)
     return arrays, status

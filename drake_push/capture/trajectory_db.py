@@ -253,13 +253,19 @@ def cache_key(spec: TrajectorySpec, otype: ObjectType, hand) -> dict:
     }
 
 
+#: The stored arrays and their number of dimensions (a cache entry without them is rebuilt).
+ARRAY_DIMS = {"y": 1, "theta": 1, "period": 0, "x_contact": 2, "x_back": 2, "row": 2, "poses": 4,
+              "grasp_s": 2, "jam_s": 2, "build_s": 0}
+
+
 def trajectory_db(spec: TrajectorySpec, use_cache: bool = True) -> TrajectoryDB:
     """The database of ``spec``, from the on-disk cache or built (and cached)."""
     otype = object_type(spec.object_name)
     hand = hand_polygons(spec)
     key = cache_key(spec, otype, hand)
     arrays, status = cache.load_or_build("trajectories", key,
-                                         lambda: _build(spec, otype, hand).to_arrays(), use_cache)
+                                         lambda: _build(spec, otype, hand).to_arrays(), use_cache,
+                                         expect=ARRAY_DIMS)
     path = status.path
     size = path.stat().st_size if use_cache and path.exists() else 0
     return TrajectoryDB.from_arrays(spec, arrays, status.state, size)

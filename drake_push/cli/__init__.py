@@ -26,10 +26,11 @@ import os
 import signal
 import sys
 import typing
+import warnings
 from collections.abc import Sequence
 
 from drake_push.cli.common import Command
-from drake_push.core.errors import InputError
+from drake_push.core.errors import CacheWarning, InputError
 
 #: The command groups, one module each (each has a ``COMMANDS`` list). They are imported when the
 #: parser is built, and each imports the layers it drives only inside its ``run`` functions, so that
@@ -101,6 +102,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         raise KeyboardInterrupt
 
     previous = _install_signal_handlers(on_signal)
+    show = warnings.showwarning
+
+    def show_warning(message, category, filename, lineno, file=None, line=None):
+        """Our own warnings (a cache that cannot be used) as one line; others as before."""
+        if issubclass(category, CacheWarning):
+            print(f"drake-push: warning: {_one_line(str(message))}", file=sys.stderr)
+        else:
+            show(message, category, filename, lineno, file, line)
+
+    warnings.showwarning = show_warning
     try:
         return _main(argv)
     except BaseException as exc:  # mapped to the documented exit codes below
@@ -115,6 +126,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 141
         raise
     finally:
+        warnings.showwarning = show
         _restore_signal_handlers(previous)
 
 
