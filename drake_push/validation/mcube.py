@@ -18,8 +18,10 @@ records only.
 
 from __future__ import annotations
 
-import json
+import stat
 import time
+import zipfile
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -28,6 +30,7 @@ import numpy as np
 from drake_push.core import se2
 from drake_push.core.errors import InputError
 from drake_push.core.footprint import Ellipse, Footprint, Polygon
+from drake_push.core.inputs import as_finite_float, check_range, excerpt, loads_json_strict, read_text
 from drake_push.mechanics.calibration import MIN_PUSHES, STEP, Pushes, calibrate, predict_pushes
 from drake_push.mechanics.pusher import Pusher
 from drake_push.viz.calibration_plot import plot_curve
@@ -63,29 +66,143 @@ class Group:
     mu: float
 
 
+#: The arrays of a record file: name -> (shape with "n" for the record count, dtype kinds).
+RECORD_ARRAYS: dict[str, tuple[tuple, str]] = {
+    "init_pose": (("n", 3), "fiu"), "final_pose": (("n", 3), "fiu"),
+    "tip_start": (("n", 2), "fiu"), "tip_end": (("n", 2), "fiu"),
+    "zhou_quadratic_final": (("n", 3), "fiu"), "zhou_poly4_final": (("n", 3), "fiu"),
+    "mu_quadratic": ((), "fiu"), "surface": ((), "U"), "shape": ((), "U"), "speed_mm_s": ((), "iu"),
+}
+
+#: Largest uncompressed array read from a record file (bytes): the real ones are under 20 kB.
+MAX_ARRAY_BYTES = 64 * 1024 * 1024
+
+#: Most records in one group file, and most vertices of one polygon outline.
+MAX_RECORDS = 1_000_000
+MAX_VERTICES = 10_000
+
+
 def load(directory: str | Path, limit: int | None = None) -> tuple[dict, list[Group]]:
     """Shapes (id -> entry) and the record groups of ``directory``; ``limit``
-    keeps the first records of each group (for quick tests)."""
+    keeps the first records of each group (for quick tests).
+
+    Every file is checked before any simulation: ``shapes.json`` is strict UTF-8 JSON (an object
+    with a ``shapes`` list of ellipses and polygons of finite numbers), each ``records/*.npz`` a
+    readable npz archive with the arrays of :data:`RECORD_ARRAYS` in those shapes; otherwise an
+    InputError naming the file and the problem.
+    """
     d = Path(directory)
     shapes_file, records = d / "shapes.json", d / "records"
     if not shapes_file.is_file() or not records.is_dir():
         raise InputError(f"{d}: not an MCube push directory (needs shapes.json and records/)")
-    shapes = {s["id"]: s for s in json.loads(shapes_file.read_text())["shapes"]}
+    shapes = _load_shapes(shapes_file)
     groups = []
     for f in sorted(records.glob("*.npz")):
-        R = np.load(f)
-        sl = slice(None, limit)
-        shape = str(R["shape"])
-        if shape not in shapes:
-            raise InputError(f"{f.name}: shape {shape!r} is not in shapes.json")
-        groups.append(Group(str(R["surface"]), shape, int(R["speed_mm_s"]), R["init_pose"][sl],
-                            R["final_pose"][sl], R["tip_start"][sl], R["tip_end"][sl],
-                            R["zhou_quadratic_final"][sl], R["zhou_poly4_final"][sl],
-                            float(R["mu_quadratic"])))
+        groups.append(_load_group(f, shapes, limit))
     if not groups:
         raise InputError(f"{records}: no *.npz record files")
     _require_finite(groups)
     return shapes, groups
+
+
+def _shapes_json(shapes_file: Path) -> dict:
+    data = loads_json_strict(read_text(shapes_file, "MCube shapes.json"), str(shapes_file))
+    if not isinstance(data, dict):
+        raise InputError(f"{shapes_file}: expected a JSON object, got {excerpt(data)}")
+    return data
+
+
+def _load_shapes(shapes_file: Path) -> dict:
+    data = _shapes_json(shapes_file)
+    entries = data.get("shapes")
+    if not isinstance(entries, list) or not entries:
+        raise InputError(f"{shapes_file}: 'shapes' must be a non-empty list, got {excerpt(entries)}")
+    shapes: dict = {}
+    for i, entry in enumerate(entries):
+        where = f"{shapes_file}: shapes[{i}]"
+        if not isinstance(entry, dict):
+            raise InputError(f"{where}: expected an object, got {excerpt(entry)}")
+        sid = entry.get("id")
+        if not isinstance(sid, str) or not sid:
+            raise InputError(f"{where}.id: expected a name, got {excerpt(sid)}")
+        if sid in shapes:
+            raise InputError(f"{where}: duplicate id {excerpt(sid)}")
+        kind = entry.get("kind")
+        if kind == "ellipse":
+            axes = entry.get("semi_axes")
+            if not isinstance(axes, list) or len(axes) != 2:
+                raise InputError(f"{where}.semi_axes: expected two numbers, got {excerpt(axes)}")
+            for j, a in enumerate(axes):
+                check_range(a, f"{where}.semi_axes[{j}]", 0, 1, unit="m", lo_open=True)
+        elif kind == "polygon":
+            verts = entry.get("vertices")
+            if not isinstance(verts, list) or not 3 <= len(verts) <= MAX_VERTICES:
+                raise InputError(f"{where}.vertices: expected 3 to {MAX_VERTICES} [x, y] pairs, "
+                                 f"got {excerpt(verts)}")
+            for j, v in enumerate(verts):
+                if not isinstance(v, list) or len(v) != 2:
+                    raise InputError(f"{where}.vertices[{j}]: expected [x, y], got {excerpt(v)}")
+                for c in v:
+                    check_range(c, f"{where}.vertices[{j}]", -1, 1, unit="m")
+        else:
+            raise InputError(f"{where}: shape {excerpt(sid)} has unknown kind {excerpt(kind)}")
+        shapes[sid] = entry
+    pusher = data.get("pusher", {})
+    if not isinstance(pusher, dict):
+        raise InputError(f"{shapes_file}: 'pusher' must be an object, got {excerpt(pusher)}")
+    if "radius_m" in pusher:
+        check_range(pusher["radius_m"], f"{shapes_file}: pusher.radius_m", 0, 0.1, unit="m", lo_open=True)
+    return shapes
+
+
+def _load_group(f: Path, shapes: dict, limit: int | None) -> Group:
+    """One record file as a Group, every array checked (InputError naming ``f`` otherwise)."""
+    try:
+        info = f.stat()
+    except OSError as exc:
+        raise InputError(f"{f}: cannot read ({exc.strerror or exc})") from None
+    if not stat.S_ISREG(info.st_mode):
+        raise InputError(f"{f}: not a regular file")
+    R: dict[str, np.ndarray] = {}
+    try:
+        loaded = np.load(f, allow_pickle=False)
+        if not isinstance(loaded, np.lib.npyio.NpzFile):
+            raise InputError(f"{f}: not an npz archive (a single .npy array)")
+        with loaded as data:
+            for name in RECORD_ARRAYS:
+                if name not in data.files:
+                    raise InputError(f"{f}: no array {name!r}")
+                size = data.zip.getinfo(f"{name}.npy").file_size
+                if size > MAX_ARRAY_BYTES:
+                    raise InputError(f"{f}: array {name!r} is {size} bytes (at most {MAX_ARRAY_BYTES})")
+                R[name] = data[name]
+    except InputError:
+        raise
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile, zlib.error,
+            NotImplementedError) as exc:
+        raise InputError(f"{f}: not a readable npz archive ({type(exc).__name__}: "
+                         f"{excerpt(str(exc))})") from None
+    n = len(R["init_pose"]) if R["init_pose"].ndim else 0
+    for name, (shape, kinds) in RECORD_ARRAYS.items():
+        a = R[name]
+        want = tuple(n if s == "n" else s for s in shape)
+        if a.dtype.kind not in kinds:
+            raise InputError(f"{f}: array {name!r} has dtype {a.dtype}, expected "
+                             f"{'text' if kinds == 'U' else 'numbers'}")
+        if a.shape != want:
+            raise InputError(f"{f}: array {name!r} has shape {a.shape}, expected {want}")
+    check_range(n, f"{f}: number of records", 1, MAX_RECORDS)
+    shape = str(R["shape"])
+    if shape not in shapes:
+        raise InputError(f"{f.name}: shape {excerpt(shape)} is not in shapes.json")
+    speed = int(R["speed_mm_s"])
+    check_range(speed, f"{f}: speed_mm_s", 1, 10_000, unit="mm/s")
+    mu = as_finite_float(float(R["mu_quadratic"]), f"{f}: mu_quadratic")
+    check_range(mu, f"{f}: mu_quadratic", 0, 5)
+    sl = slice(None, limit)
+    return Group(str(R["surface"]), shape, speed, R["init_pose"][sl], R["final_pose"][sl],
+                 R["tip_start"][sl], R["tip_end"][sl], R["zhou_quadratic_final"][sl],
+                 R["zhou_poly4_final"][sl], mu)
 
 
 #: Limit-surface models ``validate`` can use.
@@ -230,8 +347,8 @@ def cross_validate(directory: str | Path, fraction: float, seed: int = 0, limit:
 
 
 def _probe_radius(directory: str | Path) -> float:
-    return float(json.loads((Path(directory) / "shapes.json").read_text())
-                 .get("pusher", {}).get("radius_m", 0.00475))
+    """The probe radius of ``shapes.json`` (checked by :func:`load`; 4.75 mm if absent)."""
+    return float(_shapes_json(Path(directory) / "shapes.json").get("pusher", {}).get("radius_m", 0.00475))
 
 
 def _require_finite(groups: list[Group]) -> None:
