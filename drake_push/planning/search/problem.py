@@ -256,28 +256,31 @@ class SearchProblem:
             removed |= 1 << i
         return None
 
-    def subproblem(self, objects: Sequence[int]) -> SearchProblem:
+    def subproblem(self, objects: Sequence[int], rows: np.ndarray | None = None) -> SearchProblem:
         """The problem restricted to ``objects`` (a union of connected components:
-        their blockers and the occluders of their volumes must lie inside)."""
+        their blockers and the occluders of their volumes must lie inside). ``rows``: the
+        indices of the volumes those objects occlude, when the caller knows them (they are then
+        not searched for, which makes one call cost the size of the part, not of the problem)."""
         objects = list(objects)
-        inside = np.zeros(self.n, dtype=bool)
-        inside[objects] = True
-        rows = self.occluders[:, inside].any(axis=1)
-        if (self.occluders[rows] & ~inside).any():
+        if rows is None:
+            inside = np.zeros(self.n, dtype=bool)
+            inside[objects] = True
+            rows = np.flatnonzero(self.occluders[:, inside].any(axis=1))
+        part = self.occluders[rows]
+        cols = part[:, objects]
+        if int(cols.sum()) != int(part.sum()):
             raise ValueError("subproblem: a volume has occluders outside the object set")
         remap = {o: k for k, o in enumerate(objects)}
         blocked = []
         for o in objects:
             mask = 0
-            for b in range(self.n):
-                if self.blocked_by[o] >> b & 1:
-                    if b not in remap:
-                        raise ValueError("subproblem: a blocker lies outside the object set")
-                    mask |= 1 << remap[b]
+            for b in set_bits(self.blocked_by[o]):
+                if b not in remap:
+                    raise ValueError("subproblem: a blocker lies outside the object set")
+                mask |= 1 << remap[b]
             blocked.append(mask)
         return SearchProblem(tuple(self.names[o] for o in objects), self.times[objects].copy(),
-                             tuple(blocked), self.occluders[rows][:, objects].copy(),
-                             self.volumes[rows].copy())
+                             tuple(blocked), cols.copy(), self.volumes[rows].copy())
 
     def components(self) -> list[list[int]]:
         """Connected components of the graph whose edges join an object to its
@@ -297,13 +300,11 @@ class SearchProblem:
                 parent[max(ra, rb)] = min(ra, rb)
 
         for o in range(self.n):
-            for b in range(self.n):
-                if self.blocked_by[o] >> b & 1:
-                    union(o, b)
-        for row in self.occluders:
-            occ = np.flatnonzero(row)
-            for o in occ[1:]:
-                union(int(occ[0]), int(o))
+            for b in set_bits(self.blocked_by[o]):
+                union(o, b)
+        first = self.occluders.argmax(axis=1)  # every volume has an occluder
+        for v, o in zip(*np.nonzero(self.occluders), strict=True):
+            union(int(first[v]), int(o))
         comps: dict[int, list[int]] = {}
         for o in range(self.n):
             comps.setdefault(find(o), []).append(o)
@@ -385,6 +386,16 @@ def complete_order(problem: SearchProblem, prefix: Sequence[int]) -> list[int]:
 
 
 # ---------------------------------------------------------------- helpers
+def set_bits(mask: int) -> list[int]:
+    """Indices of the set bits of ``mask``, lowest first (cost: the number of bits set)."""
+    out = []
+    while mask:
+        low = mask & -mask
+        out.append(low.bit_length() - 1)
+        mask ^= low
+    return out
+
+
 def _finite(value: Any, where: str) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise InputError(f"{where} must be a number, got {excerpt(value)}")
