@@ -10,7 +10,7 @@ from drake_push.bench.settings import CLUTTER, N_SCENES, QUICK_SCENES, SCENES, S
 from drake_push.cli.common import Command, add_json_flag, add_runner_options, add_seed, emit, int_in
 from drake_push.core.errors import InputError
 from drake_push.core.paths import output_dir, output_path
-from drake_push.viz.tables import format_table
+from drake_push.viz.tables import format_fields, format_goals, format_table
 
 
 def _clutter_bench_args(p: argparse.ArgumentParser) -> None:
@@ -35,8 +35,7 @@ def _clutter_bench_table(out: dict) -> str:
                      "thesis_first_ms": 1e3 * THESIS[p][1]})
     lines = [f"{out['scenes']} scenes", format_table(rows)]
     if "extras" in out:
-        for p, e in out["extras"].items():
-            lines.append(f"{p}: {e}")
+        lines += ["", format_fields(out["extras"])]
     return "\n".join(lines)
 
 
@@ -103,12 +102,25 @@ def _push_grasp_table(out: dict) -> str:
     cols = ["clutter", "sigma", "planner", "scenes", "planned", "thesis_planned", "mean_plan_s",
             "mean_plan_cpu_s", "thesis_mean_s", "max_plan_s", "executed_success_rate"]
     lines = [format_table(out["cells"], cols), ""]
-    lines += [f"{k}: {v}" for k, v in out["checks"].items()]
+    lines.append(format_goals(out["checks"], push_grasp_not_applicable(out)))
     search = out["search"]
     lines.append(f"search: {search['directions']} directions, offsets {search['offsets']} m, "
                  f"proximal flex {search['proximals']} rad")
     lines.append(f"scenes in {out['scenes_dir']}; wall {out['wall_s']:.1f} s")
     return "\n".join(lines)
+
+
+def push_grasp_not_applicable(out: dict) -> dict[str, str]:
+    """The push-grasp checks a run is too small for: thesis counts are out of the full scene count
+    per category, and the execution check needs executed push-grasps."""
+    na = {}
+    if any(c["scenes"] < SCENES_PER_CATEGORY for c in out["cells"]):
+        need = f"--scenes {SCENES_PER_CATEGORY}, the thesis' scenes per category"
+        na.update(dict.fromkeys(("full_scene_counts", "tsr_within_2_of_thesis",
+                                 "pg_at_least_thesis_pg"), need))
+    if all(c["executed_success_rate"] is None for c in out["cells"] if c["planner"] == "pg"):
+        na["pg_executed_success_ge_0.95"] = "executed push-grasps"
+    return na
 
 
 def _push_grasp_run(args: argparse.Namespace) -> int:
@@ -181,6 +193,18 @@ def _mpf_run(args: argparse.Namespace) -> int:
     return 0
 
 
+#: Particles the update-rate goal is stated for.
+MPF_RATE_PARTICLES = 500
+
+
+def mpf_not_applicable(config: dict) -> dict[str, str]:
+    """The MPF goals a run's configuration is too small for."""
+    na = {}
+    if config["particles"] < MPF_RATE_PARTICLES:
+        na["mpf_at_least_1000_hz"] = f">= {MPF_RATE_PARTICLES} particles, this run has {config['particles']}"
+    return na
+
+
 def _mpf_table(out: dict) -> str:
     def rows(key, col):
         return [{col: r[col], "pf_rmse_mm": 1e3 * r["pf_rmse"], "pf_ci95_mm": 1e3 * r["pf_ci95"],
@@ -193,7 +217,7 @@ def _mpf_table(out: dict) -> str:
     time_rows = [{"t_s": t["t"][i], "pf_rmse_mm": 1e3 * t["pf_rmse"][i],
                   "mpf_rmse_mm": 1e3 * t["mpf_rmse"][i]} for i in range(0, len(t["t"]), stride)]
     hz, cpu = out["max_update_hz"], out["max_update_hz_cpu"]
-    goals = "  ".join(f"{k}={'yes' if v else 'NO'}" for k, v in out["goals"].items())
+    goals = format_goals(out["goals"], mpf_not_applicable(out["config"]))
     g = out["pf_growth"]
     growth = (f"pf rmse from the default resolution ({g['from_patches']} patches) to the finest "
               f"({g['finest_patches']}): {1e3 * g['pf_growth']:+.2f} +- "

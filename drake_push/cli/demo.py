@@ -26,10 +26,35 @@ def _table(r: dict) -> str:
         f"plan         straight push, {r['path_steps']} IK waypoints in {r['planning_s']:.2f} s",
         f"contact      {', '.join(r['contacts_at_end']) or 'none'} at the end of the push",
         f"simulated    {r['sim_seconds']:.2f} s of motion, {r['mode']} (wall {r['wall_s']:.1f} s)",
-        "moved        " + (", ".join(f"{k} {v:.0f} mm" for k, v in r["object_displacement_mm"].items()
-                                     if v > 0.5) or "nothing"),
+        f"outcome      {_push_outcome(r)}",
+        "moved        " + _moved(r),
         f"replay       {r['html']}  (open it in a browser; works offline)",
     ])
+
+
+def _push_outcome(r: dict) -> str:
+    """What the straight push did, in words: it stops at the first contact."""
+    contacts = r["contacts_at_end"]
+    if contacts:
+        return f"pushed until contact ({', '.join(contacts)}); the hand stops there"
+    return "pushed the full distance without touching anything"
+
+
+def _moved(r: dict) -> str:
+    moved = [f"{k} {v:.0f} mm" for k, v in r["object_displacement_mm"].items() if v > 0.5]
+    if moved:
+        return ", ".join(moved)
+    if r["mode"] == "kinematic":
+        return "no object (kinematic mode: objects stay where the scenario puts them)"
+    return "no object more than 0.5 mm (the hand stopped at contact)"
+
+
+def _target_grasped(value: bool | None, mode: str) -> str:
+    if value is None:
+        return (f"not checked ({mode} mode replays the planned, predicted motion; "
+                "object_mode: physics simulates the grasp and checks it)")
+    return "yes: the target ended in the hand's grasp region" if value else \
+        "NO: the target did not end in the hand's grasp region"
 
 
 def _summary_lines(r: dict) -> str:
@@ -43,6 +68,8 @@ def _summary_lines(r: dict) -> str:
                      if not isinstance(v, list | dict) or len(str(v)) < 40} for row in value]
             lines.append(f"{key}:")
             lines += ["  " + line for line in format_table(flat).splitlines()]
+        elif key == "target_grasped":
+            lines.append(f"{key:24s} {_target_grasped(value, r.get('mode', 'kinematic'))}")
         else:
             lines.append(f"{key:24s} {value:.3g}" if isinstance(value, float) else f"{key:24s} {value}")
     return "\n".join(lines)

@@ -17,12 +17,16 @@ def _plot_capture_args(parser: argparse.ArgumentParser) -> None:
     add_json_flag(parser)
 
 
+def _plot_capture_table(r: dict) -> str:
+    from drake_push.viz.tables import format_fields  # loaded on use: keeps the CLI start-up fast
+    return f"wrote {r['figure']}\n" + format_fields({k: v for k, v in r.items() if k != "figure"})
+
+
 def _plot_capture_run(args: argparse.Namespace) -> int:
     from drake_push.viz.capture_plot import plot_capture  # loaded on use: keeps the CLI start-up fast
     figure = output_path(args.output, "-o", figure=True)
     out = plot_capture(args.object, args.distances, figure, args.box)
-    emit(out, args.json, lambda r: f"wrote {r['figure']} (region build s: {r['region_build_s']}, "
-                                   f"cache: {r['cache']})")
+    emit(out, args.json, _plot_capture_table)
     return 0
 
 

@@ -8,7 +8,7 @@ from drake_push.cli.common import Command, add_json_flag, add_runner_options, ad
 from drake_push.core.errors import InputError
 from drake_push.core.paths import output_dir, output_path
 from drake_push.validation.scenes import N_VALIDATION
-from drake_push.viz.tables import format_table
+from drake_push.viz.tables import format_fields, format_table, format_value
 
 
 def _capture_args(parser: argparse.ArgumentParser) -> None:
@@ -27,7 +27,7 @@ def _capture_run(args: argparse.Namespace) -> int:
     plot = output_path(args.plot, "--plot", figure=True) if args.plot else None
     out = validate_capture(args.object, args.distance, seed=args.seed, workers=args.workers, dask=args.dask,
                            plot=plot)
-    emit(out, args.json, lambda r: "\n".join(f"{k:18s} {v}" for k, v in r.items()))
+    emit(out, args.json, format_fields)
     return 0
 
 
@@ -48,9 +48,11 @@ def _clutter_table(out: dict) -> str:
     rows = [{"scene": r["scene"], "target_grasped": r["target_grasped"], "moved": ",".join(r["moved"]),
              "max_err_mm": max(r["obstacle_err_mm"].values(), default=0.0)} for r in out["_rows"]]
     return "\n".join([format_table(rows), f"target grasped in {out['target_grasped']} of {out['scenes']}",
-                      f"obstacle error mean {out['obstacle_err_mm_mean']} mm, "
-                      f"max {out['obstacle_err_mm_max']} mm",
-                      f"(pushed obstacles only: mean {out['_moved_err_mm_mean']} mm)"])
+                      f"obstacle error mean {format_value(out['obstacle_err_mm_mean'])} mm, "
+                      f"max {format_value(out['obstacle_err_mm_max'])} mm",
+                      f"(pushed obstacles only: mean {format_value(out['_moved_err_mm_mean'])} mm)",
+                      "max_err_mm: the largest final-position error of an obstacle in the scene, "
+                      "predicted vs Drake physics (mm)"])
 
 
 def _clutter_run(args: argparse.Namespace) -> int:
