@@ -41,6 +41,7 @@ where the image shows the target whole.
 from __future__ import annotations
 
 import contextlib
+import copy
 import dataclasses as dc
 import math
 import time
@@ -98,6 +99,10 @@ PALM_GAP = 0.01
 #: Palm x before a reach: this far in front of the support's front edge (m), so
 #: that the fingertips (8 cm ahead of the palm at the open preshape) stay outside.
 FRONT_CLEARANCE = 0.10
+
+#: Step (m) between the lane starts tried over a support open from above, when the one in
+#: front of its edge is out of reach.
+LANE_START_STEP = 0.05
 
 #: Free height above a support (m) from which on it counts as open from above.
 OPEN_TOP = 1.0
@@ -362,6 +367,20 @@ class _MotionError(Exception):
     pass
 
 
+def _reach_in(model: RobotPlanningModel, motion: _Motion, R: RigidTransform, x_pre: float, x_grasp: float,
+              y: float, z: float, reach: ReachModel, open_hand: Preshape, nothing: int, name: str):
+    """Come down to the lane's start at ``x_pre`` (else go straight there), reach in along +x."""
+    try:
+        _straight(model, motion, RigidTransform(R.rotation(), [x_pre, y, z + RAISE]), [0, 0, -1], RAISE,
+                  2 * reach.speed, open_hand, nothing, f"come down to {name}'s lane", transit=True)
+        came_down = True
+    except _MotionError:
+        came_down = False  # straight to the lane's start instead
+    return _straight(model, motion, RigidTransform(R.rotation(), [x_pre, y, z]), [1, 0, 0],
+                     x_grasp - x_pre, reach.speed, open_hand, nothing, f"reach to {name}",
+                     transit=not came_down)
+
+
 def _removal_motion(model: RobotPlanningModel, motion: _Motion, obj: WorldObject, index: int,
                     placed: np.ndarray, place_support: Support, explored: bool,
                     reach: ReachModel, look_q: np.ndarray) -> None:
@@ -381,23 +400,29 @@ def _removal_motion(model: RobotPlanningModel, motion: _Motion, obj: WorldObject
     # open only as wide as needed: the accessibility lane is HAND_WIDTH wide
     open_hand = preshape_for_aperture(float(np.clip(width + OPEN_MARGIN, 0.02, 0.24)))
     nothing = -1
-    # come down in front of the support (clear of the furniture), reach in along +x, close
-    try:
-        _straight(model, motion, RigidTransform(R.rotation(), [x_pre, y, z + RAISE]), [0, 0, -1], RAISE,
-                  2 * reach.speed, open_hand, nothing, f"come down to {obj.name}'s lane", transit=True)
-        came_down = True
-    except _MotionError:
-        came_down = False  # straight to the lane's start instead
-    way_in = _straight(model, motion, RigidTransform(R.rotation(), [x_pre, y, z]), [1, 0, 0],
-                       x_grasp - x_pre, reach.speed, open_hand, nothing, f"reach to {obj.name}",
-                       transit=not came_down)
-    motion.label = f"grasp {obj.name}"
-    motion.add(CLOSE_S, motion.q[-1], closed, nothing)
-    motion.add(HOLD_S, motion.q[-1], closed, index)  # grasped from here (the hand is still)
-    # lift and back out
-    _straight(model, motion, RigidTransform(R.rotation(), [x_grasp, y, z]), [0, 0, 1], LIFT,
-              reach.speed / 2, closed, index, f"lift {obj.name}")
-    _retrace(model, motion, way_in, [0, 0, LIFT], reach.speed, closed, index, f"back out with {obj.name}")
+    # come down in front of the support (clear of the furniture), reach in along +x, close;
+    # on a support open from above (a table) the hand may also come down over it, nearer the
+    # object, where the lane's start in front of the edge is too close to the robot to reach
+    starts = [x_pre]
+    if obj.support.clearance >= OPEN_TOP:
+        starts += [float(v) for v in np.arange(x_pre + LANE_START_STEP, x_grasp - 1e-9, LANE_START_STEP)]
+    for k, x_start in enumerate(starts):
+        saved = (copy.deepcopy(motion.robot), list(motion.held), motion.label)
+        try:
+            way_in = _reach_in(model, motion, R, x_start, x_grasp, y, z, reach, open_hand, nothing, obj.name)
+            motion.label = f"grasp {obj.name}"
+            motion.add(CLOSE_S, motion.q[-1], closed, nothing)
+            motion.add(HOLD_S, motion.q[-1], closed, index)  # grasped from here (the hand is still)
+            # lift and back out
+            _straight(model, motion, RigidTransform(R.rotation(), [x_grasp, y, z]), [0, 0, 1], LIFT,
+                      reach.speed / 2, closed, index, f"lift {obj.name}")
+            _retrace(model, motion, way_in, [0, 0, LIFT], reach.speed, closed, index,
+                     f"back out with {obj.name}")
+            break
+        except _MotionError:
+            if k == len(starts) - 1:
+                raise
+            motion.robot, motion.held, motion.label = saved
     with contextlib.suppress(_MotionError):  # up, clear of the furniture, where the arm can
         _straight(model, motion, RigidTransform(R.rotation(), [x_pre, y, z + LIFT]), [0, 0, 1],
                   RAISE - LIFT, 2 * reach.speed, closed, index, f"raise {obj.name}")

@@ -87,3 +87,15 @@ def test_cli_scene_needs_a_camera(capsys, tmp_path):
                     "task: {search_target: a}\n")
     assert main(["search", "scene", str(path)]) == 2
     assert "no camera" in capsys.readouterr().err
+
+
+def test_cli_scene_html_runs_the_table_example(capsys, tmp_path):
+    """The documented example executes in the diagram: the removed objects go to the side table,
+    the hand reaching in over the table where the lane in front of its edge is out of reach."""
+    scenario = DIAGRAMS_DIR / "search" / "table_search.yaml"
+    html = tmp_path / "table_search.html"
+    assert main(["search", "scene", str(scenario), "--algorithm", "cc", "--html", str(html), "--json"]) == 0
+    demo = json.loads(capsys.readouterr().out)["demo"]
+    assert demo["failure"] is None and demo["found"], demo
+    assert {s["placement"] for s in demo["steps"]} == {"surface"}
+    assert html.is_file() and html.stat().st_size > 0
