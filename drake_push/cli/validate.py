@@ -6,7 +6,7 @@ import argparse
 
 from drake_push.cli.common import Command, add_json_flag, add_runner_options, add_seed, emit, int_in
 from drake_push.core.errors import InputError
-from drake_push.core.paths import output_dir, output_path
+from drake_push.core.paths import MCUBE_ENV, SHARED_ENV, mcube_dir, output_dir, output_path
 from drake_push.validation.scenes import N_VALIDATION
 from drake_push.viz.tables import format_fields, format_table, format_value
 
@@ -78,8 +78,12 @@ _MCUBE_COLS = ("surface", "shape", "speed_mm_s", "n", "pos_err_mm", "ori_err_deg
 
 
 def _mcube_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("directory", metavar="DIR", help="an MCube push directory "
-                   "(shapes.json + records/*.npz), e.g. shared/data/mcube_push")
+    p.add_argument("directory", metavar="DIR", nargs="?", default=None,
+                   help="an MCube push directory (shapes.json + records/*.npz; the MIT MCube "
+                   "pushing dataset with Zhou's evaluation logs), e.g. ../shared/data/mcube_push "
+                   f"from the repository root (default: ${MCUBE_ENV}, else "
+                   f"${SHARED_ENV}/data/mcube_push, else ../shared/data/mcube_push beside the "
+                   "repository)")
     p.add_argument("--limit", type=int_in(1, None), default=None,
                    help="only the first N records of each file (quick check)")
     p.add_argument("--limit-surface", choices=("ellipsoid", "exact"), default="ellipsoid",
@@ -132,6 +136,8 @@ def _mcube_run(args: argparse.Namespace) -> int:
         validate,
     )
 
+    if args.directory is None:
+        args.directory = mcube_dir()
     if args.calibrate is None:
         if args.plot is not None or args.bootstrap is not None:
             raise InputError("--plot and --bootstrap need --calibrate FRACTION")

@@ -118,3 +118,22 @@ def write_text_atomically(path: str | Path, text: str) -> Path:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+#: Environment variable naming the MCube push directory (``shapes.json`` + ``records/*.npz``).
+MCUBE_ENV = "DRAKE_PUSH_MCUBE"
+
+#: Environment variable naming a folder of shared data; the MCube pushes are its ``data/mcube_push``.
+SHARED_ENV = "DRAKE_PUSH_SHARED"
+
+
+def mcube_dir(environ: dict[str, str] | None = None) -> Path:
+    """Where the commands, tests and tutorials look for the MCube pushing data (the MIT MCube
+    planar pushing dataset converted, with Zhou's evaluation logs): ``$DRAKE_PUSH_MCUBE``, else
+    ``$DRAKE_PUSH_SHARED/data/mcube_push``, else ``../shared/data/mcube_push`` beside the
+    repository (the path need not exist; the caller says what is missing)."""
+    env = os.environ if environ is None else environ
+    if env.get(MCUBE_ENV):
+        return Path(env[MCUBE_ENV])
+    shared = Path(env[SHARED_ENV]) if env.get(SHARED_ENV) else Path(__file__).resolve().parents[3] / "shared"
+    return shared / "data" / "mcube_push"

@@ -1,5 +1,4 @@
 import json
-import os
 from pathlib import Path
 
 import numpy as np
@@ -7,14 +6,14 @@ import pytest
 
 from drake_push.cli import main
 from drake_push.core.errors import InputError
+from drake_push.core.paths import mcube_dir
 from drake_push.core.footprint import Ellipse
 from drake_push.mechanics import kernels
 from drake_push.mechanics.pusher import Pusher
 from drake_push.mechanics.simulate import line_path, simulate_push
 from drake_push.validation.mcube import STEP, validate
 
-SHARED = Path(os.environ.get("DRAKE_PUSH_SHARED", Path(__file__).resolve().parents[3] / "shared"))
-MCUBE = SHARED / "data" / "mcube_push"
+MCUBE = mcube_dir()
 
 
 def _synthetic_dir(tmp_path: Path) -> Path:
@@ -133,3 +132,16 @@ def test_calibrated_model_beats_zhou_on_held_out_real_pushes(capsys, tmp_path):
     assert o["n"] == cal["test_records"] == 4536 - cal["train_records"]
     assert o["pos_err_mm"] < o["zhou_quadratic_pos_err_mm"]
     assert o["ori_err_deg"] < o["zhou_quadratic_ori_err_deg"]
+
+
+def test_mcube_dir_env_then_shared_then_beside_the_repository(tmp_path):
+    assert mcube_dir({"DRAKE_PUSH_MCUBE": str(tmp_path)}) == tmp_path
+    assert mcube_dir({"DRAKE_PUSH_SHARED": str(tmp_path)}) == tmp_path / "data" / "mcube_push"
+    repo = Path(__file__).resolve().parents[2]
+    assert mcube_dir({}) == repo.parent / "shared" / "data" / "mcube_push"
+
+
+def test_validate_mcube_without_dir_uses_the_environment(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("DRAKE_PUSH_MCUBE", str(_synthetic_dir(tmp_path)))
+    assert main(["validate", "mcube", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["overall"]["n"] > 0
