@@ -6,8 +6,8 @@ import pytest
 
 from drake_push.cli import main
 from drake_push.core.errors import InputError
-from drake_push.core.paths import mcube_dir
 from drake_push.core.footprint import Ellipse
+from drake_push.core.paths import mcube_dir
 from drake_push.mechanics import kernels
 from drake_push.mechanics.pusher import Pusher
 from drake_push.mechanics.simulate import line_path, simulate_push
