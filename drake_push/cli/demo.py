@@ -59,7 +59,10 @@ def _target_grasped(value: bool | None, mode: str) -> str:
 
 def _summary_lines(r: dict) -> str:
     """Fields one per line; a list of records becomes an indented table."""
-    from drake_push.viz.tables import format_table  # loaded on use: keeps the CLI start-up fast
+    from drake_push.viz.tables import (  # loaded on use: keeps the CLI start-up fast
+        format_table,
+        format_value,
+    )
 
     lines = []
     for key, value in r.items():
@@ -71,7 +74,8 @@ def _summary_lines(r: dict) -> str:
         elif key == "target_grasped":
             lines.append(f"{key:24s} {_target_grasped(value, r.get('mode', 'kinematic'))}")
         else:
-            lines.append(f"{key:24s} {value:.3g}" if isinstance(value, float) else f"{key:24s} {value}")
+            lines.append(f"{key:24s} {value:.3g}" if isinstance(value, float)
+                         else f"{key:24s} {format_value(value)}")
     return "\n".join(lines)
 
 

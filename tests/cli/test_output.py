@@ -102,3 +102,9 @@ def test_clutter_demo_says_what_target_grasped_none_means():
 
 def test_table_rounds_floats():
     assert "0.1235" in format_table([{"x": 0.123456789}])
+
+
+def test_other_demo_summaries_round_nested_values():
+    text = demo._table({"scenario": "mpf_push", "final_true_pose": [0.860019443, 0.00923220421, -8.5e-08],
+                        "timings": {"plan_s": 0.123456789}})
+    assert not LONG.search(text) and "{" not in text and "plan_s 0.1235" in text
