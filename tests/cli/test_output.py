@@ -10,7 +10,7 @@ from drake_push.cli import bench, demo, plot, validate
 from drake_push.cli.common import emit
 from drake_push.viz.tables import format_fields, format_goals, format_table, format_value
 
-LONG = re.compile(r"\d\.\d{6,}")  # a float printed with more than 5 decimals
+LONG = re.compile(r"\.0*[1-9]\d{5,}")  # a float printed with 6 or more significant decimals
 
 
 def test_format_value_rounds_inside_containers():
