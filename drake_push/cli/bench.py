@@ -197,11 +197,16 @@ def _mpf_run(args: argparse.Namespace) -> int:
 MPF_RATE_PARTICLES = 500
 
 
-def mpf_not_applicable(config: dict) -> dict[str, str]:
-    """The MPF goals a run's configuration is too small for."""
+def mpf_not_applicable(out: dict) -> dict[str, str]:
+    """The MPF goals a run is too small for: the update rate is stated for 500 particles, the
+    PF's growth with resolution needs a resolution finer than the default one."""
+    config, growth = out["config"], out["pf_growth"]
     na = {}
     if config["particles"] < MPF_RATE_PARTICLES:
         na["mpf_at_least_1000_hz"] = f">= {MPF_RATE_PARTICLES} particles, this run has {config['particles']}"
+    if growth["finest_patches"] <= growth["from_patches"]:
+        na["pf_rmse_grows_with_resolution"] = (f"a resolution finer than the default "
+                                               f"{growth['from_patches']} patches")
     return na
 
 
@@ -217,7 +222,7 @@ def _mpf_table(out: dict) -> str:
     time_rows = [{"t_s": t["t"][i], "pf_rmse_mm": 1e3 * t["pf_rmse"][i],
                   "mpf_rmse_mm": 1e3 * t["mpf_rmse"][i]} for i in range(0, len(t["t"]), stride)]
     hz, cpu = out["max_update_hz"], out["max_update_hz_cpu"]
-    goals = format_goals(out["goals"], mpf_not_applicable(out["config"]))
+    goals = format_goals(out["goals"], mpf_not_applicable(out))
     g = out["pf_growth"]
     growth = (f"pf rmse from the default resolution ({g['from_patches']} patches) to the finest "
               f"({g['finest_patches']}): {1e3 * g['pf_growth']:+.2f} +- "

@@ -30,9 +30,11 @@ def test_goals_print_na_with_the_need():
     assert line == "a=yes  b=NO  c=n/a (needs >= 500 particles)"
 
 
-def test_mpf_rate_goal_is_na_below_500_particles():
-    assert "mpf_at_least_1000_hz" in bench.mpf_not_applicable({"particles": 100})
-    assert bench.mpf_not_applicable({"particles": 500}) == {}
+def test_mpf_goals_na_where_the_run_is_too_small():
+    quick = {"config": {"particles": 100}, "pf_growth": {"from_patches": 8, "finest_patches": 8}}
+    assert set(bench.mpf_not_applicable(quick)) == {"mpf_at_least_1000_hz", "pf_rmse_grows_with_resolution"}
+    full = {"config": {"particles": 500}, "pf_growth": {"from_patches": 8, "finest_patches": 32}}
+    assert bench.mpf_not_applicable(full) == {}
 
 
 def test_push_grasp_thesis_checks_na_on_a_small_run():
