@@ -35,8 +35,9 @@ def _table(r: dict) -> str:
 def _push_outcome(r: dict) -> str:
     """What the straight push did, in words: it stops at the first contact."""
     contacts = r["contacts_at_end"]
-    if contacts:
-        return f"pushed until contact ({', '.join(contacts)}); the hand stops there"
+    if contacts:  # "hand_body-object" pairs: name what the hand touched
+        touched = sorted({b for pair in contacts for b in pair.split("-") if not b.startswith("bh_")})
+        return f"pushed until contact with {', '.join(touched) or 'the hand'}; the hand stops there"
     return "pushed the full distance without touching anything"
 
 

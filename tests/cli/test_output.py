@@ -88,10 +88,11 @@ def _demo_result(mode: str, contacts: list[str], moved: dict[str, float]) -> dic
 
 
 def test_table_push_says_pushed_until_contact():
-    text = demo._table(_demo_result("kinematic", ["hand-target"], {"target": 0.0}))
-    assert "pushed until contact (hand-target)" in text
+    text = demo._table(_demo_result("kinematic", ["bh_palm-target", "bh_finger_1_knuckle-target"],
+                                    {"target": 0.0}))
+    assert "pushed until contact with target; the hand stops there" in text
     assert "kinematic mode: objects stay" in text and "nothing" not in text
-    text = demo._table(_demo_result("physics", ["hand-target"], {"target": 12.0, "can": 0.1}))
+    text = demo._table(_demo_result("physics", ["bh_palm-target"], {"target": 12.0, "can": 0.1}))
     assert "target 12 mm" in text and "can" not in text.split("moved")[1]
 
 
