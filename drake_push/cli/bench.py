@@ -33,7 +33,11 @@ def _clutter_bench_table(out: dict) -> str:
     for p, s in out["planners"].items():
         rows.append({"planner": p, **s, "thesis_eval_ms": 1e3 * THESIS[p][0],
                      "thesis_first_ms": 1e3 * THESIS[p][1]})
-    lines = [f"{out['scenes']} scenes", format_table(rows)]
+    lines = [f"{out['scenes']} scenes", format_table(rows),
+             "scenes_with_grasp: scenes where the planner found a grasp; scenes_with_grasp_top60: the "
+             "same among the 60 scenes with the fewest static grasps (the most cluttered); "
+             "eval_ms_mean: mean time per evaluated grasp; first_grasp_ms_median: median time to the "
+             "first grasp; thesis_eval_ms, thesis_first_ms: the thesis' numbers"]
     if "extras" in out:
         lines += ["", format_fields(out["extras"])]
     return "\n".join(lines)

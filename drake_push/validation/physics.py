@@ -241,4 +241,13 @@ def format_result(result: dict) -> str:
     cols = ["case", "drake_disp_mm", "drake_rot_deg", "ours_rot_deg", "pos_diff_mm",
             "ori_diff_deg", "pos_diff_centre_mm", "ori_diff_centre_deg", "drake_s", "ours_s"]
     return (format_table(result["cases"], cols)
-            + f"\n\nDrake / ours wall time: {result['drake_over_ours']:.0f}x")
+            + f"\n\nDrake / ours wall time: {result['drake_over_ours']:.0f}x\n\n" + COLUMNS_HELP)
+
+
+#: What the columns of :func:`format_result` mean.
+COLUMNS_HELP = """\
+drake_disp_mm, drake_rot_deg: how far Drake's MultibodyPlant moved and turned the object
+ours_rot_deg: how far our quasi-static model (uniform pressure) turned it
+pos_diff_mm, ori_diff_deg: our final pose (uniform pressure) minus Drake's, position and yaw
+pos_diff_centre_mm, ori_diff_centre_deg: the same with all pressure at the centre
+drake_s, ours_s: wall time of each simulation (s)"""

@@ -8,6 +8,7 @@ import re
 
 from drake_push.cli import bench, demo, plot, validate
 from drake_push.cli.common import emit
+from drake_push.validation.physics import COLUMNS_HELP
 from drake_push.viz.tables import format_fields, format_goals, format_table, format_value
 
 LONG = re.compile(r"\.0*[1-9]\d{5,}")  # a float printed with 6 or more significant decimals
@@ -111,3 +112,10 @@ def test_other_demo_summaries_round_nested_values():
     text = demo._table({"scenario": "mpf_push", "final_true_pose": [0.860019443, 0.00923220421, -8.5e-08],
                         "timings": {"plan_s": 0.123456789}})
     assert not LONG.search(text) and "{" not in text and "plan_s 0.1235" in text
+
+
+def test_columns_are_defined_under_the_tables():
+    for column in ("pos_diff_centre_mm", "ori_diff_centre_deg", "drake_disp_mm", "ours_s"):
+        assert column in COLUMNS_HELP
+    out = {"scenes": 2, "planners": {"clutter": {"scenes_with_grasp_top60": 1}}}
+    assert "scenes_with_grasp_top60: the same among the 60" in bench._clutter_bench_table(out)
