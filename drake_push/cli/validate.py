@@ -6,9 +6,9 @@ import argparse
 
 from drake_push.cli.common import Command, add_json_flag, add_runner_options, add_seed, emit, int_in
 from drake_push.core.errors import InputError
-from drake_push.core.paths import output_dir, output_path
+from drake_push.core.paths import MCUBE_ENV, SHARED_ENV, mcube_dir, output_dir, output_path
 from drake_push.validation.scenes import N_VALIDATION
-from drake_push.viz.tables import format_table
+from drake_push.viz.tables import format_fields, format_table, format_value
 
 
 def _capture_args(parser: argparse.ArgumentParser) -> None:
@@ -27,7 +27,7 @@ def _capture_run(args: argparse.Namespace) -> int:
     plot = output_path(args.plot, "--plot", figure=True) if args.plot else None
     out = validate_capture(args.object, args.distance, seed=args.seed, workers=args.workers, dask=args.dask,
                            plot=plot)
-    emit(out, args.json, lambda r: "\n".join(f"{k:18s} {v}" for k, v in r.items()))
+    emit(out, args.json, format_fields)
     return 0
 
 
@@ -48,9 +48,11 @@ def _clutter_table(out: dict) -> str:
     rows = [{"scene": r["scene"], "target_grasped": r["target_grasped"], "moved": ",".join(r["moved"]),
              "max_err_mm": max(r["obstacle_err_mm"].values(), default=0.0)} for r in out["_rows"]]
     return "\n".join([format_table(rows), f"target grasped in {out['target_grasped']} of {out['scenes']}",
-                      f"obstacle error mean {out['obstacle_err_mm_mean']} mm, "
-                      f"max {out['obstacle_err_mm_max']} mm",
-                      f"(pushed obstacles only: mean {out['_moved_err_mm_mean']} mm)"])
+                      f"obstacle error mean {format_value(out['obstacle_err_mm_mean'])} mm, "
+                      f"max {format_value(out['obstacle_err_mm_max'])} mm",
+                      f"(pushed obstacles only: mean {format_value(out['_moved_err_mm_mean'])} mm)",
+                      "max_err_mm: the largest final-position error of an obstacle in the scene, "
+                      "predicted vs Drake physics (mm)"])
 
 
 def _clutter_run(args: argparse.Namespace) -> int:
@@ -76,8 +78,12 @@ _MCUBE_COLS = ("surface", "shape", "speed_mm_s", "n", "pos_err_mm", "ori_err_deg
 
 
 def _mcube_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("directory", metavar="DIR", help="an MCube push directory "
-                   "(shapes.json + records/*.npz), e.g. shared/data/mcube_push")
+    p.add_argument("directory", metavar="DIR", nargs="?", default=None,
+                   help="an MCube push directory (shapes.json + records/*.npz; the MIT MCube "
+                   "pushing dataset with Zhou's evaluation logs), e.g. ../shared/data/mcube_push "
+                   f"from the repository root (default: ${MCUBE_ENV}, else "
+                   f"${SHARED_ENV}/data/mcube_push, else ../shared/data/mcube_push beside the "
+                   "repository)")
     p.add_argument("--limit", type=int_in(1, None), default=None,
                    help="only the first N records of each file (quick check)")
     p.add_argument("--limit-surface", choices=("ellipsoid", "exact"), default="ellipsoid",
@@ -130,6 +136,8 @@ def _mcube_run(args: argparse.Namespace) -> int:
         validate,
     )
 
+    if args.directory is None:
+        args.directory = mcube_dir()
     if args.calibrate is None:
         if args.plot is not None or args.bootstrap is not None:
             raise InputError("--plot and --bootstrap need --calibrate FRACTION")
