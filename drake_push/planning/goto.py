@@ -239,6 +239,17 @@ class GoToPlanner:
             self._set_ignored(())
 
     # planning
+    def checked_query(self, q_start, q_goal, avoid, who: str) -> tuple[np.ndarray, np.ndarray, list[str]]:
+        """A query's start and goal as 7-vectors and its avoid list, or an InputError naming ``who``."""
+        avoid = list(avoid)
+        for name in avoid:
+            if name not in self._object_bodies:
+                raise InputError(f"{who}: no movable object named {name!r} to avoid")
+        q_start, q_goal = (np.asarray(q, dtype=float).reshape(-1) for q in (q_start, q_goal))
+        if q_start.shape != (7,) or q_goal.shape != (7,) or not np.all(np.isfinite([*q_start, *q_goal])):
+            raise InputError(f"{who}: start and goal must be 7 finite joint angles")
+        return q_start, q_goal, avoid
+
     def plan(self, q_start, q_goal, *, seed: int = 0, time_limit: float = 2.0,
              max_checks: int = 20_000, penetrate: str = "if_blocked", avoid: Iterable[str] = (),
              shortcut_tries: int = 30, rrt_range: float = 1.0, compute_volume: bool = True,
@@ -255,13 +266,7 @@ class GoToPlanner:
         t0 = time.perf_counter()
         if penetrate not in PENETRATE_MODES:
             raise InputError(f"GoTo: penetrate must be one of {PENETRATE_MODES}, not {penetrate!r}")
-        avoid = list(avoid)
-        for name in avoid:
-            if name not in self._object_bodies:
-                raise InputError(f"GoTo: no movable object named {name!r} to avoid")
-        q_start, q_goal = (np.asarray(q, dtype=float).reshape(-1) for q in (q_start, q_goal))
-        if q_start.shape != (7,) or q_goal.shape != (7,) or not np.all(np.isfinite([*q_start, *q_goal])):
-            raise InputError("GoTo: start and goal must be 7 finite joint angles")
+        q_start, q_goal, avoid = self.checked_query(q_start, q_goal, avoid, "GoTo")
         for label, q in (("start", q_start), ("goal", q_goal)):
             if np.any(q < WAM_POSITION_LOWER - 1e-9) or np.any(q > WAM_POSITION_UPPER + 1e-9):
                 return self._failure(t0, f"{label} configuration outside the joint limits")

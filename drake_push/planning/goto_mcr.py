@@ -45,7 +45,6 @@ from collections.abc import Iterable
 import numpy as np
 from scipy.spatial import cKDTree
 
-from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import WAM_POSITION_LOWER, WAM_POSITION_UPPER
 from drake_push.planning.goto import GoToPlanner, GoToResult, shortcut
 from drake_push.planning.volumes import densify_path, find_penetrated
@@ -111,13 +110,7 @@ class MinConstraintGoTo:
         """
         t0 = time.perf_counter()
         goto = self.goto
-        avoid = list(avoid)
-        for name in avoid:
-            if name not in goto._object_bodies:
-                raise InputError(f"GoTo (MCR): no movable object named {name!r} to avoid")
-        q_start, q_goal = (np.asarray(q, dtype=float).reshape(-1) for q in (q_start, q_goal))
-        if q_start.shape != (7,) or q_goal.shape != (7,) or not np.all(np.isfinite([*q_start, *q_goal])):
-            raise InputError("GoTo (MCR): start and goal must be 7 finite joint angles")
+        q_start, q_goal, avoid = goto.checked_query(q_start, q_goal, avoid, "GoTo (MCR)")
         timings: dict[str, float] = {}
         if try_free_first:
             free = goto.plan(q_start, q_goal, seed=seed, time_limit=time_limit / 10, penetrate="never",
