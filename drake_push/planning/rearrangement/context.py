@@ -1,0 +1,154 @@
+"""What rearrangement planning in one scene precomputes and shares: the scene's fixed facts.
+
+Plans are monotone and every action is planned in the *initial* arrangement: an object moved by an
+action executed earlier ends outside the NGR, which holds the volume of every action executed
+later, and the objects of those later actions stay put until then (they are in ``avoid``). So one
+arrangement serves the whole search: one voxel grid, one uncertainty volume per movable object
+(from samples fixed by the seed), one GoTo planner (its checker has every object welded at its
+mean pose and filters the movable ones when a path may go through them), and arm models without
+the movable objects for the actions' IK (an action may sweep through movable objects; the volumes
+then say which).
+
+The grid covers the region of interest, not the arm's reach: every support of the scene (the
+objects stand on them and only there can they be placed) up to its clearance, plus a margin. Object
+volumes never leave it; the robot's volume does, and its points outside are only counted
+(:attr:`Volume.outside`), which is conservative for every test made here (FindPenetrated and the
+NGR test of a placement intersect a robot or NGR volume with an object volume, inside the grid).
+"""
+
+from __future__ import annotations
+
+import collections
+import dataclasses as dc
+import time
+from collections.abc import Iterable
+
+import numpy as np
+
+from drake_push.core.errors import InputError
+from drake_push.core.robot_facts import OPEN_HAND, PUSH_PRESHAPE, WAM_HOME, Preshape
+from drake_push.core.uncertainty import object_samples
+from drake_push.core.world import WorldModel
+from drake_push.planning.goto import GoToPlanner
+from drake_push.planning.goto_mcr import MinConstraintGoTo
+from drake_push.planning.volumes import DEFAULT_VOXEL, Grid, Volume, object_volume, union
+from drake_push.plant.kinematics import RobotPlanningModel
+
+#: Margin (m) of the region of interest around the supports.
+ROI_MARGIN = 0.10
+
+#: Height (m) above a support the region of interest covers at most (above that no object stands
+#: and none is placed; the arm's volume there is only counted).
+ROI_HEIGHT = 0.45
+
+
+@dc.dataclass
+class Budget:
+    """A planning budget: wall-clock seconds and Reconfigure nodes; the first reached stops the search."""
+
+    seconds: float = 10.0
+    nodes: int = 200
+    t0: float = dc.field(default_factory=time.perf_counter)
+    used_nodes: int = 0
+
+    def exhausted(self) -> str | None:
+        if time.perf_counter() - self.t0 > self.seconds:
+            return f"time budget of {self.seconds:g} s exhausted"
+        if self.used_nodes >= self.nodes:
+            return f"node budget of {self.nodes} Reconfigure calls exhausted"
+        return None
+
+    @property
+    def remaining_s(self) -> float:
+        return max(0.0, self.seconds - (time.perf_counter() - self.t0))
+
+
+def roi_grid(world: WorldModel, h: float = DEFAULT_VOXEL) -> Grid:
+    """The voxel grid over the scene's supports (see the module docstring)."""
+    if not world.supports:
+        raise InputError("rearrangement: the scene has no support surface to stand objects on")
+    lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+    for s in world.supports.values():
+        x0, y0, x1, y1 = s.region_W.bounds
+        top = s.z + min(s.clearance, ROI_HEIGHT)
+        lo = np.minimum(lo, [x0 - ROI_MARGIN, y0 - ROI_MARGIN, s.z - 0.01])
+        hi = np.maximum(hi, [x1 + ROI_MARGIN, y1 + ROI_MARGIN, top])
+    for o in world.objects.values():  # objects taller than the clearance (never, in valid scenes)
+        hi[2] = max(hi[2], o.z + o.type.height + 0.02)
+    return Grid.around(lo, hi, h)
+
+
+class RearrangementContext:
+    """The shared, precomputed facts of one rearrangement problem (see the module docstring).
+
+    ``seed`` fixes every object's uncertainty samples (the same ones for volumes, grasps and
+    placements) and seeds the GoTo planners. Construction is setup (models, checker, volumes),
+    reported in :attr:`setup_s`; per-action planning time accumulates in :attr:`timings`.
+    """
+
+    def __init__(self, world: WorldModel, *, seed: int = 0, h: float = DEFAULT_VOXEL,
+                 push_preshapes: Iterable[Preshape] = (PUSH_PRESHAPE,), goto_time_limit: float = 1.0,
+                 goto_variant: str = "rrt") -> None:
+        t0 = time.perf_counter()
+        if goto_variant not in ("rrt", "mcr"):
+            raise InputError(f"rearrangement: GoTo variant must be 'rrt' or 'mcr', not {goto_variant!r}")
+        self.world = world
+        self.seed = int(seed)
+        self.goto_variant = goto_variant
+        self.goto_time_limit = float(goto_time_limit)
+        self.grid = roi_grid(world, h)
+        rng = np.random.default_rng(self.seed)
+        self.samples: dict[str, np.ndarray] = {n: object_samples(o, rng) for n, o in world.objects.items()}
+        self.movable = [n for n, o in world.objects.items() if o.movable]
+        self.volumes: dict[str, Volume] = {
+            n: object_volume(world.objects[n].type, self.samples[n], world.objects[n].z, self.grid)
+            for n in self.movable}
+        q0 = WAM_HOME if world.initial_arm_q is None else world.initial_arm_q
+        self.q_home = np.asarray(q0, dtype=float)
+        self.goto = GoToPlanner(world, OPEN_HAND, grid=self.grid)
+        self.goto._object_volumes = self.volumes  # the same samples as everything else here
+        self._mcr = None
+        # Arm models without the movable objects (an action may go through them; volumes tell).
+        fixed = {n: o for n, o in world.objects.items() if not o.movable}
+        self.fixed_world = dc.replace(world, objects=fixed)
+        self._models: dict[Preshape, RobotPlanningModel] = {}
+        for p in push_preshapes:
+            self.model(p)
+        self._grasp_planners: dict[str, object] = {}
+        self.timings: collections.Counter[str] = collections.Counter()
+        self.setup_s = time.perf_counter() - t0
+
+    # shared models --------------------------------------------------------------------------
+    def model(self, preshape: Preshape) -> RobotPlanningModel:
+        """The arm model at ``preshape`` in the scene without its movable objects (built once)."""
+        if preshape not in self._models:
+            self._models[preshape] = RobotPlanningModel(self.fixed_world, preshape)
+        return self._models[preshape]
+
+    @property
+    def mcr(self):
+        """The minimum-constraint-removal GoTo on the shared GoTo planner (built on first use)."""
+        if self._mcr is None:
+            self._mcr = MinConstraintGoTo(self.goto)
+        return self._mcr
+
+    # volumes --------------------------------------------------------------------------------
+    def avoid_volume(self, avoid: Iterable[str]) -> Volume:
+        """avoidVol: the union of the uncertainty volumes of the ``avoid`` objects (empty if none)."""
+        vols = [self.volumes[n] for n in avoid if n in self.volumes]
+        return union(vols) if vols else self.grid.empty()
+
+    def object_volume(self, name: str, samples: np.ndarray) -> Volume:
+        """Volume(o, samples) of the object ``name`` on its support at the planar poses ``samples``."""
+        o = self.world.object(name)
+        return object_volume(o.type, np.asarray(samples, dtype=float).reshape(-1, 3), o.z, self.grid)
+
+    def penetrated(self, vol: Volume, exclude: Iterable[str] = ()) -> list[str]:
+        """FindPenetrated(vol, obj): the movable objects (less ``exclude``) whose uncertainty volume
+        ``vol`` may overlap."""
+        skip = set(exclude)
+        return [n for n in self.movable if n not in skip and vol.intersects(self.volumes[n])]
+
+    def timed(self, kind: str, seconds: float) -> None:
+        """Adds ``seconds`` of planning to the action kind ``kind``."""
+        self.timings[kind] += float(seconds)
