@@ -151,3 +151,49 @@ class AwayGoal:
 
 
 Goal = InHand | PoseGoal | AwayGoal
+
+
+# ---------------------------------------------------------------------------------------------
+# a whole plan
+
+
+@dc.dataclass(kw_only=True)
+class PlanningStep:
+    """One Reconfigure call that planned an action (for replays and the tutorial's timeline):
+    the object, the goal it was given, the NGR it was given (None at the first step) and the
+    action (with its GoTo to the next action) it chose."""
+
+    object: str
+    goal: Goal
+    ngr: Volume | None
+    action: ActionPlan
+    goto: ActionPlan | None
+    depth: int
+
+
+@dc.dataclass(kw_only=True)
+class RearrangementPlan(PlanResult):
+    """A rearrangement plan (``planner``: "pushing" or "pick_and_place") or a failure saying which
+    object could not be moved and why.
+
+    ``steps``: the actions in execution order, GoTos included, from the initial arm
+    configuration (the first step starts there); ``moved``: the objects moved, in execution order
+    (the goal object last); ``planning_steps``: the Reconfigure calls of the successful branch in
+    planning order (the goal object's first), with the NGR each was given; ``nodes``: Reconfigure
+    calls made in all; ``setup_s``: the context's construction (models, checker, volumes), not in
+    ``timings["total"]``; ``timings`` also holds planning seconds per action kind."""
+
+    goal_object: str = ""
+    goal: Goal | None = None
+    steps: list[ActionPlan] = dc.field(default_factory=list)
+    moved: list[str] = dc.field(default_factory=list)
+    planning_steps: list[PlanningStep] = dc.field(default_factory=list)
+    nodes: int = 0
+    setup_s: float = 0.0
+    #: On failure: the object that could not be moved (None if the failure is not about one).
+    failed_object: str | None = None
+
+    @property
+    def actions(self) -> list[ActionPlan]:
+        """The manipulation actions (GoTos left out), in execution order."""
+        return [s for s in self.steps if s.action != "goto"]
