@@ -93,7 +93,8 @@ class GraspPlanner:
     def __init__(self, world: WorldModel, target: str, proximals=PRESHAPE_PROXIMALS,
                  push_height: float = PUSH_HEIGHT, use_cache: bool = True, with_arm: bool = True,
                  region_d_max: float = 1.0, n_directions: int | None = None,
-                 offsets: tuple[float, ...] | None = None) -> None:
+                 offsets: tuple[float, ...] | None = None,
+                 models: dict[Preshape, RobotPlanningModel] | None = None) -> None:
         start = time.perf_counter()
         self.n_directions = N_DIRECTIONS if n_directions is None else int(n_directions)
         self.offsets = tuple(OFFSETS if offsets is None else offsets)
@@ -115,7 +116,12 @@ class GraspPlanner:
 
         self.apertures = {p: aperture(p) for p in self.preshapes}
         self.models: dict[Preshape, RobotPlanningModel] = {}
-        if with_arm:
+        if models is not None:  # shared (e.g. rearrangement's, without the movable objects)
+            missing = [p for p in self.preshapes if p not in models]
+            if missing:
+                raise InputError(f"grasp planner: no arm model for preshape(s) {missing}")
+            self.models = {p: models[p] for p in self.preshapes}
+        elif with_arm:
             others = {k: v for k, v in world.objects.items() if k != target}
             arm_world = dc.replace(world, objects=others)  # the world less the target, which the hand touches
             self.models = {p: RobotPlanningModel(arm_world, p) for p in self.preshapes}
@@ -153,20 +159,22 @@ class GraspPlanner:
 # --- Algorithm 1 -----------------------------------------------------------------------------------------
 
 def plan_push_grasp(planner: GraspPlanner, scene: GraspScene, max_arm_tries: int = MAX_ARM_TRIES,
-                    predict: bool = False) -> GraspPlan:
+                    predict: bool = False, directions: np.ndarray | None = None) -> GraspPlan:
     """Thesis Algorithm 1 over ``planner``'s search space; see the module docstring.
 
     The planar stages (back-off, capture, hand and object sweeps, reach) are evaluated for
     DIRECTION_CHUNK directions at a time, all their candidates at once (:func:`planar_stages`);
     the arm stage then walks the candidates that passed them in order of preference, at
     most ARM_CHECKS_PER_DIRECTION failing per direction (neighbouring offsets and apertures
-    of one direction fail the arm for the same reason)."""
+    of one direction fail the arm for the same reason). ``directions`` (rad, in order of
+    preference) replaces the planner's own candidate directions."""
     start, cpu = time.perf_counter(), time.process_time()
     fails = Failures()
     arm = ArmChecks(planner, max_arm_tries)
     per_direction: collections.Counter[float] = collections.Counter()
     n = 0
-    directions = candidate_directions(planner.world, scene.goal_samples[0], planner.n_directions)
+    if directions is None:
+        directions = candidate_directions(planner.world, scene.goal_samples[0], planner.n_directions)
     # Directions in chunks: a plan found among the preferred directions skips the rest.
     for chunk in np.array_split(directions, max(1, math.ceil(len(directions) / DIRECTION_CHUNK))):
         stages = planar_stages(planner, scene, chunk)

@@ -24,14 +24,16 @@ import time
 from collections.abc import Iterable
 
 import numpy as np
+import shapely
 
 from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import OPEN_HAND, PUSH_PRESHAPE, WAM_HOME, Preshape
 from drake_push.core.uncertainty import object_samples
-from drake_push.core.world import WorldModel
+from drake_push.core.world import WorldModel, place
 from drake_push.planning.goto import GoToPlanner
 from drake_push.planning.goto_mcr import MinConstraintGoTo
-from drake_push.planning.volumes import DEFAULT_VOXEL, Grid, Volume, object_volume, union
+from drake_push.planning.push_grasp import PRESHAPE_PROXIMALS, GraspPlanner
+from drake_push.planning.volumes import DEFAULT_VOXEL, Grid, RobotShapes, Volume, object_volume, union
 from drake_push.plant.kinematics import RobotPlanningModel
 
 #: Margin (m) of the region of interest around the supports.
@@ -87,7 +89,7 @@ class RearrangementContext:
     """
 
     def __init__(self, world: WorldModel, *, seed: int = 0, h: float = DEFAULT_VOXEL,
-                 push_preshapes: Iterable[Preshape] = (PUSH_PRESHAPE,), goto_time_limit: float = 1.0,
+                 grasp_proximals: Iterable[float] = PRESHAPE_PROXIMALS, goto_time_limit: float = 1.0,
                  goto_variant: str = "rrt") -> None:
         t0 = time.perf_counter()
         if goto_variant not in ("rrt", "mcr"):
@@ -112,9 +114,12 @@ class RearrangementContext:
         fixed = {n: o for n, o in world.objects.items() if not o.movable}
         self.fixed_world = dc.replace(world, objects=fixed)
         self._models: dict[Preshape, RobotPlanningModel] = {}
-        for p in push_preshapes:
+        self.grasp_proximals = tuple(grasp_proximals)
+        for p in (*self.grasp_preshapes, PUSH_PRESHAPE):
             self.model(p)
-        self._grasp_planners: dict[str, object] = {}
+        self._shapes: dict[Preshape, RobotShapes] = {OPEN_HAND: self.goto.shapes}
+        self._grasp_planners: dict[str, GraspPlanner] = {}
+        self._footprints: dict[str, object] = {}
         self.timings: collections.Counter[str] = collections.Counter()
         self.setup_s = time.perf_counter() - t0
 
@@ -126,7 +131,37 @@ class RearrangementContext:
         return self._models[preshape]
 
     @property
-    def mcr(self):
+    def grasp_preshapes(self) -> list[Preshape]:
+        return [Preshape(0.0, p) for p in self.grasp_proximals]
+
+    def shapes(self, preshape: Preshape) -> RobotShapes:
+        """The robot's covering points at ``preshape`` (for Volume(robot, tau)), built once."""
+        if preshape not in self._shapes:
+            self._shapes[preshape] = RobotShapes(self.model(preshape), self.grid.h)
+        return self._shapes[preshape]
+
+    def robot_volume(self, preshape: Preshape, qs: np.ndarray) -> Volume:
+        """Volume(robot, tau) of the joint path ``qs`` with the hand at ``preshape``."""
+        return self.shapes(preshape).volume(qs, self.grid)
+
+    def grasp_planner(self, obj: str) -> GraspPlanner:
+        """The ch. 2 grasp planner of ``obj`` (capture regions per preshape, the shared arm models
+        without the movable objects), built once."""
+        if obj not in self._grasp_planners:
+            self._grasp_planners[obj] = GraspPlanner(
+                self.world, obj, self.grasp_proximals,
+                models={p: self.model(p) for p in self.grasp_preshapes})
+        return self._grasp_planners[obj]
+
+    def footprint(self, name: str):
+        """The union of the object's outline over its samples (shapely, W), built once."""
+        if name not in self._footprints:
+            outline = self.world.object(name).type.section()
+            self._footprints[name] = shapely.union_all([place(outline, p) for p in self.samples[name]])
+        return self._footprints[name]
+
+    @property
+    def mcr(self) -> MinConstraintGoTo:
         """The minimum-constraint-removal GoTo on the shared GoTo planner (built on first use)."""
         if self._mcr is None:
             self._mcr = MinConstraintGoTo(self.goto)

@@ -1,0 +1,68 @@
+"""GoTo as a rearrangement action: the arm from one configuration to another (thesis 4.2.3),
+through :class:`~drake_push.planning.goto.GoToPlanner` (OMPL RRT-Connect, free first, then through
+the movable objects not avoided) or the minimum-constraint-removal GoTo
+(:class:`~drake_push.planning.goto_mcr.MinConstraintGoTo`: through the fewest movable objects).
+
+A held object moves with the hand (the MCR variant does not model one: a move with an object in the
+hand always uses RRT-Connect). ``keep_clear``: a volume the path may not overlap besides avoidVol
+(Algorithm 2 line 7: the manipulated object where the action left it).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+
+import numpy as np
+
+from drake_push.core.robot_facts import OPEN_HAND
+from drake_push.planning.goto import HeldObject
+from drake_push.planning.rearrangement.action import ActionPlan, Segment, failed
+from drake_push.planning.rearrangement.context import RearrangementContext
+from drake_push.planning.volumes import Volume
+
+#: Joint distance (rad) below which two configurations are the same and no GoTo is planned.
+SAME_Q = 1e-6
+
+
+def plan_goto_action(ctx: RearrangementContext, q_from: np.ndarray, q_to: np.ndarray, avoid: Sequence[str],
+                     *, held: HeldObject | None = None, keep_clear: Volume | None = None,
+                     label: str = "transit", preshape=None, seed: int | None = None) -> ActionPlan:
+    """A GoTo from ``q_from`` to ``q_to`` as an :class:`ActionPlan` (``action="goto"``), its
+    ``penetrated`` objects (never the held one nor the avoided ones), or a failure with a reason."""
+    t0 = time.perf_counter()
+    seed = ctx.seed if seed is None else seed
+    preshape = OPEN_HAND if preshape is None else preshape
+    avoid = [n for n in avoid if held is None or n != held.name]
+    q_from, q_to = np.asarray(q_from, dtype=float), np.asarray(q_to, dtype=float)
+    if np.linalg.norm(q_to - q_from) < SAME_Q:
+        res = None
+        path = np.array([q_from, q_to])
+        vol = ctx.grid.empty()
+        penetrated: list[str] = []
+    else:
+        if ctx.goto_variant == "mcr" and held is None:
+            res = ctx.mcr.plan(q_from, q_to, seed=seed, avoid=avoid, time_limit=4 * ctx.goto_time_limit)
+        else:
+            res = ctx.goto.plan(q_from, q_to, seed=seed, avoid=avoid, time_limit=ctx.goto_time_limit,
+                                penetrate="if_blocked", held=held)
+        if not res.success:
+            return _done(ctx, failed("goto", held.name if held else None, f"GoTo: {res.reason}"), t0)
+        path, vol = res.path, res.volume
+        penetrated = [n for n in res.penetrated if n not in avoid and (held is None or n != held.name)]
+    if keep_clear is not None and vol.intersects(keep_clear):
+        return _done(ctx, failed("goto", None, "GoTo: the path's volume overlaps the object just moved"), t0)
+    action = ActionPlan(success=True, planner="goto" if res is None else res.planner, action="goto",
+                        object=held.name if held else None,
+                        segments=[Segment(path, preshape, label, held=held.name if held else None)],
+                        volume=vol, penetrated=penetrated, in_hand=held is not None,
+                        X_HO=held.X_HO if held else None,
+                        info={"through_movable": bool(res is not None and res.through_movable)})
+    return _done(ctx, action, t0)
+
+
+def _done(ctx: RearrangementContext, action: ActionPlan, t0: float) -> ActionPlan:
+    dt = time.perf_counter() - t0
+    action.timings["total"] = dt
+    ctx.timed("goto", dt)
+    return action

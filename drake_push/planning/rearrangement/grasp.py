@@ -1,0 +1,210 @@
+"""PushGrasp and the static grasp as rearrangement actions (thesis 4.2.1): the ch. 2 planners
+inside the action interface ``(tau, nu) <- a(o, InHand, avoidVol)``.
+
+Differences from the stand-alone planners: only the objects in ``avoid`` (and the immovable
+geometry) are obstacles of the hand's and the object's planar sweeps; every other movable object
+may be swept through (the volumes then report it penetrated, and Reconfigure moves it first).
+The arm is IK'd and checked in models without the movable objects. PushGrasp ranks
+:data:`N_DIRECTIONS` pushing directions by how many movable objects the hand's corridor to the
+goal object crosses (fewest first; the planner's radial preference breaks ties), so the first plan
+found disturbs as few objects as it can.
+
+tau: "approach" (straight down from :data:`APPROACH_LIFT` above the push's start), "push" (the
+hand's straight push, ``pushed`` = the object; absent for a static grasp, whose approach is
+the straight move in), "close" (the fingers close on the object, which is held from then on).
+nu: the object's samples pushed along the plan by the batched quasi-static simulator under the
+capture region's worst-case parameters (:func:`~drake_push.planning.prediction.predict_motion`),
+every :data:`NU_STEP` m; a static grasp's nu is its samples (the hand does not touch them before
+closing). X_HO: the mean sample's final pose in the hand frame.
+
+The volume: Volume(robot, tau) (at the push preshape; the closed hand at the last configuration)
+plus Volume(o, nu). It must miss avoidVol.
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+import math
+import time
+from collections.abc import Sequence
+
+import numpy as np
+import shapely
+from pydrake.math import RigidTransform, RotationMatrix
+
+from drake_push.core.errors import InputError
+from drake_push.core.robot_facts import Preshape
+from drake_push.planning.grasp_candidates import candidate_directions
+from drake_push.planning.grasp_plan import GraspPlan
+from drake_push.planning.grasp_scene import GraspScene, make_scene
+from drake_push.planning.prediction import predict_motion
+from drake_push.planning.push_grasp import plan_push_grasp
+from drake_push.planning.rearrangement.action import ActionPlan, Segment, failed
+from drake_push.planning.rearrangement.context import RearrangementContext
+from drake_push.planning.static_grasp import plan_static_grasp
+from drake_push.planning.volumes import union
+from drake_push.plant.hand import preshape_for_aperture
+from drake_push.plant.kinematics import push_hand_pose
+
+#: Pushing directions PushGrasp ranks (the thesis' 36).
+N_DIRECTIONS = 36
+
+#: Height (m) above the push's start from which the hand comes straight down.
+APPROACH_LIFT = 0.12
+
+#: Length (m) of the hand's corridor behind the goal object counted by the direction ranking.
+CORRIDOR = 0.35
+
+#: Spacing (m of push) of nu's steps.
+NU_STEP = 0.02
+
+#: Straight-line IK step (m) of the approach.
+APPROACH_STEP = 0.03
+
+#: Plans tried when the first one's volume overlaps avoidVol (each such direction is dropped).
+MAX_PLANS = 3
+
+
+def closed_preshape(ctx: RearrangementContext, obj: str, preshape: Preshape) -> Preshape:
+    """The preshape the hand closes to on ``obj`` (its outline's width), or ``preshape`` when the
+    hand cannot close that far."""
+    width = 2 * float(ctx.world.object(obj).type.footprint().bounding_radius)
+    try:
+        return preshape_for_aperture(max(width, 0.06), preshape.spread)
+    except InputError:
+        return preshape
+
+
+def grasp_scene(ctx: RearrangementContext, obj: str, avoid: Sequence[str]) -> GraspScene:
+    """The planar scene of the grasp: ``obj``'s samples; obstacles the ``avoid`` objects' samples,
+    the immovable objects and boxes."""
+    keep = {n: o for n, o in ctx.world.objects.items() if n == obj or n in avoid or not o.movable}
+    world = dc.replace(ctx.world, objects=keep)
+    return make_scene(world, obj, goal_samples=ctx.samples[obj], obstacle_samples=ctx.samples)
+
+
+def ranked_directions(ctx: RearrangementContext, obj: str, avoid: Sequence[str], preferred: np.ndarray
+                      ) -> np.ndarray:
+    """:data:`N_DIRECTIONS` directions ordered by the number of movable objects (not ``obj``, not
+    avoided) whose sample outlines the hand's corridor crosses: a strip as wide as the open hand
+    from the object back along -direction :data:`CORRIDOR` m; ties in the order of ``preferred``."""
+    x, y = ctx.world.object(obj).pose[:2]
+    half = 0.16  # m: half the widest preshape's span
+    others = [n for n in ctx.movable if n != obj and n not in avoid]
+    prints = [ctx.footprint(n) for n in others]
+    rank = {float(d): i for i, d in enumerate(preferred)}
+    scored = []
+    for d in preferred:
+        c, s = math.cos(d), math.sin(d)
+        back = np.array([x - CORRIDOR * c, y - CORRIDOR * s])
+        n = np.array([-s, c]) * half
+        strip = shapely.Polygon([back + n, back - n, np.array([x, y]) - n, np.array([x, y]) + n])
+        hits = sum(strip.intersects(p) for p in prints)
+        scored.append((hits, rank[float(d)], float(d)))
+    return np.array([d for _, _, d in sorted(scored)])
+
+
+def _approach(model, X_WH0: RigidTransform, q0: np.ndarray) -> np.ndarray | None:
+    """Joint waypoints from :data:`APPROACH_LIFT` above X_WH0 straight down to ``q0`` (at X_WH0)."""
+    X_above = RigidTransform(X_WH0.rotation(), X_WH0.translation() + np.array([0.0, 0.0, APPROACH_LIFT]))
+    down = model.straight_path(X_above, [0.0, 0.0, -1.0], APPROACH_LIFT, step=APPROACH_STEP, q_seed=q0,
+                               max_joint_step=0.3)
+    if not down.success:
+        return None
+    return np.vstack([down.q[:-1], q0[None]])
+
+
+def _in_hand(plan: GraspPlan, X_WO_end: np.ndarray, z_hand: float, z_obj: float) -> RigidTransform:
+    """X_HO: the object at planar pose X_WO_end (on its support at z_obj) in the hand frame at the
+    plan's end (palm centre at z_hand)."""
+    X_WH = push_hand_pose([plan.X_Wh_end[0], plan.X_Wh_end[1], z_hand], plan.X_Wh_end[2])
+    X_WO = RigidTransform(RotationMatrix.MakeZRotation(float(X_WO_end[2])),
+                          [float(X_WO_end[0]), float(X_WO_end[1]), z_obj])
+    return X_WH.inverse() @ X_WO
+
+
+def plan_grasp_action(ctx: RearrangementContext, obj: str, avoid: Sequence[str], *, push: bool = True
+                      ) -> ActionPlan:
+    """PushGrasp (``push``) or the static grasp of ``obj`` (goal: in the hand) with ``avoid``'s
+    objects untouchable; an :class:`ActionPlan` or a failure with the planner's reason."""
+    t0 = time.perf_counter()
+    kind = "push_grasp" if push else "static_grasp"
+    o = ctx.world.object(obj)
+    if not o.type.graspable:
+        return _done(ctx, kind, failed(kind, obj, f"{obj} ({o.type.name}) is not graspable"), t0)
+    planner = ctx.grasp_planner(obj)
+    scene = grasp_scene(ctx, obj, avoid)
+    avoid_vol = ctx.avoid_volume(avoid)
+    directions = None
+    if push:
+        # the planner's radial preference, then the thesis' ranking by objects in the way
+        preferred = candidate_directions(ctx.world, scene.goal_samples[0], N_DIRECTIONS)
+        directions = ranked_directions(ctx, obj, avoid, preferred)
+    reason = ""
+    for _ in range(MAX_PLANS):
+        plan = (plan_push_grasp(planner, scene, directions=directions) if push
+                else plan_static_grasp(planner, scene))
+        if not plan.success:
+            reason = plan.reason if not reason else f"{reason}; then {plan.reason}"
+            break
+        action = _action(ctx, obj, kind, planner, scene, plan)
+        if isinstance(action, str):
+            reason = action
+        elif action.volume.intersects(avoid_vol):
+            reason = "the grasp's volume overlaps avoided object(s)"
+        else:
+            action.penetrated = ctx.penetrated(action.volume, exclude=[obj, *avoid])
+            return _done(ctx, kind, action, t0)
+        if not push:
+            break
+        directions = directions[np.abs(np.angle(np.exp(1j * (directions - plan.direction)))) > 1e-9]
+        if not len(directions):
+            break
+    return _done(ctx, kind, failed(kind, obj, reason or "no grasp"), t0)
+
+
+def _action(ctx: RearrangementContext, obj: str, kind: str, planner, scene: GraspScene, plan: GraspPlan
+            ) -> ActionPlan | str:
+    model = planner.models[plan.preshape]
+    descent = _approach(model, plan.X_WH[0], plan.q_arm[0])
+    if descent is None:
+        return "no straight approach from above to the grasp's start"
+    o = ctx.world.object(obj)
+    closed = closed_preshape(ctx, obj, plan.preshape)
+    segments = [Segment(descent, plan.preshape, "approach")]
+    if kind == "push_grasp":
+        segments.append(Segment(plan.q_arm, plan.preshape, "push", pushed=obj))
+        motion = predict_motion(planner, scene, plan, every=NU_STEP)  # (n, k, 3)
+        nu = np.transpose(motion, (1, 0, 2))
+    else:
+        segments.append(Segment(plan.q_arm, plan.preshape, "approach"))
+        nu = ctx.samples[obj][None]
+    segments.append(Segment(plan.q_arm[-1:], closed, "close", held=obj))
+    q_path = np.vstack([descent, plan.q_arm[1:]])
+    vol = union([ctx.robot_volume(plan.preshape, q_path),
+                 ctx.robot_volume(closed, plan.q_arm[-1:]),
+                 ctx.object_volume(obj, nu.reshape(-1, 3))])
+    z_hand = o.z + scene.push_height
+    X_HO = _in_hand(plan, nu[-1][0], z_hand, o.z)
+    return ActionPlan(success=True, planner=kind, action=kind, object=obj, segments=segments, nu=nu,
+                      in_hand=True, X_HO=X_HO, volume=vol,
+                      info={"direction": plan.direction, "push_distance": plan.push_distance,
+                            "aperture": plan.aperture, "preshape": plan.preshape, "closed": closed,
+                            "X_Wh_start": plan.X_Wh_start, "X_Wh_end": plan.X_Wh_end})
+
+
+def _done(ctx: RearrangementContext, kind: str, action: ActionPlan, t0: float) -> ActionPlan:
+    dt = time.perf_counter() - t0
+    action.timings["total"] = dt
+    ctx.timed(kind, dt)
+    return action
+
+
+def plan_push_grasp_action(ctx: RearrangementContext, obj: str, avoid: Sequence[str]) -> ActionPlan:
+    """PushGrasp of ``obj`` into the hand (see the module docstring)."""
+    return plan_grasp_action(ctx, obj, avoid, push=True)
+
+
+def plan_static_grasp_action(ctx: RearrangementContext, obj: str, avoid: Sequence[str]) -> ActionPlan:
+    """The static (uncertainty-TSR) grasp of ``obj`` (see the module docstring)."""
+    return plan_grasp_action(ctx, obj, avoid, push=False)

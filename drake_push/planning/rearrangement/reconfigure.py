@@ -1,0 +1,159 @@
+"""Reconfigure (thesis Algorithm 2): the monotone backward search over actions and orderings.
+
+``Reconfigure(o, G, NGR, move, avoid, r)``: for each action of the library (pushing actions before
+PickUp), plan it for ``o`` with goal ``G`` and the ``avoid`` objects untouchable, then a GoTo from
+its end to ``r`` (the start of the action planned before it, which executes after it) clear of the
+object where the action left it; the objects their volume penetrates join ``move``. When ``move``
+is empty this action executes first: a GoTo from the initial arm configuration to its start
+completes the plan (objects that GoTo would penetrate join ``move`` instead). Otherwise the
+volume joins the NGR, ``o`` joins ``avoid``, and each object of ``move`` in turn is planned
+recursively with goal ``StablePoses(i) - NGR`` and ``r`` the start of this action; the first
+that succeeds gives the plan, else the next action is tried (backtracking). Each object is moved
+at most once (monotone): an object in ``avoid`` is never penetrated.
+
+The search stops at a :class:`~drake_push.planning.rearrangement.context.Budget` (seconds and
+Reconfigure calls). A failure names the object that could not be moved and the reasons of its
+actions (the deepest such object of the search).
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+import math
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from drake_push.planning.goto import HeldObject
+from drake_push.planning.rearrangement.action import ActionPlan, AwayGoal, Goal, InHand, PlanningStep
+from drake_push.planning.rearrangement.context import Budget, RearrangementContext
+from drake_push.planning.rearrangement.goto_action import plan_goto_action
+from drake_push.planning.volumes import Volume
+
+#: An action of the library: ``(ctx, o, G, avoid) -> ActionPlan``.
+Action = Callable[[RearrangementContext, str, Goal, Sequence[str]], ActionPlan]
+
+
+@dc.dataclass(frozen=True)
+class ActionLibrary:
+    """The actions a planner may use: ``grasp`` for a goal of "in the hand", ``movers`` (in order)
+    for a pose goal or StablePoses - NGR."""
+
+    name: str
+    grasp: tuple[tuple[str, Action], ...]
+    movers: tuple[tuple[str, Action], ...]
+
+    def actions(self, goal: Goal) -> tuple[tuple[str, Action], ...]:
+        return self.grasp if isinstance(goal, InHand) else self.movers
+
+
+@dc.dataclass
+class _Failure:
+    """The deepest object the search could not move, and why."""
+
+    object: str | None = None
+    depth: int = -1
+    reasons: list[str] = dc.field(default_factory=list)
+
+    def note(self, obj: str, depth: int, reasons: list[str]) -> None:
+        if depth >= self.depth:
+            self.object, self.depth, self.reasons = obj, depth, list(reasons)
+
+    def text(self) -> str:
+        if self.object is None:
+            return "no action planned"
+        why = "; ".join(dict.fromkeys(self.reasons)) or "no action applies"
+        return f"could not move {self.object}: {why}"
+
+
+@dc.dataclass
+class SearchResult:
+    """The successful branch (execution order: (action, GoTo to the next) pairs, the first with the
+    GoTo from the initial configuration prepended) or None, with the failure."""
+
+    steps: list[ActionPlan] | None
+    planning_steps: list[PlanningStep]
+    failure: _Failure
+    stopped: str | None = None
+
+
+class Reconfigure:
+    """One search: the context, the action library and the budget (see the module docstring)."""
+
+    def __init__(self, ctx: RearrangementContext, library: ActionLibrary, budget: Budget) -> None:
+        self.ctx, self.library, self.budget = ctx, library, budget
+        self.failure = _Failure()
+        self.stopped: str | None = None
+
+    def run(self, obj: str, goal: Goal) -> SearchResult:
+        found = self._reconfigure(obj, goal, None, [], [], None, 0)
+        if found is None:
+            return SearchResult(None, [], self.failure, self.stopped)
+        steps, planning = found
+        return SearchResult(steps, planning[::-1], self.failure, self.stopped)
+
+    def _reconfigure(self, o: str, G: Goal, ngr: Volume | None, move: list[str], avoid: list[str],
+                     r: np.ndarray | None, depth: int):
+        ctx = self.ctx
+        self.budget.used_nodes += 1
+        reasons: list[str] = []
+        for kind, action_fn in self.library.actions(G):
+            stop = self.budget.exhausted()
+            if stop:
+                self.stopped = stop
+                reasons.append(stop)
+                break
+            a = action_fn(ctx, o, G, avoid)
+            if not a.success:
+                reasons.append(f"{kind}: {a.reason}")
+                continue
+            g = None
+            if r is not None:  # line 7: GoTo to the start of the next action, clear of o where it is left
+                held = HeldObject(o, a.X_HO) if a.in_hand else None
+                keep = None if a.in_hand else ctx.object_volume(o, a.final_samples)
+                g = plan_goto_action(ctx, a.q_end, r, avoid, held=held, keep_clear=keep)
+                if not g.success:
+                    reasons.append(f"{kind}: {g.reason}")
+                    continue
+            vol = a.volume if g is None else a.volume.union(g.volume)
+            move_next = list(dict.fromkeys([*move, *a.penetrated, *(g.penetrated if g else [])]))
+            move_next = [n for n in move_next if n != o]
+            if any(n in avoid for n in move_next):  # the actions check avoidVol; this is the invariant
+                reasons.append(f"{kind}: penetrates an object already planned ({', '.join(move_next)})")
+                continue
+            step = PlanningStep(object=o, goal=G, ngr=ngr, action=a, goto=g, depth=depth)
+            here = [a] if g is None else [a, g]
+            if not move_next:
+                first = plan_goto_action(ctx, ctx.q_home, a.q_start, avoid, label="transit")
+                if first.success and not first.penetrated:
+                    return [first, *here], [step]
+                if not first.success:
+                    reasons.append(f"{kind}: from the initial configuration: {first.reason}")
+                    continue
+                move_next = [n for n in first.penetrated if n != o]
+                if any(n in avoid for n in move_next):
+                    reasons.append(f"{kind}: the way from the initial configuration is blocked by "
+                                   f"{', '.join(move_next)}")
+                    continue
+            ngr_next = vol if ngr is None else ngr.union(vol)
+            avoid_next = [*avoid, o]
+            for i in self._order(move_next):
+                sub = self._reconfigure(i, AwayGoal(ngr_next), ngr_next, [n for n in move_next if n != i],
+                                        avoid_next, a.q_start, depth + 1)
+                if sub is not None:
+                    steps, planning = sub
+                    return [*steps, *here], [*planning, step]
+                if self.stopped:
+                    break
+            reasons.append(f"{kind}: could not clear {', '.join(move_next)} out of its way")
+            if self.stopped:
+                break
+        self.failure.note(o, depth, reasons)
+        return None
+
+    def _order(self, names: list[str]) -> list[str]:
+        """The order in which the objects to move are tried as the one moved just before: farthest
+        from the robot first (the nearer ones are then in the way of its action and are moved
+        before it)."""
+        p_WB = self.ctx.world.X_WB.translation()[:2]
+        return sorted(names, key=lambda n: -math.dist(self.ctx.world.object(n).pose[:2], p_WB))
