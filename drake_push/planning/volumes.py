@@ -395,6 +395,7 @@ class RobotShapes:
         if j is None:
             raise InputError(f"volumes: {body.name()} has no collision geometry to attach to")
         out = copy.copy(self)
+        out._centre_cache = None  # the bounding spheres change with the held object's points
         out.points = list(self.points)
         out.shapes = list(self.shapes)
         out.points[j] = np.concatenate([self.points[j],
@@ -414,23 +415,54 @@ class RobotShapes:
                 out[i, j] = body.EvalPoseInWorld(m._plant_context).GetAsMatrix4()
         return out
 
-    def world_points(self, qs: np.ndarray) -> np.ndarray:
-        """All covering points (3, k) in W over the configurations ``qs`` (n, 7), as columns."""
+    def world_points(self, qs: np.ndarray, grid: Grid | None = None) -> tuple[np.ndarray, int]:
+        """The covering points (3, k) in W over the configurations ``qs`` (n, 7), as columns, and how
+        many were left out: with a ``grid``, a body whose points' bounding sphere misses the grid's
+        box at a configuration is skipped (none of its points could be stored), its points counted
+        as left out."""
         X = self.body_poses(np.atleast_2d(qs))
-        chunks = [(np.matmul(X[:, j, :3, :3], pts.T) + X[:, j, :3, 3:4]).transpose(1, 0, 2).reshape(3, -1)
-                  for j, pts in enumerate(self.points)]
-        return np.concatenate(chunks, axis=1)
+        chunks, skipped = [], 0
+        if grid is not None:
+            lo = grid.origin
+            hi = grid.origin + np.asarray(grid.shape) * grid.h
+        for j, pts in enumerate(self.points):
+            Xj = X[:, j]
+            if grid is not None:
+                c = np.matmul(Xj[:, :3, :3], self._centres[j]) + Xj[:, :3, 3]
+                near = np.all((c + self._radii[j] >= lo) & (c - self._radii[j] <= hi), axis=1)
+                skipped += int(np.count_nonzero(~near)) * len(pts)
+                Xj = Xj[near]
+                if not len(Xj):
+                    continue
+            moved = np.matmul(Xj[:, :3, :3], pts.T) + Xj[:, :3, 3:4]
+            chunks.append(moved.transpose(1, 0, 2).reshape(3, -1))
+        return (np.concatenate(chunks, axis=1) if chunks else np.zeros((3, 0))), skipped
+
+    @property
+    def _centres(self) -> list[np.ndarray]:
+        if getattr(self, "_centre_cache", None) is None or len(self._centre_cache) != len(self.points):
+            self._centre_cache = [0.5 * (p.min(axis=0) + p.max(axis=0)) for p in self.points]
+            self._radius_cache = [float(np.linalg.norm(p - c, axis=1).max()) + self.h
+                                  for p, c in zip(self.points, self._centre_cache, strict=True)]
+        return self._centre_cache
+
+    @property
+    def _radii(self) -> list[float]:
+        self._centres  # noqa: B018 (fills both caches)
+        return self._radius_cache
 
     def volume(self, qs: np.ndarray, grid: Grid, densify: bool = True) -> Volume:
         """Volume(robot, tau) of the joint path ``qs`` (n, 7): at the checker's edge resolution when
-        ``densify`` (the default), else at the given configurations only."""
+        ``densify`` (the default), else at the given configurations only. Bodies far from the grid
+        are skipped (:meth:`world_points`), their points counted in ``outside``."""
         if abs(grid.h - self.h) > 1e-12:
             raise InputError(f"robot shapes built for voxels of {self.h} m, grid has {grid.h} m")
         qs = densify_path(self.model, qs) if densify else np.atleast_2d(np.asarray(qs, dtype=float))
         vol = grid.empty()
         chunk = max(1, 400_000 // max(1, sum(len(p) for p in self.points)))
         for i in range(0, len(qs), chunk):
-            vol.outside += grid._mark_columns(vol.occupancy, self.world_points(qs[i:i + chunk]))
+            pts, skipped = self.world_points(qs[i:i + chunk], grid)
+            vol.outside += skipped + grid._mark_columns(vol.occupancy, pts)
         _dilate(vol.occupancy)
         return vol
 
@@ -480,17 +512,61 @@ def object_part_shapes(obj_type: ObjectType) -> list[tuple[Shape, np.ndarray]]:
     return out
 
 
+def _section_points(part, s: float, padding: float) -> np.ndarray:
+    """Points (k, 2) in O of a 2-D lattice of spacing <= ``s`` kept within ``s / sqrt(2)`` of the
+    part's horizontal section grown by ``padding``: every point of it lies within ``s / sqrt(2)``
+    (along each axis within ``s / 2``) of a kept point."""
+    if part.kind == "cylinder":
+        r = part.size[0] + padding
+        half = np.array([r, r])
+    else:
+        half = np.array([part.size[0] / 2 + padding, part.size[1] / 2 + padding])
+    axes = [np.linspace(-a, a, max(2, math.ceil(2 * a / s) + 1)) for a in half]
+    pts = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 2)
+    rho = s / math.sqrt(2.0)
+    if part.kind == "cylinder":
+        d = np.hypot(pts[:, 0], pts[:, 1]) - r
+    else:
+        d = np.linalg.norm(np.maximum(np.abs(pts) - half, 0.0), axis=1)
+    return pts[d <= rho] + np.asarray(part.xy, dtype=float)
+
+
 def object_volume(obj_type: ObjectType, poses: np.ndarray, z: float, grid: Grid,
                   padding: float = 0.0) -> Volume:
     """Volume(o, U): the object on a support at height ``z`` at each planar pose (n, 3) of ``poses``
-    (x, y, theta). For Volume(o, nu) pass the samples of every step of nu, stacked."""
+    (x, y, theta). For Volume(o, nu) pass the samples of every step of nu, stacked.
+
+    Each part is a vertical prism: its section is covered by a 2-D lattice (spacing ``h / sqrt(2)``,
+    so every section point is within ``h / 2`` of a lattice point along each axis), each moved
+    lattice point marks the (at most 2 x 2) columns its square of half side ``h / 2`` touches, and
+    those columns are filled over the part's height range. Over-approximation at most ``1.5 h``
+    sideways and ``h`` up and down: conservative, and ~50 times cheaper than rasterising 3-D
+    points."""
     poses = np.atleast_2d(np.asarray(poses, dtype=float))
-    p_O = object_part_points(obj_type, grid.h, padding)
-    c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
-    x = c[:, None] * p_O[:, 0] - s[:, None] * p_O[:, 1] + poses[:, 0:1]
-    y = s[:, None] * p_O[:, 0] + c[:, None] * p_O[:, 1] + poses[:, 1:2]
-    zz = np.broadcast_to(p_O[:, 2] + z, x.shape)
-    return grid.rasterise(np.stack([x, y, zz], axis=-1).reshape(-1, 3), grid.h / 2)
+    vol = grid.empty()
+    occ = vol.occupancy
+    h, n = grid.h, np.asarray(grid.shape)
+    s = h / math.sqrt(2.0) * (1 - 1e-9)
+    c, sn = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+    for part in obj_type.parts:
+        p = _section_points(part, s, padding)
+        x = (c[:, None] * p[:, 0] - sn[:, None] * p[:, 1] + poses[:, 0:1]).ravel()
+        y = (sn[:, None] * p[:, 0] + c[:, None] * p[:, 1] + poses[:, 1:2]).ravel()
+        fx, fy = (x - grid.origin[0]) / h, (y - grid.origin[1]) / h
+        lo_x, hi_x = np.floor(fx - 0.5).astype(np.int64), np.floor(fx + 0.5).astype(np.int64)
+        lo_y, hi_y = np.floor(fy - 0.5).astype(np.int64), np.floor(fy + 0.5).astype(np.int64)
+        z0 = math.floor((z + part.z[0] - padding - grid.origin[2]) / h)
+        z1 = math.floor((z + part.z[1] + padding - grid.origin[2]) / h)
+        ix = np.concatenate([lo_x, lo_x, hi_x, hi_x])
+        iy = np.concatenate([lo_y, hi_y, lo_y, hi_y])
+        inside = (ix >= 0) & (ix < n[0]) & (iy >= 0) & (iy < n[1])
+        vol.outside += int(np.count_nonzero(~inside)) + (len(ix) if z0 < 0 or z1 >= n[2] else 0)
+        cols = np.zeros((n[0], n[1]), dtype=bool)
+        cols[ix[inside], iy[inside]] = True
+        za, zb = max(z0, 0), min(z1, n[2] - 1)
+        if za <= zb:
+            occ[:, :, za:zb + 1] |= cols[:, :, None]
+    return vol
 
 
 def uncertainty_volume(obj: WorldObject, grid: Grid, samples: np.ndarray | None = None,

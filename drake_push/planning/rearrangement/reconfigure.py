@@ -125,12 +125,12 @@ class Reconfigure:
             here = [a] if g is None else [a, g]
             if not move_next:
                 first = plan_goto_action(ctx, ctx.q_home, a.q_start, avoid, label="transit")
-                if first.success and not first.penetrated:
-                    return [first, *here], [step]
                 if not first.success:
                     reasons.append(f"{kind}: from the initial configuration: {first.reason}")
                     continue
-                move_next = [n for n in first.penetrated if n != o]
+                move_next = [n for n in first.penetrated if n != o]  # reaching o itself is fine
+                if not move_next:
+                    return [first, *here], [step]
                 if any(n in avoid for n in move_next):
                     reasons.append(f"{kind}: the way from the initial configuration is blocked by "
                                    f"{', '.join(move_next)}")
