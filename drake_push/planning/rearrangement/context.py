@@ -120,6 +120,9 @@ class RearrangementContext:
         self._shapes: dict[Preshape, RobotShapes] = {OPEN_HAND: self.goto.shapes}
         self._grasp_planners: dict[str, GraspPlanner] = {}
         self._footprints: dict[str, object] = {}
+        for n in self.movable:  # capture regions are precomputation (cached on disk), not planning
+            if world.objects[n].type.graspable:
+                self.grasp_planner(n)
         self.timings: collections.Counter[str] = collections.Counter()
         self.setup_s = time.perf_counter() - t0
 

@@ -62,7 +62,5 @@ def plan_goto_action(ctx: RearrangementContext, q_from: np.ndarray, q_to: np.nda
 
 
 def _done(ctx: RearrangementContext, action: ActionPlan, t0: float) -> ActionPlan:
-    dt = time.perf_counter() - t0
-    action.timings["total"] = dt
-    ctx.timed("goto", dt)
+    action.timings["total"] = time.perf_counter() - t0
     return action

@@ -194,9 +194,7 @@ def _action(ctx: RearrangementContext, obj: str, kind: str, planner, scene: Gras
 
 
 def _done(ctx: RearrangementContext, kind: str, action: ActionPlan, t0: float) -> ActionPlan:
-    dt = time.perf_counter() - t0
-    action.timings["total"] = dt
-    ctx.timed(kind, dt)
+    action.timings["total"] = time.perf_counter() - t0
     return action
 
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import dataclasses as dc
 import math
+import time
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -103,7 +104,7 @@ class Reconfigure:
                 self.stopped = stop
                 reasons.append(stop)
                 break
-            a = action_fn(ctx, o, G, avoid)
+            a = self._timed(kind, action_fn, ctx, o, G, avoid)
             if not a.success:
                 reasons.append(f"{kind}: {a.reason}")
                 continue
@@ -111,7 +112,7 @@ class Reconfigure:
             if r is not None:  # line 7: GoTo to the start of the next action, clear of o where it is left
                 held = HeldObject(o, a.X_HO) if a.in_hand else None
                 keep = None if a.in_hand else ctx.object_volume(o, a.final_samples)
-                g = plan_goto_action(ctx, a.q_end, r, avoid, held=held, keep_clear=keep)
+                g = self._timed("goto", plan_goto_action, ctx, a.q_end, r, avoid, held=held, keep_clear=keep)
                 if not g.success:
                     reasons.append(f"{kind}: {g.reason}")
                     continue
@@ -124,7 +125,7 @@ class Reconfigure:
             step = PlanningStep(object=o, goal=G, ngr=ngr, action=a, goto=g, depth=depth)
             here = [a] if g is None else [a, g]
             if not move_next:
-                first = plan_goto_action(ctx, ctx.q_home, a.q_start, avoid, label="transit")
+                first = self._timed("goto", plan_goto_action, ctx, ctx.q_home, a.q_start, avoid)
                 if not first.success:
                     reasons.append(f"{kind}: from the initial configuration: {first.reason}")
                     continue
@@ -150,6 +151,15 @@ class Reconfigure:
                 break
         self.failure.note(o, depth, reasons)
         return None
+
+    def _timed(self, kind: str, fn, *args, **kwargs) -> ActionPlan:
+        """``fn(*args, **kwargs)``, its wall-clock seconds added to the context's ``kind`` (the
+        kinds are disjoint: a PickUp's own grasp and GoTo count as PickUp, as in thesis Table 4.1)."""
+        t0 = time.perf_counter()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            self.ctx.timed(kind, time.perf_counter() - t0)
 
     def _order(self, names: list[str]) -> list[str]:
         """The order in which the objects to move are tried as the one moved just before: farthest
