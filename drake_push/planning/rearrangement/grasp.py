@@ -55,6 +55,9 @@ APPROACH_LIFT = 0.12
 #: Length (m) of the hand's corridor behind the goal object counted by the direction ranking.
 CORRIDOR = 0.35
 
+#: Half width (m) of that corridor: half the widest preshape's span.
+CORRIDOR_HALF_WIDTH = 0.16
+
 #: Spacing (m of push) of nu's steps.
 NU_STEP = 0.02
 
@@ -83,25 +86,24 @@ def grasp_scene(ctx: RearrangementContext, obj: str, avoid: Sequence[str]) -> Gr
     return make_scene(world, obj, goal_samples=ctx.samples[obj], obstacle_samples=ctx.samples)
 
 
+def corridor_hits(ctx: RearrangementContext, obj: str, avoid: Sequence[str], direction: float) -> int:
+    """How many movable objects (not ``obj``, not avoided) have a sample outline in the hand's
+    corridor for pushing ``obj`` along ``direction``: a strip as wide as the open hand from the
+    object back along -direction :data:`CORRIDOR` m."""
+    x, y = ctx.world.object(obj).pose[:2]
+    c, s = math.cos(direction), math.sin(direction)
+    back = np.array([x - CORRIDOR * c, y - CORRIDOR * s])
+    n = np.array([-s, c]) * CORRIDOR_HALF_WIDTH
+    strip = shapely.Polygon([back + n, back - n, np.array([x, y]) - n, np.array([x, y]) + n])
+    return sum(strip.intersects(ctx.footprint(m)) for m in ctx.movable if m != obj and m not in avoid)
+
+
 def ranked_directions(ctx: RearrangementContext, obj: str, avoid: Sequence[str], preferred: np.ndarray
                       ) -> np.ndarray:
-    """:data:`N_DIRECTIONS` directions ordered by the number of movable objects (not ``obj``, not
-    avoided) whose sample outlines the hand's corridor crosses: a strip as wide as the open hand
-    from the object back along -direction :data:`CORRIDOR` m; ties in the order of ``preferred``."""
-    x, y = ctx.world.object(obj).pose[:2]
-    half = 0.16  # m: half the widest preshape's span
-    others = [n for n in ctx.movable if n != obj and n not in avoid]
-    prints = [ctx.footprint(n) for n in others]
-    rank = {float(d): i for i, d in enumerate(preferred)}
-    scored = []
-    for d in preferred:
-        c, s = math.cos(d), math.sin(d)
-        back = np.array([x - CORRIDOR * c, y - CORRIDOR * s])
-        n = np.array([-s, c]) * half
-        strip = shapely.Polygon([back + n, back - n, np.array([x, y]) - n, np.array([x, y]) + n])
-        hits = sum(strip.intersects(p) for p in prints)
-        scored.append((hits, rank[float(d)], float(d)))
-    return np.array([d for _, _, d in sorted(scored)])
+    """The ``preferred`` directions ordered by :func:`corridor_hits` (fewest first; ties keep the
+    order of ``preferred``)."""
+    hits = [corridor_hits(ctx, obj, avoid, float(d)) for d in preferred]
+    return np.asarray(preferred, dtype=float)[np.argsort(hits, kind="stable")]
 
 
 def _approach(model, X_WH0: RigidTransform, q0: np.ndarray) -> np.ndarray | None:

@@ -1,0 +1,71 @@
+"""PushGrasp and the static grasp as rearrangement actions."""
+
+import numpy as np
+import pytest
+
+from drake_push import DIAGRAMS_DIR
+from drake_push.planning.rearrangement.context import RearrangementContext
+from drake_push.planning.rearrangement.grasp import (
+    N_DIRECTIONS,
+    corridor_hits,
+    plan_push_grasp_action,
+    plan_static_grasp_action,
+    ranked_directions,
+)
+from drake_push.planning.volumes import densify_path
+from drake_push.scenario.resolve import load_world
+
+
+@pytest.fixture(scope="module")
+def ctx():
+    return RearrangementContext(load_world(DIAGRAMS_DIR / "push_grasp_clutter.yaml"))
+
+
+def test_push_grasp_action_holds_the_object_and_covers_its_motion(ctx):
+    a = plan_push_grasp_action(ctx, "target", [])
+    assert a.success, a.reason
+    assert [s.label for s in a.segments] == ["approach", "push", "close"]
+    assert a.segments[1].pushed == "target" and a.segments[2].held == "target"
+    assert a.in_hand and a.X_HO is not None
+    np.testing.assert_allclose(a.nu[0], ctx.samples["target"])
+    # every configuration the checker visits lies in the volume (the hand's palm centre, sampled)
+    qs = densify_path(ctx.goto.model, np.vstack([s.q for s in a.segments[:2]]))
+    model = ctx.model(a.info["preshape"])
+    palms = np.array([model.hand_pose(q).translation() for q in qs[::5]])
+    assert a.volume.contains(palms).all()
+    # the object's predicted poses are in it too
+    z = ctx.world.objects["target"].z + 0.05
+    assert a.volume.contains(np.column_stack([a.nu.reshape(-1, 3)[:, :2], np.full(a.nu.size // 3, z)])).all()
+    assert "target" not in a.penetrated
+
+
+def test_avoided_objects_are_never_penetrated(ctx):
+    free = plan_push_grasp_action(ctx, "target", [])
+    assert free.success
+    avoid = list(free.penetrated) or ["can"]
+    a = plan_push_grasp_action(ctx, "target", avoid)
+    if a.success:
+        assert not set(avoid) & set(a.penetrated)
+        assert not a.volume.intersects(ctx.avoid_volume(avoid))
+    else:
+        assert a.reason
+
+
+def test_directions_ranked_by_objects_in_the_corridor(ctx):
+    preferred = np.linspace(0, 2 * np.pi, N_DIRECTIONS, endpoint=False)
+    ranked = ranked_directions(ctx, "target", [], preferred)
+    assert sorted(ranked.tolist()) == sorted(preferred.tolist())
+    hits = [corridor_hits(ctx, "target", [], d) for d in ranked]
+    assert hits == sorted(hits) and hits[-1] > hits[0]
+    # avoided objects do not count (they are obstacles of the planar sweeps instead)
+    assert all(corridor_hits(ctx, "target", list(ctx.movable), d) == 0 for d in preferred)
+
+
+def test_static_grasp_fails_under_large_uncertainty_and_names_why(ctx):
+    a = plan_static_grasp_action(ctx, "target", [])  # 1.5 cm / 0.1 rad: no static grasp encloses it
+    assert not a.success and "grasp zone" in a.reason
+
+
+def test_ungraspable_object_fails_with_reason(ctx):
+    a = plan_push_grasp_action(ctx, "big_box", [])
+    assert not a.success and "not graspable" in a.reason

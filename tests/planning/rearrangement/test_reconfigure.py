@@ -1,0 +1,91 @@
+"""Reconfigure (Algorithm 2) on stub actions whose volumes say which objects they penetrate: the
+search's order, monotonicity, backtracking, budget and failure reasons, independent of geometry."""
+
+import pytest
+
+from drake_push import DIAGRAMS_DIR
+from drake_push.core.robot_facts import OPEN_HAND
+from drake_push.planning.rearrangement.action import ActionPlan, AwayGoal, InHand, Segment, failed
+from drake_push.planning.rearrangement.context import Budget, RearrangementContext
+from drake_push.planning.rearrangement.reconfigure import ActionLibrary, Reconfigure
+from drake_push.planning.volumes import union
+from drake_push.scenario.resolve import load_world
+
+
+@pytest.fixture(scope="module")
+def ctx():
+    return RearrangementContext(load_world(DIAGRAMS_DIR / "table_push.yaml"))
+
+
+def stub(ctx, touches: dict[str, list[str]], fails: set[str] = frozenset(), calls: list | None = None):
+    """An action whose volume is the union of the volumes of the objects ``touches[o]``."""
+
+    def act(c, o, goal, avoid):
+        if calls is not None:
+            calls.append((o, type(goal).__name__, tuple(avoid)))
+        if o in fails:
+            return failed("sweep", o, f"{o} is stuck")
+        names = touches.get(o, [])
+        vol = union([c.volumes[n] for n in names]) if names else c.grid.empty()
+        if vol.intersects(c.avoid_volume(avoid)):
+            return failed("sweep", o, "would hit an avoided object")
+        return ActionPlan(success=True, action="sweep", object=o, planner="sweep",
+                          segments=[Segment(c.q_home, OPEN_HAND, "sweep", pushed=o)], volume=vol,
+                          penetrated=c.penetrated(vol, exclude=[o, *avoid]))
+    return act
+
+
+def test_blockers_are_moved_first_in_a_valid_order(ctx):
+    touches = {"target": ["can", "shaker"], "can": ["shaker"]}
+    calls = []
+    lib = ActionLibrary("t", grasp=(("push_grasp", stub(ctx, touches, calls=calls)),),
+                        movers=(("sweep", stub(ctx, touches, calls=calls)),))
+    r = Reconfigure(ctx, lib, Budget(30, 50)).run("target", InHand())
+    assert r.steps is not None, r.failure.text()
+    order = [s.object for s in r.steps if s.action != "goto"]
+    assert order[-1] == "target" and set(order) == {"target", "can", "shaker"}
+    assert order.index("shaker") < order.index("can")  # can's action penetrates the shaker
+    assert r.steps[0].action == "goto"  # from the initial configuration
+    # monotone: every later call avoids the objects already planned
+    assert all("target" in avoid for o, _, avoid in calls if o != "target")
+    # the planning steps run backwards from the goal, each with the NGR of those before
+    assert r.planning_steps[0].object == "target"
+    assert r.planning_steps[0].ngr is None and r.planning_steps[1].ngr is not None
+    assert isinstance(r.planning_steps[1].goal, AwayGoal)
+
+
+def test_backtracks_over_actions_and_orderings(ctx):
+    touches = {"target": ["can", "shaker"]}
+    second = stub(ctx, touches)
+    lib = ActionLibrary("t", grasp=(("push_grasp", stub(ctx, touches)),),
+                        movers=(("sweep", stub(ctx, touches, fails={"can"})), ("pickup", second)))
+    r = Reconfigure(ctx, lib, Budget(30, 50)).run("target", InHand())
+    assert r.steps is not None
+    kinds = {s.object: s.action for s in r.steps if s.action != "goto"}
+    assert set(kinds) == {"target", "can", "shaker"}
+
+
+def test_a_blocker_that_cannot_move_is_named(ctx):
+    touches = {"target": ["can"]}
+    lib = ActionLibrary("t", grasp=(("push_grasp", stub(ctx, touches)),),
+                        movers=(("sweep", stub(ctx, touches, fails={"can"})),))
+    r = Reconfigure(ctx, lib, Budget(30, 50)).run("target", InHand())
+    assert r.steps is None
+    assert r.failure.object == "can" and "can is stuck" in r.failure.text()
+
+
+def test_cycles_are_refused_by_monotonicity(ctx):
+    # the can's only action would push the target, which is already planned: no plan
+    touches = {"target": ["can"], "can": ["target"]}
+    lib = ActionLibrary("t", grasp=(("push_grasp", stub(ctx, touches)),),
+                        movers=(("sweep", stub(ctx, touches)),))
+    r = Reconfigure(ctx, lib, Budget(30, 50)).run("target", InHand())
+    assert r.steps is None and r.failure.object == "can"
+
+
+def test_node_budget_stops_the_search(ctx):
+    touches = {"target": ["can", "shaker", "poptarts"]}
+    lib = ActionLibrary("t", grasp=(("push_grasp", stub(ctx, touches)),),
+                        movers=(("sweep", stub(ctx, touches, fails={"can", "shaker", "poptarts"})),))
+    r = Reconfigure(ctx, lib, Budget(30, 2)).run("target", InHand())
+    assert r.steps is None and r.stopped and "node budget" in r.stopped
