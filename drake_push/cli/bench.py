@@ -293,6 +293,66 @@ def _search_table(out: dict) -> str:
     return "\n\n".join([format_table(rows), format_table(summary), shelf])
 
 
+def _rearrangement_args(parser: argparse.ArgumentParser) -> None:
+    add_json_flag(parser)
+    add_seed(parser)
+    add_runner_options(parser)
+    parser.add_argument("--random", type=int_in(0, 10_000), default=100, metavar="N",
+                        help="scenes in the random set (default %(default)s; 0 leaves it out)")
+    parser.add_argument("--runs", type=int_in(1, 100), default=3,
+                        help="runs per Table 4.1 scene (default %(default)s)")
+    parser.add_argument("--parts", nargs="+", choices=("table", "figures", "random"),
+                        default=["table", "figures", "random"], help="which parts to run (default: all)")
+    parser.add_argument("-o", "--plot", default=None, metavar="PNG",
+                        help="write a figure: planning seconds per action kind and per planner")
+    parser.add_argument("--rows", action="store_true", help="add the per-scene rows to the JSON")
+
+
+def _rearrangement_run(args: argparse.Namespace) -> int:
+    from drake_push.bench import rearrangement as bench  # loaded on use: keeps the CLI start-up fast
+
+    plot = output_path(args.plot, "--plot", figure=True) if args.plot else None
+    parts = tuple(p for p in args.parts if p != "random" or args.random > 0)
+    out = bench.run_bench(random_scenes=args.random, seed0=args.seed, runs=args.runs, workers=args.workers,
+                          dask=args.dask, parts=parts)
+    rows = out.pop("rows")
+    if plot is not None:
+        from drake_push.viz.rearrangement_plot import plot_bench  # loaded on use: matplotlib is slow to load
+
+        plot_bench(out, rows, plot)
+        out["plot"] = str(plot)
+    if args.rows:
+        out["rows"] = rows
+    emit(out, args.json, _rearrangement_table)
+    return 0
+
+
+def _rearrangement_table(out: dict) -> str:
+    from drake_push.bench.rearrangement import THESIS_TABLE  # loaded on use: keeps the CLI start-up fast
+
+    lines = []
+    t = out.get("table_4_1") or {}
+    if t:
+        rows = [{"planner": p, **{k: v for k, v in t[p].items()},
+                 "thesis_total_s": THESIS_TABLE[p]["total_s"]} for p in ("pushing", "pick_and_place")]
+        lines += [f"Table 4.1: {t['scenes']} scenes x runs = {t['runs']}, both planners found a plan in "
+                  f"{t['both_found']}", format_table(rows),
+                  "total_s: mean planning seconds (goto_s, pickup_s, sweep_s, pushgrasp_s: by action kind); "
+                  "actions, objects_moved: per plan; execution_s: the plan's duration; thesis_total_s: "
+                  "thesis Table 4.1"]
+    if out.get("figures"):
+        rows = [{"figure": f, "planner": p, **{k: v for k, v in s.items() if k != "reason"}}
+                for f, per in out["figures"].items() for p, s in per.items()]
+        lines += ["", format_table(rows)]
+    if out.get("random"):
+        r = out["random"]
+        rows = [{"planner": p, **s} for p, s in r["planners"].items()]
+        lines += ["", f"random set: {r['scenes']} scenes", format_table(rows)]
+    if out.get("goals"):
+        lines += ["", format_goals(out["goals"])]
+    return "\n".join(lines)
+
+
 COMMANDS = [
     Command("mechanics", "batched push simulation throughput and speed-up over Drake's "
             "contact simulation", _mechanics_bench_args, _mechanics_bench_run, group="bench"),
@@ -305,6 +365,9 @@ COMMANDS = [
     Command(name="search", group="bench",
             help="object search: greedy / A* / CC / random on random table scenes",
             add_arguments=_search_args, run=_search_run),
+    Command(name="rearrangement", group="bench",
+            help="thesis ch. 4: pushing vs pick-and-place rearrangement (Table 4.1, figures, random set)",
+            add_arguments=_rearrangement_args, run=_rearrangement_run),
     Command(name="mpf", group="bench",
             help="manifold vs conventional particle filter (thesis Fig. 6.7)",
             add_arguments=_mpf_args, run=_mpf_run),
