@@ -319,7 +319,7 @@ def _rearrangement_run(args: argparse.Namespace) -> int:
     if plot is not None:
         from drake_push.viz.rearrangement_plot import plot_bench  # loaded on use: matplotlib is slow to load
 
-        plot_bench(out, rows, plot)
+        plot_bench(out, rows, plot, bench.THESIS_TABLE)
         out["plot"] = str(plot)
     if args.rows:
         out["rows"] = rows
