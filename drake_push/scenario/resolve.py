@@ -74,12 +74,17 @@ def build_world(scenario: Scenario, where: str = "<scenario>") -> WorldModel:
                                       u.samples, o.movable)
     _check_no_interpenetration(objects, boxes, where)
     q0 = scenario.robot.initial_arm_q
-    return WorldModel(
+    world = WorldModel(
         scenario, objects, supports, boxes, pose3_to_transform(scenario.robot.base),
         furniture=furniture, obstacles=obstacles,
         initial_arm_q=np.asarray(q0, dtype=float) if q0 is not None else None,
         camera=resolve_camera(scenario.camera) if scenario.camera is not None else None,
     )
+    if scenario.task.rearrange is not None:  # the goal pose's geometry needs the world
+        from drake_push.scenario.rearrangement import check_rearrange_task  # planning's goal types: only here
+
+        check_rearrange_task(world, where)
+    return world
 
 
 def resolve_camera(camera: SceneCamera) -> Camera:

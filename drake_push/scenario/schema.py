@@ -90,6 +90,31 @@ class ObstacleConfig:
     yaw_deg: float = 0.0
 
 
+#: Goals of a rearrangement task (``task.rearrange.goal``).
+REARRANGE_GOALS = ("in_hand", "pose")
+#: Action libraries (thesis 4.3.2): push-grasp, sweep, pick-up and GoTo; or pick-up (no push) and GoTo.
+REARRANGE_PLANNERS = ("pushing", "pick_and_place")
+#: GoTo planners: an RRT allowed through any movable object, or minimum constraint removal.
+REARRANGE_GOTOS = ("rrt", "mcr")
+
+
+@dc.dataclass
+class RearrangeTask:
+    """Rearrangement planning (thesis ch. 4): bring ``goal_object`` into the hand or to a pose,
+    moving whatever is in the way. The geometric checks of the goal pose (on a support, clear of
+    furniture and immovable obstacles) need the resolved world: see
+    :mod:`drake_push.scenario.rearrangement`."""
+
+    goal_object: str = ""  # the object to bring to its goal
+    goal: str = "in_hand"  # one of REARRANGE_GOALS
+    goal_pose: PlanarPose | None = None  # with goal "pose": where (x, y in m, theta in deg)
+    #: "FURNITURE/SUPPORT" of the goal pose; may be left out where unambiguous.
+    goal_support: str | None = None
+    goal_tolerance: float = 0.03  # m: the goal region's radius around goal_pose
+    planner: str = "pushing"  # one of REARRANGE_PLANNERS
+    goto: str = "rrt"  # one of REARRANGE_GOTOS
+
+
 @dc.dataclass
 class TaskConfig:
     #: Which demo ``drake-push demo`` runs (see drake_push.demos.DEMOS); None: inferred
@@ -98,6 +123,7 @@ class TaskConfig:
     push: PushTask | None = None
     grasp_target: str | None = None
     search_target: str | None = None
+    rearrange: RearrangeTask | None = None
 
 
 def _default_camera() -> CameraConfig:
@@ -391,6 +417,7 @@ RANGES: dict[str, tuple[float, float, str]] = {
     "task.push.standoff": (0.0, 1.0, "m"),
     "task.push.height": (0.0, 0.5, "m"),
     "task.push.speed": (0.01, 1.0, "m/s"),
+    "task.rearrange.goal_tolerance": (0.0, 0.5, "m"),
     "simulation.plant.time_step": (1e-4, 0.01, "s"),
     "simulation.plant.penetration_allowance": (1e-6, 0.1, "m"),
     "simulation.plant.stiction_tolerance": (1e-7, 0.1, "m/s"),
@@ -399,7 +426,8 @@ RANGES: dict[str, tuple[float, float, str]] = {
 }
 
 #: Fields whose low end is open (``(0, 2]``: zero itself is out of range).
-OPEN_LOW = {"obstacle.size", "camera.focal_px", "camera.range", "task.push.distance", "task.push.height"}
+OPEN_LOW = {"obstacle.size", "camera.focal_px", "camera.range", "task.push.distance", "task.push.height",
+            "task.rearrange.goal_tolerance"}
 
 
 def check_number(value: typing.Any, field: str, kind: str) -> None:
@@ -457,6 +485,9 @@ def _check_values(s: Scenario, where: str) -> None:
     identifiers += [(f"objects[{i}].type", o.type) for i, o in enumerate(s.objects)]
     identifiers += [(f"objects[{i}].support", o.support) for i, o in enumerate(s.objects)]
     identifiers += [("task.demo", s.task.demo)]
+    if s.task.rearrange is not None:
+        identifiers += [(f"task.rearrange.{k}", getattr(s.task.rearrange, k))
+                        for k in ("goal_object", "goal", "goal_support", "planner", "goto")]
     for field, value in identifiers:  # names of types, supports, demos: echoed in later messages
         if value is not None and len(value) > MAX_IDENTIFIER:
             raise InputError(f"{field}: at most {MAX_IDENTIFIER} characters, got {excerpt(value)}")
@@ -493,6 +524,8 @@ def _check_values(s: Scenario, where: str) -> None:
                           ("task.search_target", t.search_target)):
         if target is not None and target not in object_names:
             raise InputError(f"{field}: no object named {excerpt(target)}")
+    if t.rearrange is not None:
+        _check_rearrange(t.rearrange, object_names)
     plant = s.simulation.plant
     for name in ("time_step", "penetration_allowance", "stiction_tolerance", "sap_near_rigid_threshold"):
         check_number(getattr(plant, name), f"simulation.plant.{name}", f"simulation.plant.{name}")
@@ -515,6 +548,31 @@ def _check_values(s: Scenario, where: str) -> None:
 
 
 _NAME = re.compile(r"[A-Za-z0-9_]{1,64}")
+
+
+def _check_rearrange(r: RearrangeTask, object_names: set[str]) -> None:
+    """The rearrangement task's names, enums and numbers (its goal pose's geometry is checked
+    against the resolved world, in :mod:`drake_push.scenario.rearrangement`)."""
+    field = "task.rearrange"
+    if r.goal_object not in object_names:
+        given = excerpt(r.goal_object) if r.goal_object else "nothing"
+        raise InputError(f"{field}.goal_object: no object named {given}"
+                         f" (objects: {_clip(', '.join(sorted(object_names)) or 'none', 120)})")
+    for name, value, choices in (("goal", r.goal, REARRANGE_GOALS), ("planner", r.planner, REARRANGE_PLANNERS),
+                                 ("goto", r.goto, REARRANGE_GOTOS)):
+        if value not in choices:
+            raise InputError(f"{field}.{name}: must be one of {', '.join(choices)}, got {excerpt(value)}")
+    check_number(r.goal_tolerance, f"{field}.goal_tolerance", "task.rearrange.goal_tolerance")
+    if r.goal == "pose":
+        if r.goal_pose is None:
+            raise InputError(f"{field}.goal_pose: goal 'pose' needs a goal_pose {{x, y, theta_deg}}")
+        check_number(r.goal_pose.x, f"{field}.goal_pose.x", "position")
+        check_number(r.goal_pose.y, f"{field}.goal_pose.y", "position")
+        check_number(r.goal_pose.theta_deg, f"{field}.goal_pose.theta_deg", "angle_deg")
+    else:
+        for name in ("goal_pose", "goal_support"):
+            if getattr(r, name) is not None:
+                raise InputError(f"{field}.{name}: only with goal 'pose' (the goal is {r.goal!r})")
 
 #: A number in exponent form without a dot or sign (``1e6``, ``1.0e6``): YAML 1.1 (PyYAML) reads a
 #: string, YAML 1.2 (Drake's loader) a number.
