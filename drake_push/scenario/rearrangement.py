@@ -48,7 +48,8 @@ def goal_world_check(world: WorldModel, name: str, pose: tuple[float, float, flo
                              " (its footprint must lie inside a support's region)")
         if len(under) > 1:
             names = ", ".join(s.name for s in under)
-            raise InputError(f"{FIELD}.goal_support: several supports under the goal pose ({names}): name one")
+            raise InputError(f"{FIELD}.goal_support: several supports under the goal pose ({names}):"
+                             " name one")
         chosen = under[0]
     if obj.type.height > chosen.clearance + 1e-9:
         raise InputError(f"{field}: {name!r} is {obj.type.height} m tall, more than the"

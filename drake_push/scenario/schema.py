@@ -558,7 +558,8 @@ def _check_rearrange(r: RearrangeTask, object_names: set[str]) -> None:
         given = excerpt(r.goal_object) if r.goal_object else "nothing"
         raise InputError(f"{field}.goal_object: no object named {given}"
                          f" (objects: {_clip(', '.join(sorted(object_names)) or 'none', 120)})")
-    for name, value, choices in (("goal", r.goal, REARRANGE_GOALS), ("planner", r.planner, REARRANGE_PLANNERS),
+    for name, value, choices in (("goal", r.goal, REARRANGE_GOALS),
+                                 ("planner", r.planner, REARRANGE_PLANNERS),
                                  ("goto", r.goto, REARRANGE_GOTOS)):
         if value not in choices:
             raise InputError(f"{field}.{name}: must be one of {', '.join(choices)}, got {excerpt(value)}")
