@@ -18,6 +18,7 @@ import shapely
 from drake_push.core.errors import InputError
 from drake_push.core.world import OVERLAP_AREA_TOL, TOUCH_TOL, Support, WorldModel, place
 from drake_push.planning.rearrangement.action import Goal, InHand, PoseGoal
+from drake_push.scenario.schema import REARRANGE_GOTOS, REARRANGE_PLANNERS
 
 FIELD = "task.rearrange"
 
@@ -88,6 +89,11 @@ def rearrangement_task(world: WorldModel) -> tuple[str, Goal, str, str]:
     task = world.scenario.task.rearrange
     if task is None:
         raise InputError(f"{FIELD}: the scenario has no rearrangement task (add task: {{rearrange: ...}})")
+    # a hand-built Scenario has not been through the schema's checks
+    for field, value, choices in (("planner", task.planner, REARRANGE_PLANNERS),
+                                  ("goto", task.goto, REARRANGE_GOTOS)):
+        if value not in choices:
+            raise InputError(f"{FIELD}.{field}: must be one of {', '.join(choices)}, got {value!r}"[:200])
     name = task.goal_object
     if name not in world.objects:
         known = ", ".join(world.objects) or "none"

@@ -162,3 +162,10 @@ def test_a_scenario_without_a_rearrangement_task_has_none():
 
 def test_the_tolerance_range_is_documented():
     assert RANGES["task.rearrange.goal_tolerance"][2] == "m"
+
+
+def test_a_hand_built_scenario_is_checked_too():
+    scenario = loads_scenario(FIG_4_1, "s.yaml")
+    scenario.task.rearrange.goto = "teleport"  # past the loader's checks
+    with pytest.raises(InputError, match=r"s\.yaml: task\.rearrange\.goto: must be one of rrt, mcr"):
+        build_world(scenario, "s.yaml")
