@@ -1,0 +1,304 @@
+"""PickUp (thesis 4.2.4): grasp an object, lift it, carry it to a stable pose elsewhere and put it down.
+
+The thesis implements PickUp as a push-grasp followed by a GoTo; the pick-and-place planner uses it
+with a static grasp instead. Here the grasp is a callable (``plan_push_grasp_action`` or
+``plan_static_grasp_action``) returning an in-hand :class:`ActionPlan` whose last segment closes the
+hand; then
+
+* ``lift``: the hand straight up :data:`LIFT_HEIGHT`, the object held;
+* ``transfer``: GoTo with the object in the hand (:class:`~drake_push.planning.goto.HeldObject`) to
+  the hand pose above the placement, through movable objects if blocked (they are reported);
+* ``place``: straight down until the object's base is :data:`PLACE_DROP` above the support (the
+  held object may not touch the support in the collision checks);
+* ``open``: the hand opens (:data:`~drake_push.core.robot_facts.OPEN_HAND`: the BarrettHand's
+  fingers lie flat in the palm plane, clear of the object), the object is released;
+* ``retreat``: the open hand straight up :data:`RETREAT_HEIGHT`.
+
+Placements come from :func:`~drake_push.planning.rearrangement.placement.stable_placements`, tried
+in their order (at most ``max_placements``). The hand at a placement: X_WH = X_WO * X_HO^-1 with
+X_HO the grasp's (the palm stays vertical, the object upright). Round objects may turn in place, so
+their yaw at the placement is chosen to point the palm radially from the robot's base (the easiest
+hand pose for IK); for other objects the hand's yaw follows the placement's yaw.
+
+Uncertainty: the hand holds the object rigidly from the grasp's end. If the grasp leaves residual
+spread (its final samples differ from the pose X_HO gives), each sample keeps its planar offset in
+the hand's frame, so the placed samples are the placement pose with the same spread.
+
+Volume: the grasp's volume, Volume(robot + held object, tau) of lift, transfer and place (with the
+hand at the grasp's closed preshape), Volume(robot) of the retreat (open hand) and Volume(o, nu[-1])
+on the placement's support. It must miss avoidVol; FindPenetrated reports the others.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import weakref
+from collections.abc import Callable, Sequence
+
+import numpy as np
+from pydrake.math import RigidTransform, RotationMatrix
+
+from drake_push.core.errors import InputError
+from drake_push.core.robot_facts import OPEN_HAND, Preshape
+from drake_push.planning.goto import HeldObject
+from drake_push.planning.rearrangement.action import (
+    ActionPlan,
+    AwayGoal,
+    Goal,
+    InHand,
+    PoseGoal,
+    Segment,
+    failed,
+)
+from drake_push.planning.rearrangement.context import RearrangementContext
+from drake_push.planning.rearrangement.placement import Placement, is_round, stable_placements
+from drake_push.planning.volumes import RobotShapes, Volume, object_volume
+
+#: Height (m) the hand lifts the object before the transfer, and lowers it onto the placement.
+LIFT_HEIGHT = 0.10
+
+#: Height (m) of the object's base above the support where the hand lets it go.
+PLACE_DROP = 0.005
+
+#: Height (m) the open hand rises after the release.
+RETREAT_HEIGHT = 0.10
+
+#: Object poses drawn along the transfer in nu (besides its ends).
+TRANSFER_STEPS = 4
+
+GraspFn = Callable[[RearrangementContext, str, Sequence[str]], ActionPlan]
+
+#: Robot covering points per (context, preshape), built once (a context's models never change).
+_SHAPES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def plan_pickup(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence[str], *,
+                grasp: GraspFn, seed: int = 0, max_placements: int = 8) -> ActionPlan:
+    """PickUp(o, G, avoidVol): ``grasp`` ``obj``, carry it to a placement satisfying ``goal`` (an
+    :class:`AwayGoal` or a :class:`PoseGoal`) and put it down, missing the ``avoid`` objects' volumes
+    (see the module docstring). A failure says why (the deepest failure over the placements tried).
+    ``timings``: "grasp", "placements", "place" (IK of lift, place and retreat), "goto", "volume",
+    "total" (s)."""
+    t0 = time.perf_counter()
+    timings: dict[str, float] = {}
+    o = ctx.world.object(obj)
+    avoid = [a for a in avoid if a != obj]
+    if isinstance(goal, InHand):
+        raise InputError("PickUp: the goal must be a placement (PoseGoal or AwayGoal), not the hand")
+    if not o.movable:
+        return _fail(obj, f"{obj} is immovable", timings, t0)
+    if not o.type.liftable:
+        return _fail(obj, f"{obj} ({o.type.name}) is not liftable", timings, t0)
+
+    ts = time.perf_counter()
+    g = grasp(ctx, obj, avoid)
+    timings["grasp"] = time.perf_counter() - ts
+    if not g.success:
+        return _fail(obj, f"grasp: {g.reason}", timings, t0)
+    if not (g.in_hand and g.X_HO is not None and g.segments and g.segments[-1].label == "close"):
+        raise InputError("PickUp: the grasp must end with the object in the hand (a 'close' segment, X_HO)")
+
+    ts = time.perf_counter()
+    placements = stable_placements(ctx, obj, goal, avoid, seed=seed)
+    timings["placements"] = time.perf_counter() - ts
+    if not placements:
+        return _fail(obj, f"no stable placement of {obj} {goal.describe()}", timings, t0)
+
+    closed = g.segments[-1].preshape
+    held = HeldObject(obj, g.X_HO)
+    q_grasp = g.q_end
+    model = ctx.model(closed)
+    X_WH_grasp = model.hand_pose(q_grasp)
+    offsets = _in_hand_offsets(g, X_WH_grasp)
+
+    ts = time.perf_counter()
+    lift = _straight(ctx, model, X_WH_grasp, +1.0, LIFT_HEIGHT, q_grasp, held, avoid, skip_first=True)
+    timings["place"] = time.perf_counter() - ts
+    if isinstance(lift, str):
+        return _fail(obj, f"lift: {lift}", timings, t0)
+    lift[0] = q_grasp
+
+    best = (-1, "")
+    for k, pl in enumerate(placements[:max_placements]):
+        plan, depth, reason = _try_placement(ctx, obj, goal, avoid, g, pl, model, held, lift, offsets,
+                                             closed, seed + k, timings)
+        if plan is not None:
+            timings["total"] = time.perf_counter() - t0
+            plan.timings = timings
+            return plan
+        if depth > best[0]:
+            best = (depth, f"placement {k} at ({pl.pose[0]:.2f}, {pl.pose[1]:.2f}) on {pl.support}: {reason}")
+    tried = min(len(placements), max_placements)
+    return _fail(obj, f"no placement of {tried} worked; deepest failure: {best[1]}", timings, t0)
+
+
+def _fail(obj: str, reason: str, timings: dict[str, float], t0: float) -> ActionPlan:
+    timings["total"] = time.perf_counter() - t0
+    return failed("pickup", obj, reason, timings)
+
+
+def _add(timings: dict[str, float], key: str, t: float) -> None:
+    timings[key] = timings.get(key, 0.0) + time.perf_counter() - t
+
+
+def _try_placement(ctx, obj, goal, avoid, g: ActionPlan, pl: Placement, model, held: HeldObject,
+                   lift: np.ndarray, offsets: np.ndarray, closed: Preshape, seed: int, timings
+                   ) -> tuple[ActionPlan | None, int, str]:
+    """The plan through one placement, or (None, how far it got, why not)."""
+    o = ctx.world.object(obj)
+    ts = time.perf_counter()
+    X_WO = _placement_pose(ctx, o, pl, g.X_HO)
+    X_WH = X_WO @ g.X_HO.inverse()
+    X_WH_above = RigidTransform(X_WH.rotation(), X_WH.translation() + [0.0, 0.0, LIFT_HEIGHT])
+    q_seed = lift[-1].copy()
+    q_seed[0] += _wrap(_bearing(ctx, X_WH.translation()) - _bearing(ctx, model.hand_pose(lift[-1]).translation()))
+    place = _straight(ctx, model, X_WH_above, -1.0, LIFT_HEIGHT, q_seed, held, avoid)
+    _add(timings, "place", ts)
+    if isinstance(place, str):
+        return None, 1, f"place: {place}"
+
+    ts = time.perf_counter()
+    tr = ctx.goto.plan(lift[-1], place[0], penetrate="if_blocked", avoid=avoid, held=held, seed=seed,
+                       time_limit=ctx.goto_time_limit, compute_volume=False)
+    _add(timings, "goto", ts)
+    if not tr.success:
+        return None, 2, f"transfer: {tr.reason}"
+
+    ts = time.perf_counter()
+    opened = ctx.model(OPEN_HAND)
+    retreat = _straight(ctx, opened, opened.hand_pose(place[-1]), +1.0, RETREAT_HEIGHT, place[-1], None, avoid)
+    _add(timings, "place", ts)
+    if isinstance(retreat, str):
+        return None, 3, f"retreat: {retreat}"
+    retreat[0] = place[-1]
+
+    ts = time.perf_counter()
+    p_final = np.array([X_WO.translation()[0], X_WO.translation()[1], _yaw(X_WO.rotation())])
+    final = _compose(p_final, offsets)
+    held_shapes = _shapes(ctx, closed).with_held(o.type, _X_PO(model, g.X_HO))
+    vols: list[Volume] = [] if g.volume is None else [g.volume]
+    vols.append(held_shapes.volume(np.vstack([lift, tr.path, place]), ctx.grid))
+    vols.append(_shapes(ctx, OPEN_HAND).volume(retreat, ctx.grid))
+    placed = object_volume(o.type, final, pl.z, ctx.grid)
+    vol = vols[0].union(*vols[1:], placed)
+    hit = [a for a in avoid if a in ctx.volumes and vol.intersects(ctx.volumes[a])]
+    penetrated = ctx.penetrated(vol, exclude=[obj, *avoid])
+    _add(timings, "volume", ts)
+    if hit:
+        return None, 4, f"the action's volume overlaps avoided object(s) {', '.join(hit)}"
+    if isinstance(goal, AwayGoal) and placed.intersects(goal.ngr):
+        return None, 4, "the placed object's volume overlaps the negative goal region"
+    if isinstance(goal, PoseGoal) and not goal.contains(final):
+        return None, 4, f"the placed samples are not {goal.describe()}"
+
+    nu = [*g.nu] if len(g.nu) else []
+    idx = np.unique(np.linspace(0, len(tr.path) - 1, TRANSFER_STEPS + 2).round().astype(int))
+    for q in [lift[-1], *tr.path[idx[1:-1]], place[0]]:
+        nu.append(_compose(_planar(model.hand_pose(q) @ g.X_HO), offsets))
+    nu.append(final)
+    segments = [*g.segments,
+                Segment(lift, closed, "lift", held=obj),
+                Segment(tr.path, closed, "transfer", held=obj),
+                Segment(place, closed, "place", held=obj),
+                Segment(place[-1:], OPEN_HAND, "open"),
+                Segment(retreat, OPEN_HAND, "retreat")]
+    plan = ActionPlan(success=True, planner="pickup", action="pickup", object=obj, segments=segments,
+                      nu=np.stack(nu), in_hand=False, X_HO=None, volume=vol, penetrated=penetrated,
+                      info={"placement": p_final, "support": pl.support, "grasp": g.action,
+                            "grasp_info": dict(g.info), "transfer_through_movable": tr.through_movable})
+    return plan, 5, ""
+
+
+# ---------------------------------------------------------------------------------------------
+# geometry
+
+
+def _straight(ctx: RearrangementContext, model, X_WH: RigidTransform, up: float, distance: float,
+              q_seed: np.ndarray, held: HeldObject | None, avoid: Sequence[str], skip_first: bool = False
+              ) -> np.ndarray | str:
+    """Joint waypoints of the hand moving ``distance`` vertically (``up`` = +1 or -1) from X_WH, free
+    of the fixed world at the model's preshape and, with the held object, of the fixed world and the
+    avoided objects (``skip_first``: the first waypoint is where the object still touches its
+    support); or why not."""
+    path = model.straight_path(X_WH, np.array([0.0, 0.0, up]), distance, step=0.02, q_seed=q_seed)
+    if not path.success:
+        return path.reason
+    ok, i = model.path_collision_free(path.q)
+    if not ok:
+        return f"the arm collides with the furniture at waypoint {i}"
+    ignored = [n for n in ctx.movable if n not in avoid and (held is None or n != held.name)]
+    check = path.q[1:] if skip_first else path.q
+    if not ctx.goto.path_free(check, ignored=ignored, held=held):
+        what = "the held object or the arm" if held is not None else "the arm"
+        return f"{what} collides with the furniture or an avoided object"
+    return path.q.copy()
+
+
+def _placement_pose(ctx: RearrangementContext, o, pl: Placement, X_HO: RigidTransform) -> RigidTransform:
+    """X_WO at the release: the placement, PLACE_DROP above its support; a round object's yaw
+    turned so that the palm points radially from the robot's base."""
+    theta = float(pl.pose[2])
+    if is_round(o.type):
+        psi_rel = _hand_yaw(X_HO.inverse().rotation())  # the hand's yaw less the object's
+        p_W = np.array([pl.pose[0], pl.pose[1], 0.0])
+        theta = _bearing(ctx, p_W) - psi_rel
+    return RigidTransform(RotationMatrix.MakeZRotation(theta), [pl.pose[0], pl.pose[1], pl.z + PLACE_DROP])
+
+
+def _bearing(ctx: RearrangementContext, p_W: np.ndarray) -> float:
+    b = ctx.world.X_WB.translation()
+    return math.atan2(p_W[1] - b[1], p_W[0] - b[0])
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def _hand_yaw(R_WH: RotationMatrix) -> float:
+    """The world direction (rad) of a palm-vertical hand's palm normal (H's +z)."""
+    z = R_WH.matrix()[:, 2]
+    return math.atan2(z[1], z[0])
+
+
+def _yaw(R: RotationMatrix) -> float:
+    m = R.matrix()
+    return math.atan2(m[1, 0], m[0, 0])
+
+
+def _planar(X_WO: RigidTransform) -> np.ndarray:
+    p = X_WO.translation()
+    return np.array([p[0], p[1], _yaw(X_WO.rotation())])
+
+
+def _in_hand_offsets(g: ActionPlan, X_WH: RigidTransform) -> np.ndarray:
+    """The grasp's final samples as planar offsets (n, 3) from the pose X_HO gives at the grasp's end,
+    in that pose's frame (zeros: the object exactly where X_HO says)."""
+    mean = _planar(X_WH @ g.X_HO)
+    s = g.final_samples if len(g.final_samples) else mean[None]
+    d = s[:, :2] - mean[:2]
+    c, sn = math.cos(mean[2]), math.sin(mean[2])
+    return np.column_stack([c * d[:, 0] + sn * d[:, 1], -sn * d[:, 0] + c * d[:, 1],
+                            (s[:, 2] - mean[2] + math.pi) % (2 * math.pi) - math.pi])
+
+
+def _compose(pose: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+    """The planar pose ``pose`` (3,) followed by each offset (n, 3): samples (n, 3) in W."""
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    return np.column_stack([pose[0] + c * offsets[:, 0] - s * offsets[:, 1],
+                            pose[1] + s * offsets[:, 0] + c * offsets[:, 1], pose[2] + offsets[:, 2]])
+
+
+def _X_PO(model, X_HO: RigidTransform) -> np.ndarray:
+    """X_PO (4 x 4): the held object in the body P of the hand frame."""
+    return (model.robot.hand_frame.GetFixedPoseInBodyFrame() @ X_HO).GetAsMatrix4()
+
+
+def _shapes(ctx: RearrangementContext, preshape: Preshape) -> RobotShapes:
+    """The robot's covering points at ``preshape`` on the context's grid (built once per context)."""
+    if preshape == ctx.goto.model.preshape:
+        return ctx.goto.shapes
+    per = _SHAPES.setdefault(ctx, {})
+    if preshape not in per:
+        per[preshape] = RobotShapes(ctx.model(preshape), ctx.grid.h)
+    return per[preshape]
