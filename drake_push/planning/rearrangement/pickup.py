@@ -20,9 +20,10 @@ X_HO the grasp's (the palm stays vertical, the object upright). Round objects ma
 their yaw at the placement is chosen to point the palm radially from the robot's base (the easiest
 hand pose for IK); for other objects the hand's yaw follows the placement's yaw.
 
-Uncertainty: the hand holds the object rigidly from the grasp's end. If the grasp leaves residual
-spread (its final samples differ from the pose X_HO gives), each sample keeps its planar offset in
-the hand's frame, so the placed samples are the placement pose with the same spread.
+Uncertainty: the hand holds the object rigidly from the grasp's end, X_HO being the hold of the
+mean of the grasp's final samples. If those samples spread (residual uncertainty in the hand), each
+keeps its planar offset from the mean in the hand's frame, so the placed samples are the placement
+pose (their mean) with the same spread.
 
 Volume: the grasp's volume, Volume(robot + held object, tau) of lift, transfer and place (with the
 hand at the grasp's closed preshape), Volume(robot) of the retreat (open hand) and Volume(o, nu[-1])
@@ -110,7 +111,7 @@ def plan_pickup(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence
     q_grasp = g.q_end
     model = ctx.model(closed)
     X_WH_grasp = model.hand_pose(q_grasp)
-    offsets = _in_hand_offsets(g, X_WH_grasp)
+    offsets = _in_hand_offsets(g)
 
     ts = time.perf_counter()
     lift = _straight(ctx, model, X_WH_grasp, +1.0, LIFT_HEIGHT, q_grasp, held, avoid, skip_first=True)
@@ -148,11 +149,14 @@ def _try_placement(ctx, obj, goal, avoid, g: ActionPlan, pl: Placement, model, h
     """The plan through one placement, or (None, how far it got, why not)."""
     o = ctx.world.object(obj)
     ts = time.perf_counter()
-    X_WO = _placement_pose(ctx, o, pl, g.X_HO)
+    free_yaw = not (isinstance(goal, PoseGoal) and goal.tol_theta < math.pi)
+    X_WO = _placement_pose(ctx, o, pl, g.X_HO, free_yaw)
     X_WH = X_WO @ g.X_HO.inverse()
-    X_WH_above = RigidTransform(X_WH.rotation(), X_WH.translation() + [0.0, 0.0, LIFT_HEIGHT])
+    X_WH_above = RigidTransform(X_WH.rotation(), X_WH.translation() + np.array([0.0, 0.0, LIFT_HEIGHT]))
     q_seed = lift[-1].copy()
-    q_seed[0] += _wrap(_bearing(ctx, X_WH.translation()) - _bearing(ctx, model.hand_pose(lift[-1]).translation()))
+    # seed: the lift's end turned about the base towards the placement
+    q_seed[0] += _wrap(_bearing(ctx, X_WH.translation())
+                       - _bearing(ctx, model.hand_pose(lift[-1]).translation()))
     place = _straight(ctx, model, X_WH_above, -1.0, LIFT_HEIGHT, q_seed, held, avoid)
     _add(timings, "place", ts)
     if isinstance(place, str):
@@ -167,7 +171,8 @@ def _try_placement(ctx, obj, goal, avoid, g: ActionPlan, pl: Placement, model, h
 
     ts = time.perf_counter()
     opened = ctx.model(OPEN_HAND)
-    retreat = _straight(ctx, opened, opened.hand_pose(place[-1]), +1.0, RETREAT_HEIGHT, place[-1], None, avoid)
+    retreat = _straight(ctx, opened, opened.hand_pose(place[-1]), +1.0, RETREAT_HEIGHT, place[-1], None,
+                        avoid)
     _add(timings, "place", ts)
     if isinstance(retreat, str):
         return None, 3, f"retreat: {retreat}"
@@ -235,11 +240,12 @@ def _straight(ctx: RearrangementContext, model, X_WH: RigidTransform, up: float,
     return path.q.copy()
 
 
-def _placement_pose(ctx: RearrangementContext, o, pl: Placement, X_HO: RigidTransform) -> RigidTransform:
+def _placement_pose(ctx: RearrangementContext, o, pl: Placement, X_HO: RigidTransform, free_yaw: bool
+                    ) -> RigidTransform:
     """X_WO at the release: the placement, PLACE_DROP above its support; a round object's yaw
-    turned so that the palm points radially from the robot's base."""
+    turned (where the goal leaves it free) so that the palm points radially from the robot's base."""
     theta = float(pl.pose[2])
-    if is_round(o.type):
+    if free_yaw and is_round(o.type):
         psi_rel = _hand_yaw(X_HO.inverse().rotation())  # the hand's yaw less the object's
         p_W = np.array([pl.pose[0], pl.pose[1], 0.0])
         theta = _bearing(ctx, p_W) - psi_rel
@@ -271,15 +277,17 @@ def _planar(X_WO: RigidTransform) -> np.ndarray:
     return np.array([p[0], p[1], _yaw(X_WO.rotation())])
 
 
-def _in_hand_offsets(g: ActionPlan, X_WH: RigidTransform) -> np.ndarray:
-    """The grasp's final samples as planar offsets (n, 3) from the pose X_HO gives at the grasp's end,
-    in that pose's frame (zeros: the object exactly where X_HO says)."""
-    mean = _planar(X_WH @ g.X_HO)
-    s = g.final_samples if len(g.final_samples) else mean[None]
-    d = s[:, :2] - mean[:2]
-    c, sn = math.cos(mean[2]), math.sin(mean[2])
+def _in_hand_offsets(g: ActionPlan) -> np.ndarray:
+    """The grasp's final samples as planar offsets (n, 3) from their mean pose, in that pose's frame
+    (X_HO holds the mean; zeros where the grasp leaves no spread)."""
+    s = g.final_samples
+    if not len(s):
+        return np.zeros((1, 3))
+    th = math.atan2(np.sin(s[:, 2]).mean(), np.cos(s[:, 2]).mean())
+    d = s[:, :2] - s[:, :2].mean(axis=0)
+    c, sn = math.cos(th), math.sin(th)
     return np.column_stack([c * d[:, 0] + sn * d[:, 1], -sn * d[:, 0] + c * d[:, 1],
-                            (s[:, 2] - mean[2] + math.pi) % (2 * math.pi) - math.pi])
+                            (s[:, 2] - th + math.pi) % (2 * math.pi) - math.pi])
 
 
 def _compose(pose: np.ndarray, offsets: np.ndarray) -> np.ndarray:

@@ -93,7 +93,8 @@ def test_a_non_round_object_keeps_its_yaw_relative_to_the_robot(ctx):
     for p in pl:
         b = np.arctan2(p.pose[1], p.pose[0]) - np.arctan2(o.pose[1], o.pose[0])
         assert abs(p.pose[2] - (o.pose[2] + b)) < 1e-9
-    _check(ctx, "poptarts", pl, [ctx.volumes["poptarts"], *[v for n, v in ctx.volumes.items() if n != "poptarts"]])
+    others = [v for n, v in ctx.volumes.items() if n != "poptarts"]
+    _check(ctx, "poptarts", pl, [ctx.volumes["poptarts"], *others])
 
 
 def test_an_ngr_covering_every_support_leaves_no_placement(ctx):
