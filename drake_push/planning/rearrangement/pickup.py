@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import math
 import time
-import weakref
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -54,7 +53,7 @@ from drake_push.planning.rearrangement.action import (
 )
 from drake_push.planning.rearrangement.context import RearrangementContext
 from drake_push.planning.rearrangement.placement import Placement, is_round, stable_placements
-from drake_push.planning.volumes import RobotShapes, Volume, object_volume
+from drake_push.planning.volumes import Volume, object_volume
 
 #: Height (m) the hand lifts the object before the transfer, and lowers it onto the placement.
 LIFT_HEIGHT = 0.10
@@ -70,9 +69,6 @@ TRANSFER_STEPS = 4
 
 GraspFn = Callable[[RearrangementContext, str, Sequence[str]], ActionPlan]
 
-#: Robot covering points per (context, preshape), built once (a context's models never change).
-_SHAPES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-
 
 def plan_pickup(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence[str], *,
                 grasp: GraspFn, seed: int = 0, max_placements: int = 8) -> ActionPlan:
@@ -80,7 +76,8 @@ def plan_pickup(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence
     :class:`AwayGoal` or a :class:`PoseGoal`) and put it down, missing the ``avoid`` objects' volumes
     (see the module docstring). A failure says why (the deepest failure over the placements tried).
     ``timings``: "grasp", "placements", "place" (IK of lift, place and retreat), "goto", "volume",
-    "total" (s)."""
+    "total" (s). ``info``: "placement" (x, y, theta), "support", "grasp" (its kind), "X_HO" (the
+    hold during lift, transfer and place), "grasp_info", "transfer_through_movable"."""
     t0 = time.perf_counter()
     timings: dict[str, float] = {}
     o = ctx.world.object(obj)
@@ -181,10 +178,10 @@ def _try_placement(ctx, obj, goal, avoid, g: ActionPlan, pl: Placement, model, h
     ts = time.perf_counter()
     p_final = np.array([X_WO.translation()[0], X_WO.translation()[1], _yaw(X_WO.rotation())])
     final = _compose(p_final, offsets)
-    held_shapes = _shapes(ctx, closed).with_held(o.type, _X_PO(model, g.X_HO))
+    held_shapes = ctx.shapes(closed).with_held(o.type, _X_PO(model, g.X_HO))
     vols: list[Volume] = [] if g.volume is None else [g.volume]
     vols.append(held_shapes.volume(np.vstack([lift, tr.path, place]), ctx.grid))
-    vols.append(_shapes(ctx, OPEN_HAND).volume(retreat, ctx.grid))
+    vols.append(ctx.shapes(OPEN_HAND).volume(retreat, ctx.grid))
     placed = object_volume(o.type, final, pl.z, ctx.grid)
     vol = vols[0].union(*vols[1:], placed)
     hit = [a for a in avoid if a in ctx.volumes and vol.intersects(ctx.volumes[a])]
@@ -210,7 +207,7 @@ def _try_placement(ctx, obj, goal, avoid, g: ActionPlan, pl: Placement, model, h
                 Segment(retreat, OPEN_HAND, "retreat")]
     plan = ActionPlan(success=True, planner="pickup", action="pickup", object=obj, segments=segments,
                       nu=np.stack(nu), in_hand=False, X_HO=None, volume=vol, penetrated=penetrated,
-                      info={"placement": p_final, "support": pl.support, "grasp": g.action,
+                      info={"placement": p_final, "support": pl.support, "grasp": g.action, "X_HO": g.X_HO,
                             "grasp_info": dict(g.info), "transfer_through_movable": tr.through_movable})
     return plan, 5, ""
 
@@ -300,13 +297,3 @@ def _compose(pose: np.ndarray, offsets: np.ndarray) -> np.ndarray:
 def _X_PO(model, X_HO: RigidTransform) -> np.ndarray:
     """X_PO (4 x 4): the held object in the body P of the hand frame."""
     return (model.robot.hand_frame.GetFixedPoseInBodyFrame() @ X_HO).GetAsMatrix4()
-
-
-def _shapes(ctx: RearrangementContext, preshape: Preshape) -> RobotShapes:
-    """The robot's covering points at ``preshape`` on the context's grid (built once per context)."""
-    if preshape == ctx.goto.model.preshape:
-        return ctx.goto.shapes
-    per = _SHAPES.setdefault(ctx, {})
-    if preshape not in per:
-        per[preshape] = RobotShapes(ctx.model(preshape), ctx.grid.h)
-    return per[preshape]

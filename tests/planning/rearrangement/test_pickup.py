@@ -24,6 +24,7 @@ from drake_push.planning.rearrangement.action import (
     failed,
 )
 from drake_push.planning.rearrangement.context import RearrangementContext
+from drake_push.planning.rearrangement.grasp import plan_static_grasp_action
 from drake_push.planning.rearrangement.pickup import PLACE_DROP, plan_pickup
 from drake_push.planning.volumes import object_volume
 from drake_push.plant.kinematics import push_hand_pose
@@ -89,9 +90,7 @@ def _check_plan(ctx, plan: ActionPlan, obj: str):
     assert plan.nu.ndim == 3 and plan.nu.shape[1:] == (len(ctx.samples[obj]), 3)
     # the held object under the hand at the place segment's end, PLACE_DROP above the support
     closed = ctx.model(plan.segments[-3].preshape)
-    g_close = next(s for s in plan.segments if s.label == "close")
-    assert g_close.preshape == CLOSED
-    X_WO = closed.hand_pose(plan.segments[-3].q[-1]) @ _grasp_X_HO(ctx, obj)
+    X_WO = closed.hand_pose(plan.segments[-3].q[-1]) @ plan.info["X_HO"]
     sup = ctx.world.supports[plan.info["support"]]
     assert abs(X_WO.translation()[2] - (sup.z + PLACE_DROP)) < 2e-3
     np.testing.assert_allclose(X_WO.translation()[:2], plan.final_samples[0, :2], atol=2e-3)
@@ -102,10 +101,6 @@ def _check_plan(ctx, plan: ActionPlan, obj: str):
     assert obj not in plan.penetrated
     assert {"grasp", "placements", "place", "goto", "volume", "total"} <= set(plan.timings)
     assert plan.timings["total"] >= plan.timings["grasp"] + plan.timings["goto"]
-
-
-def _grasp_X_HO(ctx, obj) -> RigidTransform:
-    return simple_grasp(ctx, obj, []).X_HO
 
 
 def test_pickup_of_a_can_out_of_the_ngr(ctx):
@@ -119,13 +114,14 @@ def test_pickup_of_a_can_out_of_the_ngr(ctx):
     assert plan.info["support"] == "table/top" and plan.info["grasp"] == "static_grasp"
     np.testing.assert_allclose(plan.info["placement"], plan.final_samples.mean(axis=0), atol=1e-12)
     # a round object: the palm at the placement points radially from the robot
+    assert next(s for s in plan.segments if s.label == "close").preshape == CLOSED
     X_WH = ctx.model(CLOSED).hand_pose(plan.segments[-3].q[-1])
     z = X_WH.rotation().matrix()[:, 2]
     p = X_WH.translation()
     assert abs(z[2]) < 1e-2
     assert abs(math.remainder(math.atan2(z[1], z[0]) - math.atan2(p[1], p[0]), 2 * math.pi)) < 0.05
     # lift, transfer and place are free of the furniture with the can in the hand
-    held = HeldObject("can", _grasp_X_HO(ctx, "can"))
+    held = HeldObject("can", plan.info["X_HO"])
     for seg in plan.segments:
         if seg.label in ("transfer", "place"):
             assert ctx.goto.path_free(seg.q, ignored=ctx.movable, held=held)
@@ -137,6 +133,17 @@ def test_pickup_to_a_pose_goal(ctx):
     assert plan.success, plan.reason
     _check_plan(ctx, plan, "can")
     assert goal.contains(plan.final_samples)
+
+
+def test_pickup_with_the_static_grasp_action(ctx):
+    """The lead's static (uncertainty-TSR) grasp, as the pick-and-place planner uses it."""
+    plan = plan_pickup(ctx, "box", AwayGoal(ctx.volumes["box"]), [], grasp=plan_static_grasp_action)
+    assert plan.success, plan.reason
+    _check_plan(ctx, plan, "box")
+    assert plan.info["grasp"] == "static_grasp"
+    placed = object_volume(ctx.world.object("box").type, plan.final_samples, ctx.world.objects["box"].z,
+                           ctx.grid)
+    assert not placed.intersects(ctx.volumes["box"])
 
 
 def test_residual_uncertainty_in_the_hand_is_carried_to_the_placement(ctx):
