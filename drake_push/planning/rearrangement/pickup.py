@@ -27,7 +27,13 @@ pose (their mean) with the same spread.
 
 Volume: the grasp's volume, Volume(robot + held object, tau) of lift, transfer and place (with the
 hand at the grasp's closed preshape), Volume(robot) of the retreat (open hand) and Volume(o, nu[-1])
-on the placement's support. It must miss avoidVol; FindPenetrated reports the others.
+on the placement's support. It must miss avoidVol; FindPenetrated reports the others. (The transfer's
+collision checks use the GoTo planner's model, whose hand is open: the BarrettHand's open fingers lie
+in the palm plane; the volumes use the closed hand.)
+
+Measured cost (2 shared cores, after the grasp planners are built): with the static grasp action,
+0.25-0.7 s per PickUp on a table and in ``clutter_shelf.yaml`` (grasp 0.1-0.35 s, lift/place/retreat
+IK 0.04-0.23 s, transfer GoTo 3-60 ms, volumes 0.03-0.2 s per placement tried, placements ~10 ms).
 """
 
 from __future__ import annotations
