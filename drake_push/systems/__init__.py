@@ -14,6 +14,7 @@ from drake_push.systems.plan_source import PlanarPoseSource
 from drake_push.systems.planar_pose import FramePlanarPose
 from drake_push.systems.plant_positions import PlantPositionsAssembler
 from drake_push.systems.quasi_static_pusher import PushedObject, QuasiStaticPusher
+from drake_push.systems.rearrangement_source import RearrangedObjects, RearrangementPlanSource
 
 __all__ = [
     "ContactPoseEstimator",
@@ -28,4 +29,6 @@ __all__ = [
     "PlantPositionsAssembler",
     "PushedObject",
     "QuasiStaticPusher",
+    "RearrangedObjects",
+    "RearrangementPlanSource",
 ]
