@@ -11,6 +11,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_push import DIAGRAMS_DIR
+from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import WAM_HOME, Preshape
 from drake_push.planning.rearrangement.action import ActionPlan, RearrangementPlan, Segment
 from drake_push.planning.rearrangement.playback import rearrangement_motion
@@ -162,3 +163,24 @@ def test_kinematic_push_then_hold_then_release():
     # released: it stays where it was put while the hand retreats
     assert np.allclose(p_end[4:7], p_open[4:7], atol=1e-9)
     assert np.linalg.norm(H_end.translation() - H_carry.translation()) > 0.1
+
+
+def test_plan_source_outputs_indices_per_time():
+    _, tl = rearrangement_motion(synthetic_plan(), **FAST)
+    names = ["can", "target"]
+    source = RearrangementPlanSource(tl, names)
+    ctx = source.CreateDefaultContext()
+    segs = {s.label: s for s in tl.segments}
+
+    def at(t):
+        ctx.SetTime(t)
+        return tuple(float(source.GetOutputPort(p).Eval(ctx)[0]) for p in ("held", "pushed", "step"))
+
+    assert at(0.0) == (-1, -1, 0)
+    assert at(segs["push"].t0 + 0.01) == (-1, 1, 1)
+    assert at(segs["transfer"].t0 + 0.01) == (1, -1, 2)
+    assert at(tl.t_end + 1.0) == (-1, -1, 2)
+    ctx.SetTime(segs["transfer"].t0)
+    assert list(source.GetOutputPort("preshape").Eval(ctx)) == [CLOSED.spread, CLOSED.proximal]
+    with pytest.raises(InputError, match="unknown objects"):
+        RearrangementPlanSource(tl, ["can"])
