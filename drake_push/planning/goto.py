@@ -37,14 +37,16 @@ from __future__ import annotations
 
 import dataclasses as dc
 import itertools
+import math
 import time
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 
 import numpy as np
 from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
-from pydrake.math import RigidTransform
+from pydrake.geometry import Box
+from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import OPEN_HAND, WAM_POSITION_LOWER, WAM_POSITION_UPPER, Preshape
@@ -66,6 +68,9 @@ EDGE_STEP = 0.02
 
 #: The checker's geometry group of a held object's shapes.
 _HELD_GROUP = "goto_held_object"
+
+#: The checker's geometry group of the objects moved by the action a GoTo follows.
+_MOVED_GROUP = "goto_moved_objects"
 
 #: Penetration modes: ``"never"`` (a free path or a failure), ``"if_blocked"`` (free first, else
 #: through movable objects), ``"always"`` (straight away through movable objects).
@@ -194,8 +199,41 @@ class GoToPlanner:
             self.checker.AddCollisionShapeToBody(_HELD_GROUP, body, shape, RigidTransform(X_PO @ X_OG))
         self._always_ignored = (held.name,)
 
+    def _place_moved(self, moved: Mapping[str, np.ndarray] | None) -> None:
+        """Objects an action has just moved: each welded copy at its old pose is ignored and a box
+        covering the object at every one of its new planar poses (n, 3) (the bounding box of its
+        outline over them, in the frame of their mean yaw; its height) is added to the world in the
+        checker."""
+        if not moved:
+            return
+        world_body = self.model.plant.world_body()
+        for name, poses in moved.items():
+            if name not in self._object_bodies:
+                raise InputError(f"GoTo: no movable object named {name!r} moved")
+            o = self.world.object(name)
+            outline = np.asarray(o.type.section().convex_hull.exterior.coords)[:-1]
+            poses = np.atleast_2d(np.asarray(poses, dtype=float))
+            # the outline at every pose, boxed in the frame of the poses' mean yaw (tighter than W's)
+            mean_yaw = float(np.arctan2(np.sin(poses[:, 2]).mean(), np.cos(poses[:, 2]).mean()))
+            rel = poses[:, 2] - mean_yaw
+            c, s = np.cos(rel), np.sin(rel)
+            cm, sm = np.cos(-mean_yaw), np.sin(-mean_yaw)
+            px = cm * poses[:, 0] - sm * poses[:, 1]
+            py = sm * poses[:, 0] + cm * poses[:, 1]
+            x = c[:, None] * outline[:, 0] - s[:, None] * outline[:, 1] + px[:, None]
+            y = s[:, None] * outline[:, 0] + c[:, None] * outline[:, 1] + py[:, None]
+            lo, hi = np.array([x.min(), y.min()]), np.array([x.max(), y.max()])
+            mid = 0.5 * (lo + hi)
+            centre = [math.cos(mean_yaw) * mid[0] - math.sin(mean_yaw) * mid[1],
+                      math.sin(mean_yaw) * mid[0] + math.cos(mean_yaw) * mid[1], o.z + 0.5 * o.type.height]
+            X_WG = RigidTransform(RotationMatrix.MakeZRotation(mean_yaw), centre)
+            box = Box(*(hi - lo), o.type.height)
+            self.checker.AddCollisionShapeToBody(_MOVED_GROUP, world_body, box, X_WG)
+        self._always_ignored = (*self._always_ignored, *moved)
+
     def _detach(self) -> None:
         self.checker.RemoveAllAddedCollisionShapes(_HELD_GROUP)
+        self.checker.RemoveAllAddedCollisionShapes(_MOVED_GROUP)
         self._always_ignored = ()
         self._set_ignored(())
 
@@ -253,7 +291,8 @@ class GoToPlanner:
     def plan(self, q_start, q_goal, *, seed: int = 0, time_limit: float = 2.0,
              max_checks: int = 20_000, penetrate: str = "if_blocked", avoid: Iterable[str] = (),
              shortcut_tries: int = 30, rrt_range: float = 1.0, compute_volume: bool = True,
-             held: HeldObject | None = None) -> GoToResult:
+             held: HeldObject | None = None, near: Iterable[str] = (),
+             moved: Mapping[str, np.ndarray] | None = None) -> GoToResult:
         """A joint path from ``q_start`` to ``q_goal`` (7 each).
 
         ``penetrate``: one of :data:`PENETRATE_MODES`. ``avoid``: movable objects that stay obstacles
@@ -261,7 +300,11 @@ class GoToPlanner:
         OMPL's generator and the shortcutting. ``time_limit`` (s) and ``max_checks`` bound each RRT
         run (with ``"if_blocked"``, the free attempt and the penetrating one each).
         ``rrt_range``: RRT-Connect's extension step (rad). ``held``: an object in the hand (it moves
-        with the hand, is never reported penetrated, and may not be in ``avoid``).
+        with the hand, is never reported penetrated, and may not be in ``avoid``). ``near``: avoided
+        objects whose uncertainty volume the path's volume may overlap (they stay obstacles of the
+        collision checks): the start of the next action, which this path reaches, is beside its object.
+        ``moved``: objects an action has just moved, name -> their new planar pose samples (n, 3):
+        obstacles there (a bounding box), not at their old poses.
         """
         t0 = time.perf_counter()
         if penetrate not in PENETRATE_MODES:
@@ -275,13 +318,14 @@ class GoToPlanner:
             raise InputError(f"GoTo: the held object {held.name!r} cannot be avoided")
         self._attach(held)
         try:
+            self._place_moved(moved)
             return self._plan(t0, q_start, q_goal, seed, time_limit, max_checks, penetrate, avoid,
-                              shortcut_tries, rrt_range, compute_volume, held)
+                              shortcut_tries, rrt_range, compute_volume, held, frozenset(near))
         finally:
             self._detach()
 
     def _plan(self, t0, q_start, q_goal, seed, time_limit, max_checks, penetrate, avoid, shortcut_tries,
-              rrt_range, compute_volume, held) -> GoToResult:
+              rrt_range, compute_volume, held, near=frozenset()) -> GoToResult:
         timings: dict[str, float] = {}
         attempts = [()] if penetrate == "never" else []
         if penetrate == "if_blocked":
@@ -310,7 +354,7 @@ class GoToPlanner:
                 others = {n: v for n, v in self.object_volumes.items() if held is None or n != held.name}
                 result.penetrated = find_penetrated(result.volume, others)
                 timings["volume"] = time.perf_counter() - tv
-                hit = [n for n in result.penetrated if n in avoid]
+                hit = [n for n in result.penetrated if n in avoid and n not in near]
                 if hit:
                     result.success = False
                     result.reason = f"the path's volume overlaps avoided object(s) {', '.join(hit)}"

@@ -95,7 +95,7 @@ class MinConstraintGoTo:
     def plan(self, q_start, q_goal, *, seed: int = 0, samples: int = 300, k: int = 10,
              avoid: Iterable[str] = (), try_free_first: bool = True, seed_with_rrt: bool = True,
              local_fraction: float = 0.3, local_sigma: float = 0.3, time_limit: float = 10.0,
-             shortcut_tries: int = 30, compute_volume: bool = True) -> GoToResult:
+             shortcut_tries: int = 30, compute_volume: bool = True, near: Iterable[str] = ()) -> GoToResult:
         """A joint path through the fewest movable objects (``planner="goto_mcr"``).
 
         With ``try_free_first``, a free RRT-Connect GoTo first (``time_limit`` for it is a tenth
@@ -114,7 +114,8 @@ class MinConstraintGoTo:
         timings: dict[str, float] = {}
         if try_free_first:
             free = goto.plan(q_start, q_goal, seed=seed, time_limit=time_limit / 10, penetrate="never",
-                             avoid=avoid, shortcut_tries=shortcut_tries, compute_volume=compute_volume)
+                             avoid=avoid, shortcut_tries=shortcut_tries, compute_volume=compute_volume,
+                             near=near)
             timings["rrt free"] = free.timings["total"]
             if free.success:
                 free.planner = "goto_mcr"
@@ -159,7 +160,7 @@ class MinConstraintGoTo:
             result.volume = goto.path_volume(path)
             result.penetrated = find_penetrated(result.volume, goto.object_volumes)
             timings["volume"] = time.perf_counter() - tv
-            hit = [n for n in result.penetrated if n in avoid]
+            hit = [n for n in result.penetrated if n in avoid and n not in near]
             if hit:
                 result.success = False
                 result.reason = f"the path's volume overlaps avoided object(s) {', '.join(hit)}"

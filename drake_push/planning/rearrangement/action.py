@@ -31,6 +31,22 @@ SEGMENT_LABELS = ("transit", "approach", "push", "sweep", "close", "lift", "tran
                   "retreat")
 
 
+#: How far (m) the palm-vertical hand reaches below its palm centre, and the clearance (m) above
+#: an object's top that the hand retreats to after it let go of it, before a GoTo: the voxel
+#: volumes over-approximate by a few cm, and a GoTo starting beside the object would overlap it.
+HAND_BELOW_PALM = 0.06
+RETREAT_CLEARANCE = 0.05
+
+#: The shortest retreat (m).
+MIN_RETREAT = 0.10
+
+
+def retreat_height(object_height: float, palm_height: float) -> float:
+    """How far (m) the hand goes straight up from a palm height (m, above the support) beside an
+    object of ``object_height`` (m) so that it ends above the object's top."""
+    return max(MIN_RETREAT, object_height + HAND_BELOW_PALM + RETREAT_CLEARANCE - palm_height)
+
+
 @dc.dataclass(frozen=True)
 class Segment:
     """One piece of tau: arm waypoints ``q`` (n, 7) rad, played as a piecewise-linear joint path

@@ -36,6 +36,9 @@ from drake_push.planning.push_grasp import PRESHAPE_PROXIMALS, GraspPlanner
 from drake_push.planning.volumes import DEFAULT_VOXEL, Grid, RobotShapes, Volume, object_volume, union
 from drake_push.plant.kinematics import RobotPlanningModel
 
+#: The hand's preshape while sweeping: the fingers flexed so their outer side is one long flat side.
+SWEEP_PRESHAPE = Preshape(0.0, 1.0)
+
 #: Margin (m) of the region of interest around the supports.
 ROI_MARGIN = 0.10
 
@@ -115,11 +118,12 @@ class RearrangementContext:
         self.fixed_world = dc.replace(world, objects=fixed)
         self._models: dict[Preshape, RobotPlanningModel] = {}
         self.grasp_proximals = tuple(grasp_proximals)
-        for p in (*self.grasp_preshapes, PUSH_PRESHAPE):
+        for p in (*self.grasp_preshapes, PUSH_PRESHAPE, SWEEP_PRESHAPE):
             self.model(p)
         self._shapes: dict[Preshape, RobotShapes] = {OPEN_HAND: self.goto.shapes}
         self._grasp_planners: dict[str, GraspPlanner] = {}
         self._footprints: dict[str, object] = {}
+        self._fixed: list | None = None
         for n in self.movable:  # capture regions are precomputation (cached on disk), not planning
             if world.objects[n].type.graspable:
                 self.grasp_planner(n)
@@ -186,6 +190,24 @@ class RearrangementContext:
         ``vol`` may overlap."""
         skip = set(exclude)
         return [n for n in self.movable if n not in skip and vol.intersects(self.volumes[n])]
+
+    def hits_fixed(self, name: str, poses: np.ndarray) -> list[str]:
+        """The immovable boxes and objects (furniture boards, obstacles, ``movable: false`` objects)
+        that the object ``name`` at any of the planar ``poses`` (k, 3) would overlap (footprints
+        over more than touching, heights overlapping by more than a millimetre)."""
+        o = self.world.object(name)
+        lo, hi = o.z + 1e-3, o.z + o.type.height
+        if self._fixed is None:
+            shapes = [(b.name, b.footprint_W, b.z_range) for b in self.world.boxes]
+            shapes += [(f.name, f.footprint_W(), f.z_range) for f in self.world.objects.values()
+                       if not f.movable]
+            self._fixed = shapes
+        near = [(n, g) for n, g, (zl, zh) in self._fixed if zh > lo and zl < hi]
+        if not near:
+            return []
+        outline = o.type.section()
+        swept = shapely.union_all([place(outline, p) for p in np.atleast_2d(poses)])
+        return [n for n, g in near if swept.intersection(g).area > 1e-6]
 
     def timed(self, kind: str, seconds: float) -> None:
         """Adds ``seconds`` of planning to the action kind ``kind``."""

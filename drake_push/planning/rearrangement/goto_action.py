@@ -3,8 +3,9 @@ through :class:`~drake_push.planning.goto.GoToPlanner` (OMPL RRT-Connect, free f
 the movable objects not avoided) or the minimum-constraint-removal GoTo
 (:class:`~drake_push.planning.goto_mcr.MinConstraintGoTo`: through the fewest movable objects).
 
-A held object moves with the hand (the MCR variant does not model one: a move with an object in the
-hand always uses RRT-Connect). ``keep_clear``: a volume the path may not overlap besides avoidVol
+A held object moves with the hand, and an object the preceding action moved is an obstacle where it
+was left (the MCR variant models neither: those moves use RRT-Connect). ``keep_clear``: a volume
+the path may not overlap besides avoidVol
 (Algorithm 2 line 7: the manipulated object where the action left it).
 """
 
@@ -27,9 +28,13 @@ SAME_Q = 1e-6
 
 def plan_goto_action(ctx: RearrangementContext, q_from: np.ndarray, q_to: np.ndarray, avoid: Sequence[str],
                      *, held: HeldObject | None = None, keep_clear: Volume | None = None,
-                     label: str = "transit", preshape=None, seed: int | None = None) -> ActionPlan:
+                     label: str = "transit", preshape=None, seed: int | None = None,
+                     near: Sequence[str] = (), moved: dict[str, np.ndarray] | None = None) -> ActionPlan:
     """A GoTo from ``q_from`` to ``q_to`` as an :class:`ActionPlan` (``action="goto"``), its
-    ``penetrated`` objects (never the held one nor the avoided ones), or a failure with a reason."""
+    ``penetrated`` objects (never the held one nor the avoided ones), or a failure with a reason.
+    ``near``: the avoided object of the action that starts at ``q_to`` (the path ends beside it:
+    its volume may touch that object's, not its mean pose). ``moved``: the object the preceding
+    action left elsewhere, name -> its pose samples there (an obstacle there, not where it was)."""
     t0 = time.perf_counter()
     seed = ctx.seed if seed is None else seed
     preshape = OPEN_HAND if preshape is None else preshape
@@ -41,11 +46,12 @@ def plan_goto_action(ctx: RearrangementContext, q_from: np.ndarray, q_to: np.nda
         vol = ctx.grid.empty()
         penetrated: list[str] = []
     else:
-        if ctx.goto_variant == "mcr" and held is None:
-            res = ctx.mcr.plan(q_from, q_to, seed=seed, avoid=avoid, time_limit=4 * ctx.goto_time_limit)
+        if ctx.goto_variant == "mcr" and held is None and not moved:
+            res = ctx.mcr.plan(q_from, q_to, seed=seed, avoid=avoid, time_limit=4 * ctx.goto_time_limit,
+                               near=near)
         else:
             res = ctx.goto.plan(q_from, q_to, seed=seed, avoid=avoid, time_limit=ctx.goto_time_limit,
-                                penetrate="if_blocked", held=held)
+                                penetrate="if_blocked", held=held, near=near, moved=moved)
         if not res.success:
             return _done(ctx, failed("goto", held.name if held else None, f"GoTo: {res.reason}"), t0)
         path, vol = res.path, res.volume

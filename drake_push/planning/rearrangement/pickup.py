@@ -12,7 +12,8 @@ hand; then
   held object may not touch the support in the collision checks);
 * ``open``: the hand opens (:data:`~drake_push.core.robot_facts.OPEN_HAND`: the BarrettHand's
   fingers lie flat in the palm plane, clear of the object), the object is released;
-* ``retreat``: the open hand straight up :data:`RETREAT_HEIGHT`.
+* ``retreat``: the open hand straight up until it is above the object's top
+  (:func:`~drake_push.planning.rearrangement.action.retreat_height`).
 
 Placements come from :func:`~drake_push.planning.rearrangement.placement.stable_placements`, tried
 in their order (at most ``max_placements``). The hand at a placement: X_WH = X_WO * X_HO^-1 with
@@ -56,6 +57,7 @@ from drake_push.planning.rearrangement.action import (
     PoseGoal,
     Segment,
     failed,
+    retreat_height,
 )
 from drake_push.planning.rearrangement.context import RearrangementContext
 from drake_push.planning.rearrangement.placement import Placement, is_round, stable_placements
@@ -67,8 +69,6 @@ LIFT_HEIGHT = 0.10
 #: Height (m) of the object's base above the support where the hand lets it go.
 PLACE_DROP = 0.005
 
-#: Height (m) the open hand rises after the release.
-RETREAT_HEIGHT = 0.10
 
 #: Object poses drawn along the transfer in nu (besides its ends).
 TRANSFER_STEPS = 4
@@ -174,8 +174,9 @@ def _try_placement(ctx, obj, goal, avoid, g: ActionPlan, pl: Placement, model, h
 
     ts = time.perf_counter()
     opened = ctx.model(OPEN_HAND)
-    retreat = _straight(ctx, opened, opened.hand_pose(place[-1]), +1.0, RETREAT_HEIGHT, place[-1], None,
-                        avoid)
+    X_WH_open = opened.hand_pose(place[-1])
+    up = retreat_height(o.type.height, X_WH_open.translation()[2] - pl.z)
+    retreat = _straight(ctx, opened, X_WH_open, +1.0, up, place[-1], None, avoid)
     _add(timings, "place", ts)
     if isinstance(retreat, str):
         return None, 3, f"retreat: {retreat}"

@@ -94,7 +94,7 @@ class Reconfigure:
         return SearchResult(steps, planning[::-1], self.failure, self.stopped)
 
     def _reconfigure(self, o: str, G: Goal, ngr: Volume | None, move: list[str], avoid: list[str],
-                     r: np.ndarray | None, depth: int):
+                     r: np.ndarray | None, depth: int, r_object: str | None = None):
         ctx = self.ctx
         self.budget.used_nodes += 1
         reasons: list[str] = []
@@ -110,9 +110,13 @@ class Reconfigure:
                 continue
             g = None
             if r is not None:  # line 7: GoTo to the start of the next action, clear of o where it is left
+                # o where the action left it is an obstacle of the GoTo's collision checks: a box
+                # covering every final sample's outline (Volume(o, nu[1]), exactly, not in voxels,
+                # which would overlap the hand that has just let go of it)
                 held = HeldObject(o, a.X_HO) if a.in_hand else None
-                keep = None if a.in_hand else ctx.object_volume(o, a.final_samples)
-                g = self._timed("goto", plan_goto_action, ctx, a.q_end, r, avoid, held=held, keep_clear=keep)
+                left = None if a.in_hand or not len(a.final_samples) else {o: a.final_samples}
+                g = self._timed("goto", plan_goto_action, ctx, a.q_end, r, avoid, held=held,
+                                near=[r_object] if r_object else [], moved=left)
                 if not g.success:
                     reasons.append(f"{kind}: {g.reason}")
                     continue
@@ -140,7 +144,7 @@ class Reconfigure:
             avoid_next = [*avoid, o]
             for i in self._order(move_next):
                 sub = self._reconfigure(i, AwayGoal(ngr_next), ngr_next, [n for n in move_next if n != i],
-                                        avoid_next, a.q_start, depth + 1)
+                                        avoid_next, a.q_start, depth + 1, o)
                 if sub is not None:
                     steps, planning = sub
                     return [*steps, *here], [*planning, step]

@@ -1,0 +1,322 @@
+"""The Sweep action (thesis 4.2.2): push an object with the outside of the hand to move it out of
+a negative goal region; for objects too large or too heavy to grasp (the large box, the dumbbell).
+
+Frames. A sweep along world angle phi holds the palm vertical with its normal (frame h's +x) at
+phi - side pi/2, so the hand moves along side * y_h: one outer side of the hand leads; ``side``
+(:func:`palm_side`) turns the palm away from the robot, the way the WAM reaches. The sweep frame
+s (x_s along the motion, y_s = -side x_h) is the planar frame at angle phi whose origin is
+the palm centre at the sweep's start; the hand's planar footprint (cut to the heights the object
+spans) is turned into s, and the object's samples are expressed in it.
+
+Parameters: the direction (:data:`N_DIRECTIONS`, the two perpendicular to the robot-to-object
+line first, the one moving the object away from the robot before the one moving it closer, then
+the others by how far they turn from those), the object's lateral place along the hand's leading
+side (:data:`OFFSETS` from its middle), and the distance (:data:`DISTANCES`, the shortest that
+meets the goal). The hand starts with its leading side :data:`START_GAP` behind the nearest
+sample's outline, so it comes down beside the object without touching it.
+
+nu, conservative under the same samples and parameters as push-grasp: every pose sample is swept
+by the batched quasi-static simulator (:func:`~drake_push.mechanics.simulate.simulate_push`) for
+every (pressure, mu_c) case of the object's declared ranges (``parameter_cases(..., "grid")``),
+so nu holds the object's simulated poses at every :data:`NU_STEP` m of the sweep, for each sample
+and case: the initial samples until the hand reaches them, then wherever the pushing carries them
+(the band along the sweeping side). The goal is met when every final pose stands on the object's
+support (its outline :data:`SUPPORT_MARGIN` inside) and, for StablePoses - NGR, Volume(o, nu[-1])
+misses the NGR (for a pose goal: every final pose within it).
+
+tau: "approach" (straight down :data:`APPROACH_LIFT`), "sweep" (``pushed`` = the object), and
+"retreat" (:data:`BACK_OFF` back against the sweep, then up above the object's top). IK with
+the arm model at
+:data:`~drake_push.planning.rearrangement.context.SWEEP_PRESHAPE` (the fingers flexed to make a
+long flat side), collision checks against the fixed world; Volume(robot, tau) + Volume(o, nu) must
+miss avoidVol; the movable objects it penetrates are reported.
+
+Cost (2-core dev machine): one direction and offset costs one batched simulation of n samples x
+6 cases over :data:`MAX_DISTANCE` (~10-20 ms for 10 samples); IK ~50 ms per try, at most
+:data:`MAX_IK_TRIES`.
+"""
+
+from __future__ import annotations
+
+import collections
+import math
+import time
+from collections.abc import Sequence
+from typing import ClassVar
+
+import numpy as np
+import shapely
+
+from drake_push.capture.region import PUSH_HEIGHT, parameter_cases
+from drake_push.core import se2
+from drake_push.mechanics.pusher import Pusher
+from drake_push.mechanics.simulate import simulate_push, straight_path
+from drake_push.planning.arm_check import MAX_REACH_XY
+from drake_push.planning.rearrangement.action import (
+    ActionPlan,
+    AwayGoal,
+    Goal,
+    InHand,
+    PoseGoal,
+    Segment,
+    failed,
+    retreat_height,
+)
+from drake_push.planning.rearrangement.context import SWEEP_PRESHAPE, RearrangementContext
+from drake_push.planning.volumes import union
+from drake_push.plant.hand import hand_footprint
+from drake_push.plant.kinematics import push_hand_pose
+
+#: Sweep directions tried.
+N_DIRECTIONS = 12
+#: The object's mean across the leading side: offsets (m) from the side's middle, in order.
+OFFSETS = (0.0, 0.03, -0.03)
+#: Sweep distances tried (m), shortest first.
+DISTANCES = tuple(np.round(np.arange(0.10, 0.451, 0.05), 3))
+MAX_DISTANCE = DISTANCES[-1]
+#: Gap (m) between the hand's leading side and the nearest sample outline at the start.
+START_GAP = 0.01
+#: Simulation step (m) and nu's spacing (m).
+SIM_STEP = 0.005
+NU_STEP = 0.025
+#: The final outlines keep this far (m) inside the support's edges.
+SUPPORT_MARGIN = 0.01
+#: Height (m) above the start from which the hand comes down.
+APPROACH_LIFT = 0.12
+#: The retreat: back (m) against the sweep direction, away from the object the side leaves, then up.
+BACK_OFF = 0.06
+
+#: IK tries per call (each ~50 ms).
+MAX_IK_TRIES = 4
+#: Straight-line IK step (m).
+IK_STEP = 0.03
+
+
+def sweep_directions(p_WB: np.ndarray, p_WO: np.ndarray, n: int = N_DIRECTIONS) -> np.ndarray:
+    """Sweep directions (rad), preferred first (see the module docstring)."""
+    r = math.atan2(p_WO[1] - p_WB[1], p_WO[0] - p_WB[0])
+    delta = np.arange(n) * 2 * np.pi / n
+    # lateral first (|sin| = 1), away from the robot (cos > 0) before towards it
+    key = -np.abs(np.sin(delta)) * 10 - np.cos(delta)
+    return se2.wrap(r + delta[np.argsort(np.round(key, 9), kind="stable")])
+
+
+def _sweep_polygons(obj_type, side: int) -> tuple[np.ndarray, ...]:
+    """The hand's footprint at the sweep preshape, cut to the object's heights, in frame s, for
+    the hand moving along ``side`` * y_h (x_s = side y_h, y_s = -side x_h)."""
+    band = (-PUSH_HEIGHT, obj_type.height - PUSH_HEIGHT)
+    polys = hand_footprint(SWEEP_PRESHAPE, band).polygons
+    return tuple(np.column_stack([side * p[:, 1], -side * p[:, 0]]) for p in polys)
+
+
+def palm_side(p_WB: np.ndarray, p_WO: np.ndarray, phi: float) -> int:
+    """The side (+1: the hand moves along +y_h, -1: along -y_h) that, for a sweep along ``phi``,
+    turns the palm normal (at phi - side pi / 2) away from the robot: the WAM reaches a palm
+    facing away, rarely one facing it."""
+    r = math.atan2(p_WO[1] - p_WB[1], p_WO[0] - p_WB[0])
+    return 1 if math.cos(phi - math.pi / 2 - r) >= math.cos(phi + math.pi / 2 - r) else -1
+
+
+def _outline_vertices(obj_type) -> np.ndarray:
+    """The vertices (k, 2) of the object's outline's convex hull in O."""
+    hull = obj_type.section().convex_hull
+    return np.asarray(hull.exterior.coords)[:-1]
+
+
+class _Fails:
+    """Failures counted per stage; the reason names the deepest stage reached."""
+
+    ORDER = ("support", "goal", "avoid", "fixed", "reach", "ik", "arm_collision", "arm_avoid")
+    TEXT: ClassVar[dict[str, str]] = {
+        "support": "the object would leave its support",
+        "goal": "the object would stay in the NGR or miss the goal",
+        "avoid": "the swept object would hit an avoided object",
+        "fixed": "the swept object would hit the furniture or an obstacle",
+        "reach": "the sweep is beyond the arm's reach", "ik": "IK failed along the sweep",
+        "arm_collision": "the arm would hit the furniture",
+        "arm_avoid": "the arm's volume overlaps an avoided object"}
+
+    def __init__(self) -> None:
+        self.n: collections.Counter[str] = collections.Counter()
+
+    def add(self, stage: str) -> None:
+        self.n[stage] += 1
+
+    def reason(self) -> str:
+        if not self.n:
+            return "no sweep candidate"
+        deepest = max(self.n, key=self.ORDER.index)
+        counts = ", ".join(f"{k} {self.n[k]}" for k in self.ORDER if k in self.n)
+        return f"{self.TEXT[deepest]} (failed candidates by stage: {counts})"
+
+
+def plan_sweep(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence[str], *, seed: int = 0
+               ) -> ActionPlan:
+    """Sweep ``obj`` so that it ends in ``goal`` with the ``avoid`` objects untouched (see the
+    module docstring); an :class:`ActionPlan` or a failure with the deepest stage's reason."""
+    t0 = time.perf_counter()
+    if isinstance(goal, InHand):
+        return _fail(obj, "a sweep cannot grasp", t0)
+    o = ctx.world.object(obj)
+    otype = o.type
+    footprint = otype.footprint()
+    cases = parameter_cases(otype, "grid")
+    samples = ctx.samples[obj]
+    verts = _outline_vertices(otype)
+    region = o.support.region_W.buffer(-SUPPORT_MARGIN)
+    avoid_vol = ctx.avoid_volume(avoid)
+    p_WB = ctx.world.X_WB.translation()[:2]
+    path = straight_path(np.zeros(3), MAX_DISTANCE, SIM_STEP)
+    fails = _Fails()
+    ik_tries = 0
+    for phi in sweep_directions(p_WB, o.pose[:2]):
+        side = palm_side(p_WB, o.pose[:2], phi)
+        polys = _sweep_polygons(otype, side)
+        hand_pts = np.vstack(polys)
+        x_lead = float(hand_pts[:, 0].max())
+        side_lo, side_hi = float(hand_pts[:, 1].min()), float(hand_pts[:, 1].max())
+        pusher = Pusher(polygons=polys, name="hand_sweep")
+        for off in OFFSETS:
+            X_Ws0 = _start_frame(samples, verts, phi, x_lead, 0.5 * (side_lo + side_hi) + off)
+            if max(np.hypot(*(X_Ws0[:2] - p_WB)),
+                   np.hypot(*(X_Ws0[:2] + MAX_DISTANCE * np.array([math.cos(phi), math.sin(phi)]) - p_WB))
+                   ) > MAX_REACH_XY + MAX_DISTANCE:
+                fails.add("reach")
+                continue
+            X_sO = se2.relative(X_Ws0, samples)
+            poses = _simulate(footprint, pusher, path, X_sO, cases)  # (M, S + 1, 3) in s
+            found = _shortest(ctx, obj, goal, X_Ws0, poses, verts, region, fails)
+            if found is None:
+                continue
+            idx, nu = found
+            if ctx.object_volume(obj, nu.reshape(-1, 3)).intersects(avoid_vol):
+                fails.add("avoid")
+                continue
+            if ctx.hits_fixed(obj, nu[1:].reshape(-1, 3)):
+                fails.add("fixed")
+                continue
+            distance = idx * SIM_STEP
+            if not _reachable(p_WB, X_Ws0, phi, distance):
+                fails.add("reach")
+                continue
+            if ik_tries >= MAX_IK_TRIES:
+                fails.add("ik")
+                continue
+            ik_tries += 1
+            arm = _arm(ctx, obj, X_Ws0, phi, distance, side)
+            if isinstance(arm, str):
+                fails.add(arm)
+                continue
+            segments, q_all = arm
+            robot = ctx.robot_volume(SWEEP_PRESHAPE, q_all)
+            if robot.intersects(avoid_vol):
+                fails.add("arm_avoid")
+                continue
+            vol = union([robot, ctx.object_volume(obj, nu.reshape(-1, 3))])
+            action = ActionPlan(success=True, planner="sweep", action="sweep", object=obj, segments=segments,
+                                nu=nu, volume=vol, penetrated=ctx.penetrated(vol, exclude=[obj, *avoid]),
+                                info={"direction": float(phi), "distance": float(distance), "offset": off,
+                                      "side": side,
+                                      "X_Ws0": X_Ws0, "preshape": SWEEP_PRESHAPE, "cases": len(cases)})
+            action.timings["total"] = time.perf_counter() - t0
+            return action
+    return _fail(obj, f"sweep: {fails.reason()}", t0)
+
+
+def _fail(obj: str, reason: str, t0: float) -> ActionPlan:
+    return failed("sweep", obj, reason, {"total": time.perf_counter() - t0})
+
+
+def _start_frame(samples: np.ndarray, verts: np.ndarray, phi: float, x_lead: float, y_mid: float
+                 ) -> np.ndarray:
+    """X_Ws0: the sweep frame at angle ``phi`` placed so that the samples' mean lies at y_s = y_mid
+    and every sample outline is :data:`START_GAP` ahead of the leading side x_s = x_lead."""
+    mean = samples.mean(axis=0)
+    X_Wm = np.array([mean[0], mean[1], phi])
+    rel = se2.relative(X_Wm, samples)  # samples in the frame at the mean, along phi
+    pts = se2.transform_points(rel, verts)  # (n, k, 2)
+    back = float(pts[..., 0].min())
+    x0 = x_lead + START_GAP - back  # the mean's x_s
+    c, s = math.cos(phi), math.sin(phi)
+    p = mean[:2] - x0 * np.array([c, s]) - y_mid * np.array([-s, c])
+    return np.array([p[0], p[1], phi])
+
+
+def _simulate(footprint, pusher, path, X_sO: np.ndarray, cases) -> np.ndarray:
+    """Every sample under every (pressure, mu_c) case: poses (n * cases, S + 1, 3) in s."""
+    out = []
+    for pressure in dict.fromkeys(p for p, _ in cases):
+        mus = np.array([m for p, m in cases if p == pressure])
+        X0 = np.tile(X_sO, (len(mus), 1))
+        r = simulate_push(footprint, pusher, path, X0, mu_c=np.repeat(mus, len(X_sO)), pressure=pressure,
+                          max_step=SIM_STEP)
+        out.append(r.poses)
+    return np.concatenate(out)
+
+
+def _shortest(ctx, obj, goal, X_Ws0, poses, verts, region, fails) -> tuple[int, np.ndarray] | None:
+    """The first of :data:`DISTANCES` whose final poses meet the goal: (path index, nu (k, M, 3) in W)."""
+    for D in DISTANCES:
+        idx = round(D / SIM_STEP)
+        final = se2.compose(X_Ws0, poses[:, idx])
+        pts = se2.transform_points(final, verts).reshape(-1, 2)
+        if not shapely.contains_xy(region, pts[:, 0], pts[:, 1]).all():
+            fails.add("support")
+            return None  # longer sweeps only go further off
+        if isinstance(goal, AwayGoal):
+            ok = not ctx.object_volume(obj, final).intersects(goal.ngr)
+        elif isinstance(goal, PoseGoal):
+            ok = goal.contains(final)
+        else:
+            ok = False
+        if ok:
+            keep = np.unique(np.append(np.arange(0, idx + 1, round(NU_STEP / SIM_STEP)), idx))
+            nu = np.stack([se2.compose(X_Ws0, poses[:, k]) for k in keep])
+            return idx, nu
+    fails.add("goal")
+    return None
+
+
+def _reachable(p_WB, X_Ws0, phi, distance) -> bool:
+    end = X_Ws0[:2] + distance * np.array([math.cos(phi), math.sin(phi)])
+    return max(np.hypot(*(X_Ws0[:2] - p_WB)), np.hypot(*(end - p_WB))) <= MAX_REACH_XY
+
+
+def _arm(ctx, obj: str, X_Ws0: np.ndarray, phi: float, distance: float, side: int):
+    """(segments, every configuration) of approach, sweep and retreat, or the failed stage."""
+    o = ctx.world.object(obj)
+    model = ctx.model(SWEEP_PRESHAPE)
+    z = o.z + PUSH_HEIGHT
+    X_WH0 = push_hand_pose([X_Ws0[0], X_Ws0[1], z], phi - side * math.pi / 2)
+    u = np.array([math.cos(phi), math.sin(phi), 0.0])
+    p_WB = ctx.world.X_WB.translation()[:2]
+    yaw = math.atan2(X_Ws0[1] - p_WB[1], X_Ws0[0] - p_WB[0])
+    above = type(X_WH0)(X_WH0.rotation(), X_WH0.translation() + np.array([0.0, 0.0, APPROACH_LIFT]))
+    seeds = ([yaw, 0.3, 0.0, 1.6, 0.0, -0.3, 0.0], [yaw, -0.2, 1.8, 2.3, 0.0, 0.75, 0.0],
+             [yaw, 0.3, -1.8, 2.3, 0.0, 0.75, 0.0])  # elbow up; upper arm rolled either way
+    for seed in map(np.array, seeds):
+        down = model.straight_path(above, [0.0, 0.0, -1.0], APPROACH_LIFT, step=IK_STEP, q_seed=seed,
+                                   max_joint_step=0.3)
+        if not down.success:
+            continue
+        sweep = model.straight_path(X_WH0, u, distance, step=IK_STEP, q_seed=down.q[-1], max_joint_step=0.3)
+        if sweep.success:
+            break
+    else:
+        return "ik"
+    back = model.straight_path(sweep.X_WH[-1], -u, BACK_OFF, step=IK_STEP, q_seed=sweep.q[-1],
+                               max_joint_step=0.3)
+    if not back.success:
+        return "ik"
+    up = model.straight_path(back.X_WH[-1], [0.0, 0.0, 1.0], retreat_height(o.type.height, PUSH_HEIGHT),
+                             step=IK_STEP, q_seed=back.q[-1], max_joint_step=0.3)
+    if not up.success:
+        return "ik"
+    retreat = np.vstack([back.q, up.q[1:]])
+    q_all = np.vstack([down.q, sweep.q[1:], retreat[1:]])
+    if not model.path_collision_free(q_all)[0]:
+        return "arm_collision"
+    segments = [Segment(down.q, SWEEP_PRESHAPE, "approach"),
+                Segment(sweep.q, SWEEP_PRESHAPE, "sweep", pushed=obj),
+                Segment(retreat, SWEEP_PRESHAPE, "retreat")]
+    return segments, q_all
