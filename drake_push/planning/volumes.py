@@ -126,7 +126,7 @@ class Grid:
         p = np.asarray(p_W, dtype=float).reshape(-1, 3)
         vol = self.empty()
         vol.outside = self._mark_columns(vol.occupancy, p.T)
-        _dilate(vol.occupancy)
+        vol._bounds = _dilate(vol.occupancy)
         return vol
 
     def _mark_columns(self, occ: np.ndarray, p: np.ndarray) -> int:
@@ -172,12 +172,12 @@ class Grid:
         return Volume(self, occ.reshape(self.shape), outside)
 
 
-def _dilate(occ: np.ndarray) -> None:
+def _dilate(occ: np.ndarray) -> tuple[np.ndarray, np.ndarray] | bool:
     """Grows the occupancy in place by one voxel along each axis (a 3 x 3 x 3 cube), within the
-    bounding box of the occupied voxels grown by one."""
+    bounding box of the occupied voxels grown by one; returns that box [lo, hi) (False if empty)."""
     nz = [np.flatnonzero(occ.any(axis=tuple(b for b in range(3) if b != a))) for a in range(3)]
     if any(len(v) == 0 for v in nz):
-        return
+        return False
     sl = tuple(slice(max(v[0] - 1, 0), min(v[-1] + 2, occ.shape[a])) for a, v in enumerate(nz))
     box = occ[sl]
     for axis in range(3):
@@ -188,6 +188,7 @@ def _dilate(occ: np.ndarray) -> None:
         grown[tuple(head)] |= box[tuple(tail)]
         grown[tuple(tail)] |= box[tuple(head)]
         box[...] = grown
+    return np.array([x.start for x in sl]), np.array([x.stop for x in sl])
 
 
 @dc.dataclass
@@ -227,6 +228,13 @@ class Volume:
             return False
         sl = tuple(slice(int(lo[i]), int(hi[i])) for i in range(3))
         return bool(np.any(self.occupancy[sl] & other.occupancy[sl]))
+
+    def hits(self, cover: ColumnCover) -> bool:
+        """Whether an object's column cover (:func:`object_columns`) may overlap this volume: the
+        test of ``self.intersects(object_volume(...))`` without building the object's volume."""
+        if self.outside and cover.outside:
+            return True
+        return any(bool(self.occupancy[ix, iy, za:zb + 1].any()) for ix, iy, za, zb in cover.parts)
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray] | None:
         """Index box [lo, hi) of the occupied voxels (None if none); cached (volumes are not
@@ -463,7 +471,7 @@ class RobotShapes:
         for i in range(0, len(qs), chunk):
             pts, skipped = self.world_points(qs[i:i + chunk], grid)
             vol.outside += skipped + grid._mark_columns(vol.occupancy, pts)
-        _dilate(vol.occupancy)
+        vol._bounds = _dilate(vol.occupancy)
         return vol
 
 
@@ -531,23 +539,26 @@ def _section_points(part, s: float, padding: float) -> np.ndarray:
     return pts[d <= rho] + np.asarray(part.xy, dtype=float)
 
 
-def object_volume(obj_type: ObjectType, poses: np.ndarray, z: float, grid: Grid,
-                  padding: float = 0.0) -> Volume:
-    """Volume(o, U): the object on a support at height ``z`` at each planar pose (n, 3) of ``poses``
-    (x, y, theta). For Volume(o, nu) pass the samples of every step of nu, stacked.
+@dc.dataclass(frozen=True)
+class ColumnCover:
+    """An object's cover over planar poses as voxel columns, per part: the (x, y) indices of the
+    columns in the grid and the z index range [za, zb] they fill; ``outside``: cover points beyond
+    the grid. What :func:`object_volume` rasterises, kept sparse so that a test against one volume
+    (:meth:`Volume.hits`) needs no full grid."""
 
-    Each part is a vertical prism: its section is covered by a 2-D lattice (spacing ``h / sqrt(2)``,
-    so every section point is within ``h / 2`` of a lattice point along each axis), each moved
-    lattice point marks the (at most 2 x 2) columns its square of half side ``h / 2`` touches, and
-    those columns are filled over the part's height range. Over-approximation at most ``1.5 h``
-    sideways and ``h`` up and down: conservative, and ~50 times cheaper than rasterising 3-D
-    points."""
+    parts: tuple[tuple[np.ndarray, np.ndarray, int, int], ...]
+    outside: int
+
+
+def object_columns(obj_type: ObjectType, poses: np.ndarray, z: float, grid: Grid, padding: float = 0.0
+                   ) -> ColumnCover:
+    """The :class:`ColumnCover` of the object on a support at height ``z`` at the planar ``poses``
+    (n, 3) (see :func:`object_volume`)."""
     poses = np.atleast_2d(np.asarray(poses, dtype=float))
-    vol = grid.empty()
-    occ = vol.occupancy
     h, n = grid.h, np.asarray(grid.shape)
     s = h / math.sqrt(2.0) * (1 - 1e-9)
     c, sn = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+    parts, outside = [], 0
     for part in obj_type.parts:
         p = _section_points(part, s, padding)
         x = (c[:, None] * p[:, 0] - sn[:, None] * p[:, 1] + poses[:, 0:1]).ravel()
@@ -560,12 +571,34 @@ def object_volume(obj_type: ObjectType, poses: np.ndarray, z: float, grid: Grid,
         ix = np.concatenate([lo_x, lo_x, hi_x, hi_x])
         iy = np.concatenate([lo_y, hi_y, lo_y, hi_y])
         inside = (ix >= 0) & (ix < n[0]) & (iy >= 0) & (iy < n[1])
-        vol.outside += int(np.count_nonzero(~inside)) + (len(ix) if z0 < 0 or z1 >= n[2] else 0)
-        cols = np.zeros((n[0], n[1]), dtype=bool)
-        cols[ix[inside], iy[inside]] = True
-        za, zb = max(z0, 0), min(z1, n[2] - 1)
-        if za <= zb:
-            occ[:, :, za:zb + 1] |= cols[:, :, None]
+        outside += int(np.count_nonzero(~inside)) + (len(ix) if z0 < 0 or z1 >= n[2] else 0)
+        flat = np.unique(ix[inside] * n[1] + iy[inside])
+        za, zb = max(z0, 0), min(z1, int(n[2]) - 1)
+        if za <= zb and len(flat):
+            parts.append((flat // n[1], flat % n[1], za, zb))
+    return ColumnCover(tuple(parts), outside)
+
+
+def object_volume(obj_type: ObjectType, poses: np.ndarray, z: float, grid: Grid,
+                  padding: float = 0.0) -> Volume:
+    """Volume(o, U): the object on a support at height ``z`` at each planar pose (n, 3) of ``poses``
+    (x, y, theta). For Volume(o, nu) pass the samples of every step of nu, stacked.
+
+    Each part is a vertical prism: its section is covered by a 2-D lattice (spacing ``h / sqrt(2)``,
+    so every section point is within ``h / 2`` of a lattice point along each axis), each moved
+    lattice point marks the (at most 2 x 2) columns its square of half side ``h / 2`` touches, and
+    those columns are filled over the part's height range (:func:`object_columns`).
+    Over-approximation at most ``1.5 h`` sideways and ``h`` up and down: conservative, and ~50
+    times cheaper than rasterising 3-D points."""
+    cover = object_columns(obj_type, poses, z, grid, padding)
+    vol = grid.empty()
+    vol.outside = cover.outside
+    lo, hi = np.full(3, np.iinfo(np.int64).max), np.full(3, -1)
+    for ix, iy, za, zb in cover.parts:
+        vol.occupancy[ix, iy, za:zb + 1] = True
+        lo = np.minimum(lo, [ix.min(), iy.min(), za])
+        hi = np.maximum(hi, [ix.max() + 1, iy.max() + 1, zb + 1])
+    vol._bounds = (lo, hi) if cover.parts else False  # known here: no reductions over the grid
     return vol
 
 

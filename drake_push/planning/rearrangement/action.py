@@ -41,10 +41,14 @@ RETREAT_CLEARANCE = 0.05
 MIN_RETREAT = 0.10
 
 
-def retreat_height(object_height: float, palm_height: float) -> float:
+def retreat_height(object_height: float, palm_height: float, clearance: float = math.inf) -> float:
     """How far (m) the hand goes straight up from a palm height (m, above the support) beside an
-    object of ``object_height`` (m) so that it ends above the object's top."""
-    return max(MIN_RETREAT, object_height + HAND_BELOW_PALM + RETREAT_CLEARANCE - palm_height)
+    object of ``object_height`` (m) so that it ends above the object's top, at most to where the
+    hand still fits under the support's ``clearance`` (m: a shelf above); at least
+    :data:`MIN_RETREAT` where that fits."""
+    want = max(MIN_RETREAT, object_height + HAND_BELOW_PALM + RETREAT_CLEARANCE - palm_height)
+    room = clearance - HAND_BELOW_PALM - RETREAT_CLEARANCE - palm_height
+    return max(0.0, min(want, room))
 
 
 @dc.dataclass(frozen=True)

@@ -33,7 +33,16 @@ from drake_push.core.world import WorldModel, place
 from drake_push.planning.goto import GoToPlanner
 from drake_push.planning.goto_mcr import MinConstraintGoTo
 from drake_push.planning.push_grasp import PRESHAPE_PROXIMALS, GraspPlanner
-from drake_push.planning.volumes import DEFAULT_VOXEL, Grid, RobotShapes, Volume, object_volume, union
+from drake_push.planning.volumes import (
+    DEFAULT_VOXEL,
+    ColumnCover,
+    Grid,
+    RobotShapes,
+    Volume,
+    object_columns,
+    object_volume,
+    union,
+)
 from drake_push.plant.kinematics import RobotPlanningModel
 
 #: The hand's preshape while sweeping: the fingers flexed so their outer side is one long flat side.
@@ -184,6 +193,12 @@ class RearrangementContext:
         """Volume(o, samples) of the object ``name`` on its support at the planar poses ``samples``."""
         o = self.world.object(name)
         return object_volume(o.type, np.asarray(samples, dtype=float).reshape(-1, 3), o.z, self.grid)
+
+    def object_cover(self, name: str, samples: np.ndarray) -> ColumnCover:
+        """The column cover of ``name`` at ``samples`` (what :meth:`object_volume` rasterises), for a
+        test against one volume (``vol.hits(cover)``) without building a full-grid volume."""
+        o = self.world.object(name)
+        return object_columns(o.type, np.asarray(samples, dtype=float).reshape(-1, 3), o.z, self.grid)
 
     def penetrated(self, vol: Volume, exclude: Iterable[str] = ()) -> list[str]:
         """FindPenetrated(vol, obj): the movable objects (less ``exclude``) whose uncertainty volume

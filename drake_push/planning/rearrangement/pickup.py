@@ -175,7 +175,8 @@ def _try_placement(ctx, obj, goal, avoid, g: ActionPlan, pl: Placement, model, h
     ts = time.perf_counter()
     opened = ctx.model(OPEN_HAND)
     X_WH_open = opened.hand_pose(place[-1])
-    up = retreat_height(o.type.height, X_WH_open.translation()[2] - pl.z)
+    clearance = ctx.world.supports[pl.support].clearance
+    up = retreat_height(o.type.height, X_WH_open.translation()[2] - pl.z, clearance)
     retreat = _straight(ctx, opened, X_WH_open, +1.0, up, place[-1], None, avoid)
     _add(timings, "place", ts)
     if isinstance(retreat, str):

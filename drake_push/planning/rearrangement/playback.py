@@ -187,3 +187,9 @@ def rearrangement_motion(plan: RearrangementPlan, t0: float = 0.0, *, joint_spee
             pushes.append(Interval(seg.pushed, seg.t0, seg.t1, seg.step))
     captions = [caption(k, len(steps), a) for k, a in enumerate(steps)]
     return motion, Timeline(timed, spans, captions, pushes, holds, motion.t_end)
+
+
+def execution_seconds(plan: RearrangementPlan) -> float:
+    """The plan's duration (s) at the nominal speeds, joints timed alone (no forward kinematics)."""
+    _, timeline = rearrangement_motion(plan)
+    return float(timeline.t_end)

@@ -189,7 +189,7 @@ def plan_sweep(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence[
             if found is None:
                 continue
             idx, nu = found
-            if ctx.object_volume(obj, nu.reshape(-1, 3)).intersects(avoid_vol):
+            if avoid and avoid_vol.hits(ctx.object_cover(obj, nu.reshape(-1, 3))):
                 fails.add("avoid")
                 continue
             if ctx.hits_fixed(obj, nu[1:].reshape(-1, 3)):
@@ -264,7 +264,7 @@ def _shortest(ctx, obj, goal, X_Ws0, poses, verts, region, fails) -> tuple[int, 
             fails.add("support")
             return None  # longer sweeps only go further off
         if isinstance(goal, AwayGoal):
-            ok = not ctx.object_volume(obj, final).intersects(goal.ngr)
+            ok = not goal.ngr.hits(ctx.object_cover(obj, final))
         elif isinstance(goal, PoseGoal):
             ok = goal.contains(final)
         else:
@@ -308,8 +308,9 @@ def _arm(ctx, obj: str, X_Ws0: np.ndarray, phi: float, distance: float, side: in
                                max_joint_step=0.3)
     if not back.success:
         return "ik"
-    up = model.straight_path(back.X_WH[-1], [0.0, 0.0, 1.0], retreat_height(o.type.height, PUSH_HEIGHT),
-                             step=IK_STEP, q_seed=back.q[-1], max_joint_step=0.3)
+    rise = retreat_height(o.type.height, PUSH_HEIGHT, o.support.clearance)
+    up = model.straight_path(back.X_WH[-1], [0.0, 0.0, 1.0], rise, step=IK_STEP, q_seed=back.q[-1],
+                             max_joint_step=0.3)
     if not up.success:
         return "ik"
     retreat = np.vstack([back.q, up.q[1:]])
