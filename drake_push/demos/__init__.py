@@ -31,6 +31,7 @@ DEMOS: dict[str, str] = {
     "mpf": "drake_push.demos.mpf:run_mpf_demo",
     "search": "drake_push.demos.search:run_search_demo",
     "clutter_grasp": "drake_push.demos.clutter_grasp:run_clutter_demo",
+    "rearrangement": "drake_push.demos.rearrangement:run_rearrangement_demo",
 }
 
 
@@ -47,8 +48,10 @@ def demo_for(world: WorldModel, source: str | Path | None = None) -> str:
         return "push_grasp"
     if task.push is not None:
         return "straight_push"
+    if task.rearrange is not None:
+        return "rearrangement"
     raise InputError(f"{where}: task: names nothing to demonstrate"
-                     " (give task.push, task.grasp_target or task.demo)")
+                     " (give task.push, task.grasp_target, task.rearrange or task.demo)")
 
 
 def run_any_demo(scenario_path: str | Path, html_path: str | Path, meshcat=None):
