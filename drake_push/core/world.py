@@ -172,6 +172,18 @@ def place(geometry: BaseGeometry, pose: np.ndarray) -> BaseGeometry:
     return affinity.translate(g, pose[0], pose[1])
 
 
+def place_many(geometry: BaseGeometry, poses: np.ndarray) -> np.ndarray:
+    """``geometry`` (a polygon in O; other geometries by their convex hull, which contains them)
+    at every planar pose (n, 3): an array of n shapely polygons, built in one vectorised call."""
+    ring = geometry if geometry.geom_type == "Polygon" and not geometry.interiors else geometry.convex_hull
+    v = np.asarray(ring.exterior.coords)[:-1]
+    poses = np.atleast_2d(np.asarray(poses, dtype=float))
+    c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
+    x = c * v[:, 0] - s * v[:, 1] + poses[:, :1]
+    y = s * v[:, 0] + c * v[:, 1] + poses[:, 1:2]
+    return shapely.polygons(np.stack([x, y], axis=-1))
+
+
 def _overlap(a: BaseGeometry, za: tuple, b: BaseGeometry, zb: tuple) -> bool:
     if min(za[1], zb[1]) - max(za[0], zb[0]) <= TOUCH_TOL:
         return False

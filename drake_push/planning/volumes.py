@@ -378,6 +378,7 @@ class RobotShapes:
         self.bodies = []
         self.points: list[np.ndarray] = []  # per body, in the body frame
         self.shapes: list[list[tuple[Shape, np.ndarray]]] = []  # per body: (shape, X_BG)
+        self.is_arm: list[bool] = []  # per body: an arm link (else the hand)
         for instance in (model.robot.arm, model.robot.hand):
             for index in plant.GetBodyIndices(instance):
                 body = plant.get_body(index)
@@ -393,6 +394,19 @@ class RobotShapes:
                 self.bodies.append(body)
                 self.points.append(np.concatenate(pts))
                 self.shapes.append(shapes)
+                self.is_arm.append(instance == model.robot.arm)
+
+    def arm_only(self) -> RobotShapes:
+        """A copy with the arm's links only (no hand): for tests where the hand is checked exactly
+        by planar geometry and only the arm needs a volume."""
+        out = copy.copy(self)
+        out._centre_cache = None
+        keep = [i for i, a in enumerate(self.is_arm) if a]
+        out.bodies = [self.bodies[i] for i in keep]
+        out.points = [self.points[i] for i in keep]
+        out.shapes = [self.shapes[i] for i in keep]
+        out.is_arm = [True] * len(keep)
+        return out
 
     def with_held(self, obj_type: ObjectType, X_BO: np.ndarray, body=None) -> RobotShapes:
         """A copy with an object rigidly attached to ``body`` (default: the body of the hand frame

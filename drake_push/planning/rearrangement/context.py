@@ -25,11 +25,12 @@ from collections.abc import Iterable
 
 import numpy as np
 import shapely
+from shapely.geometry.base import BaseGeometry
 
 from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import OPEN_HAND, PUSH_PRESHAPE, WAM_HOME, Preshape
 from drake_push.core.uncertainty import object_samples
-from drake_push.core.world import WorldModel, place
+from drake_push.core.world import WorldModel, place_many
 from drake_push.planning.goto import GoToPlanner
 from drake_push.planning.goto_mcr import MinConstraintGoTo
 from drake_push.planning.push_grasp import PRESHAPE_PROXIMALS, GraspPlanner
@@ -133,6 +134,7 @@ class RearrangementContext:
         self._grasp_planners: dict[str, GraspPlanner] = {}
         self._footprints: dict[str, object] = {}
         self._fixed: list | None = None
+        self._arm_shapes: RobotShapes | None = None
         for n in self.movable:  # capture regions are precomputation (cached on disk), not planning
             if world.objects[n].type.graspable:
                 self.grasp_planner(n)
@@ -156,6 +158,31 @@ class RearrangementContext:
             self._shapes[preshape] = RobotShapes(self.model(preshape), self.grid.h)
         return self._shapes[preshape]
 
+    def arm_volume(self, qs: np.ndarray) -> Volume:
+        """Volume(arm, tau): the arm's links (no hand) along the joint path ``qs``."""
+        if self._arm_shapes is None:
+            self._arm_shapes = self.shapes(OPEN_HAND).arm_only()
+        return self._arm_shapes.volume(qs, self.grid)
+
+    def planar_hits(self, shapes, z_range: tuple[float, float], exclude: Iterable[str] = ()) -> list[str]:
+        """The movable objects (less ``exclude``) whose sample outlines overlap any of the planar
+        ``shapes`` (shapely geometries in W, standing from ``z_range[0]`` to ``z_range[1]``): the
+        exact test of the hand's and the pushed object's planar sweeps (an STR-tree query per
+        object, no unions)."""
+        shapes = list(shapes) if not isinstance(shapes, BaseGeometry) else [shapes]
+        if not shapes:
+            return []
+        tree = shapely.STRtree(shapes)
+        skip = set(exclude)
+        out = []
+        for n in self.movable:
+            o = self.world.objects[n]
+            if n in skip or o.z + o.type.height <= z_range[0] or o.z >= z_range[1]:
+                continue
+            if len(tree.query(self.footprint(n), predicate="intersects")):
+                out.append(n)
+        return out
+
     def robot_volume(self, preshape: Preshape, qs: np.ndarray) -> Volume:
         """Volume(robot, tau) of the joint path ``qs`` with the hand at ``preshape``."""
         return self.shapes(preshape).volume(qs, self.grid)
@@ -173,7 +200,7 @@ class RearrangementContext:
         """The union of the object's outline over its samples (shapely, W), built once."""
         if name not in self._footprints:
             outline = self.world.object(name).type.section()
-            self._footprints[name] = shapely.union_all([place(outline, p) for p in self.samples[name]])
+            self._footprints[name] = shapely.union_all(place_many(outline, self.samples[name]))
         return self._footprints[name]
 
     @property
@@ -221,8 +248,9 @@ class RearrangementContext:
         if not near:
             return []
         outline = o.type.section()
-        swept = shapely.union_all([place(outline, p) for p in np.atleast_2d(poses)])
-        return [n for n, g in near if swept.intersection(g).area > 1e-6]
+        tree = shapely.STRtree(place_many(outline, poses))
+        return [n for n, g in near if any(tree.geometries[i].intersection(g).area > 1e-6
+                                          for i in tree.query(g, predicate="intersects"))]
 
     def timed(self, kind: str, seconds: float) -> None:
         """Adds ``seconds`` of planning to the action kind ``kind``."""

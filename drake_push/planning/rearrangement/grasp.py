@@ -17,8 +17,11 @@ capture region's worst-case parameters (:func:`~drake_push.planning.prediction.p
 every :data:`NU_STEP` m; a static grasp's nu is its samples (the hand does not touch them before
 closing). X_HO: the mean sample's final pose in the hand frame.
 
-The volume: Volume(robot, tau) (at the push preshape; the closed hand at the last configuration)
-plus Volume(o, nu). It must miss avoidVol.
+The volume (what joins the NGR): Volume(robot, tau) (at the push preshape; the closed hand at the
+last configuration) plus Volume(o, nu). The objects the grasp disturbs (``penetrated``; it may not
+disturb an avoided one) are found more tightly than by the voxels, which over-approximate by a few
+cm: the hand's and the pushed object's planar sweeps against every sample outline, exactly, and the
+arm's links (no hand) by their voxel volume.
 """
 
 from __future__ import annotations
@@ -32,8 +35,10 @@ import numpy as np
 import shapely
 from pydrake.math import RigidTransform, RotationMatrix
 
+from drake_push.core import se2
 from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import Preshape
+from drake_push.core.world import place_many
 from drake_push.planning.grasp_candidates import candidate_directions
 from drake_push.planning.grasp_plan import GraspPlan
 from drake_push.planning.grasp_scene import GraspScene, make_scene
@@ -42,8 +47,9 @@ from drake_push.planning.push_grasp import plan_push_grasp
 from drake_push.planning.rearrangement.action import ActionPlan, Segment, failed
 from drake_push.planning.rearrangement.context import RearrangementContext
 from drake_push.planning.static_grasp import plan_static_grasp
+from drake_push.planning.swept_hand import stack_polygons, swept_hand
 from drake_push.planning.volumes import union
-from drake_push.plant.hand import preshape_for_aperture
+from drake_push.plant.hand import hand_footprint, preshape_for_aperture
 from drake_push.plant.kinematics import push_hand_pose
 
 #: Pushing directions PushGrasp ranks (the thesis' 36).
@@ -136,7 +142,6 @@ def plan_grasp_action(ctx: RearrangementContext, obj: str, avoid: Sequence[str],
         return _done(ctx, kind, failed(kind, obj, f"{obj} ({o.type.name}) is not graspable"), t0)
     planner = ctx.grasp_planner(obj)
     scene = grasp_scene(ctx, obj, avoid)
-    avoid_vol = ctx.avoid_volume(avoid)
     directions = None
     if push:
         # the planner's radial preference, then the thesis' ranking by objects in the way
@@ -152,10 +157,10 @@ def plan_grasp_action(ctx: RearrangementContext, obj: str, avoid: Sequence[str],
         action = _action(ctx, obj, kind, planner, scene, plan)
         if isinstance(action, str):
             reason = action
-        elif action.volume.intersects(avoid_vol):
-            reason = "the grasp's volume overlaps avoided object(s)"
+        elif set(action.penetrated) & set(avoid):
+            hit = sorted(set(action.penetrated) & set(avoid))
+            reason = f"the grasp would disturb avoided object(s) {', '.join(hit)}"
         else:
-            action.penetrated = ctx.penetrated(action.volume, exclude=[obj, *avoid])
             return _done(ctx, kind, action, t0)
         if not push:
             break
@@ -188,11 +193,34 @@ def _action(ctx: RearrangementContext, obj: str, kind: str, planner, scene: Gras
                  ctx.object_volume(obj, nu.reshape(-1, 3))])
     z_hand = o.z + scene.push_height
     X_HO = _in_hand(plan, nu[-1][0], z_hand, o.z)
-    return ActionPlan(success=True, planner=kind, action=kind, object=obj, segments=segments, nu=nu,
-                      in_hand=True, X_HO=X_HO, volume=vol,
-                      info={"direction": plan.direction, "push_distance": plan.push_distance,
-                            "aperture": plan.aperture, "preshape": plan.preshape, "closed": closed,
-                            "X_Wh_start": plan.X_Wh_start, "X_Wh_end": plan.X_Wh_end})
+    action = ActionPlan(success=True, planner=kind, action=kind, object=obj, segments=segments, nu=nu,
+                        in_hand=True, X_HO=X_HO, volume=vol,
+                        info={"direction": plan.direction, "push_distance": plan.push_distance,
+                              "aperture": plan.aperture, "preshape": plan.preshape, "closed": closed,
+                              "X_Wh_start": plan.X_Wh_start, "X_Wh_end": plan.X_Wh_end})
+    action.penetrated = _disturbed(ctx, obj, planner, plan, closed, nu, q_path)
+    return action
+
+
+def _disturbed(ctx: RearrangementContext, obj: str, planner, plan: GraspPlan, closed: Preshape,
+               nu: np.ndarray, q_path: np.ndarray) -> list[str]:
+    """The movable objects the grasp may disturb: those the hand's planar sweep (its footprint at
+    every height of the hand, swept from the push's start to its end, where the hand also comes
+    down; the closed hand at the end) or the pushed object's outlines over nu overlap, exactly;
+    and those the arm's links (no hand) come near, from the voxel volumes."""
+    o = ctx.world.object(obj)
+    distance = float(np.hypot(*(plan.X_Wh_end[:2] - plan.X_Wh_start[:2])))
+    hand = list(swept_hand(stack_polygons(planner.full_polygons[plan.preshape]), plan.X_Wh_start, distance))
+    band = (-planner.push_height, 0.3)
+    hand += [shapely.Polygon(se2.transform_points(plan.X_Wh_end, np.asarray(P))) for P in
+             hand_footprint(closed, band).polygons]
+    outline = o.type.section()
+    pushed_object = list(place_many(outline, nu.reshape(-1, 3)))
+    planar = [*hand, *pushed_object]
+    z_range = (o.z, o.z + planner.push_height + band[1])
+    hits = ctx.planar_hits(planar, z_range, exclude=[obj])
+    arm = ctx.penetrated(ctx.arm_volume(q_path), exclude=[obj])
+    return list(dict.fromkeys([*hits, *arm]))
 
 
 def _done(ctx: RearrangementContext, kind: str, action: ActionPlan, t0: float) -> ActionPlan:

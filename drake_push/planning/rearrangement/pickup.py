@@ -188,12 +188,20 @@ def _try_placement(ctx, obj, goal, avoid, g: ActionPlan, pl: Placement, model, h
     final = _compose(p_final, offsets)
     held_shapes = ctx.shapes(closed).with_held(o.type, _X_PO(model, g.X_HO))
     vols: list[Volume] = [] if g.volume is None else [g.volume]
-    vols.append(held_shapes.volume(np.vstack([lift, tr.path, place]), ctx.grid))
+    transfer = held_shapes.volume(tr.path, ctx.grid)
+    vols.append(held_shapes.volume(np.vstack([lift, place]), ctx.grid))
     vols.append(ctx.shapes(OPEN_HAND).volume(retreat, ctx.grid))
     placed = object_volume(o.type, final, pl.z, ctx.grid)
-    vol = vols[0].union(*vols[1:], placed)
-    hit = [a for a in avoid if a in ctx.volumes and vol.intersects(ctx.volumes[a])]
-    penetrated = ctx.penetrated(vol, exclude=[obj, *avoid])
+    vol = vols[0].union(*vols[1:], transfer, placed)
+    # What the action may disturb: what its grasp disturbs (found exactly there), what the transfer
+    # (hand and held object) comes near, and what stands where it is placed. The vertical lift,
+    # place and retreat stay over the grasp's and the placement's outlines (clear of others in plan
+    # view), so their voxels, which reach a few cm around the hand, are left out of this test.
+    near = transfer.union(placed)
+    hit = sorted({*(set(g.penetrated) & set(avoid)),
+                  *(a for a in avoid if a in ctx.volumes and near.intersects(ctx.volumes[a]))})
+    penetrated = list(dict.fromkeys([*(n for n in g.penetrated if n not in avoid),
+                                     *ctx.penetrated(near, exclude=[obj, *avoid])]))
     _add(timings, "volume", ts)
     if hit:
         return None, 4, f"the action's volume overlaps avoided object(s) {', '.join(hit)}"
@@ -228,20 +236,23 @@ def _straight(ctx: RearrangementContext, model, X_WH: RigidTransform, up: float,
               q_seed: np.ndarray, held: HeldObject | None, avoid: Sequence[str], skip_first: bool = False
               ) -> np.ndarray | str:
     """Joint waypoints of the hand moving ``distance`` vertically (``up`` = +1 or -1) from X_WH, free
-    of the fixed world at the model's preshape and, with the held object, of the fixed world and the
-    avoided objects (``skip_first``: the first waypoint is where the object still touches its
-    support); or why not."""
+    of the fixed world at the model's preshape and, with the held object, the held object free of it
+    too (``skip_first``: the first waypoint is where the object still touches its support); or why
+    not."""
     path = model.straight_path(X_WH, np.array([0.0, 0.0, up]), distance, step=0.02, q_seed=q_seed)
     if not path.success:
         return path.reason
     ok, i = model.path_collision_free(path.q)
     if not ok:
         return f"the arm collides with the furniture at waypoint {i}"
-    ignored = [n for n in ctx.movable if n not in avoid and (held is None or n != held.name)]
-    check = path.q[1:] if skip_first else path.q
-    if not ctx.goto.path_free(check, ignored=ignored, held=held):
-        what = "the held object or the arm" if held is not None else "the arm"
-        return f"{what} collides with the furniture or an avoided object"
+    # Vertical moves keep the hand's and the held object's outlines where they are in plan view,
+    # where no other object stands (the grasp and the placement made sure): only the furniture can
+    # be in the way, for the held object too. (The GoTo's checker holds the hand open: testing the
+    # movable objects there would let the open fingers hit the grasped object's neighbours.)
+    if held is not None:
+        check = path.q[1:] if skip_first else path.q
+        if not ctx.goto.path_free(check, ignored=[n for n in ctx.movable if n != held.name], held=held):
+            return "the held object collides with the furniture"
     return path.q.copy()
 
 

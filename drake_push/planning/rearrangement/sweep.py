@@ -28,8 +28,10 @@ tau: "approach" (straight down :data:`APPROACH_LIFT`), "sweep" (``pushed`` = the
 "retreat" (:data:`BACK_OFF` back against the sweep, then up above the object's top). IK with
 the arm model at
 :data:`~drake_push.planning.rearrangement.context.SWEEP_PRESHAPE` (the fingers flexed to make a
-long flat side), collision checks against the fixed world; Volume(robot, tau) + Volume(o, nu) must
-miss avoidVol; the movable objects it penetrates are reported.
+long flat side), collision checks against the fixed world. Volume(robot, tau) + Volume(o, nu) joins
+the NGR; the objects the sweep disturbs (never an avoided one) are found more tightly than by those
+voxels: the hand's planar sweep and the object's outlines over nu against every sample outline,
+exactly, and the arm's links (no hand) by their voxel volume.
 
 Cost (2-core dev machine): one direction and offset costs one batched simulation of n samples x
 6 cases over :data:`MAX_DISTANCE` (~10-20 ms for 10 samples); IK ~50 ms per try, at most
@@ -49,6 +51,7 @@ import shapely
 
 from drake_push.capture.region import PUSH_HEIGHT, parameter_cases
 from drake_push.core import se2
+from drake_push.core.world import place_many
 from drake_push.mechanics.pusher import Pusher
 from drake_push.mechanics.simulate import simulate_push, straight_path
 from drake_push.planning.arm_check import MAX_REACH_XY
@@ -63,6 +66,7 @@ from drake_push.planning.rearrangement.action import (
     retreat_height,
 )
 from drake_push.planning.rearrangement.context import SWEEP_PRESHAPE, RearrangementContext
+from drake_push.planning.swept_hand import stack_polygons, swept_hand
 from drake_push.planning.volumes import union
 from drake_push.plant.hand import hand_footprint
 from drake_push.plant.kinematics import push_hand_pose
@@ -85,6 +89,9 @@ SUPPORT_MARGIN = 0.01
 APPROACH_LIFT = 0.12
 #: The retreat: back (m) against the sweep direction, away from the object the side leaves, then up.
 BACK_OFF = 0.06
+
+#: Height (m) above the palm centre up to which the hand's footprint is taken for the planar tests.
+HAND_TOP = 0.3
 
 #: IK tries per call (each ~50 ms).
 MAX_IK_TRIES = 4
@@ -134,7 +141,7 @@ class _Fails:
         "fixed": "the swept object would hit the furniture or an obstacle",
         "reach": "the sweep is beyond the arm's reach", "ik": "IK failed along the sweep",
         "arm_collision": "the arm would hit the furniture",
-        "arm_avoid": "the arm's volume overlaps an avoided object"}
+        "arm_avoid": "the arm would come near an avoided object"}
 
     def __init__(self) -> None:
         self.n: collections.Counter[str] = collections.Counter()
@@ -164,7 +171,6 @@ def plan_sweep(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence[
     samples = ctx.samples[obj]
     verts = _outline_vertices(otype)
     region = o.support.region_W.buffer(-SUPPORT_MARGIN)
-    avoid_vol = ctx.avoid_volume(avoid)
     p_WB = ctx.world.X_WB.translation()[:2]
     path = straight_path(np.zeros(3), MAX_DISTANCE, SIM_STEP)
     fails = _Fails()
@@ -189,13 +195,16 @@ def plan_sweep(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence[
             if found is None:
                 continue
             idx, nu = found
-            if avoid and avoid_vol.hits(ctx.object_cover(obj, nu.reshape(-1, 3))):
+            distance = idx * SIM_STEP
+            planar = _planar_sweep(otype, side, X_Ws0, distance, nu)
+            z_range = (o.z, o.z + PUSH_HEIGHT + HAND_TOP)
+            disturbed = ctx.planar_hits(planar, z_range, exclude=[obj])
+            if set(disturbed) & set(avoid):
                 fails.add("avoid")
                 continue
             if ctx.hits_fixed(obj, nu[1:].reshape(-1, 3)):
                 fails.add("fixed")
                 continue
-            distance = idx * SIM_STEP
             if not _reachable(p_WB, X_Ws0, phi, distance):
                 fails.add("reach")
                 continue
@@ -208,19 +217,31 @@ def plan_sweep(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence[
                 fails.add(arm)
                 continue
             segments, q_all = arm
-            robot = ctx.robot_volume(SWEEP_PRESHAPE, q_all)
-            if robot.intersects(avoid_vol):
+            disturbed += ctx.penetrated(ctx.arm_volume(q_all), exclude=[obj, *disturbed])
+            if set(disturbed) & set(avoid):
                 fails.add("arm_avoid")
                 continue
-            vol = union([robot, ctx.object_volume(obj, nu.reshape(-1, 3))])
+            vol = union([ctx.robot_volume(SWEEP_PRESHAPE, q_all), ctx.object_volume(obj, nu.reshape(-1, 3))])
             action = ActionPlan(success=True, planner="sweep", action="sweep", object=obj, segments=segments,
-                                nu=nu, volume=vol, penetrated=ctx.penetrated(vol, exclude=[obj, *avoid]),
+                                nu=nu, volume=vol, penetrated=disturbed,
                                 info={"direction": float(phi), "distance": float(distance), "offset": off,
                                       "side": side,
                                       "X_Ws0": X_Ws0, "preshape": SWEEP_PRESHAPE, "cases": len(cases)})
             action.timings["total"] = time.perf_counter() - t0
             return action
     return _fail(obj, f"sweep: {fails.reason()}", t0)
+
+
+def _planar_sweep(otype, side: int, X_Ws0: np.ndarray, distance: float, nu: np.ndarray):
+    """The planar shape the sweep may touch: the hand's footprint at every height of the hand (it
+    comes down at the start, backs off and rises inside what it swept) swept along x_s by
+    ``distance``, and the object's outline at every pose of nu (W, shapely)."""
+    band = (-PUSH_HEIGHT, HAND_TOP)
+    polys = [np.column_stack([side * p[:, 1], -side * p[:, 0]])
+             for p in hand_footprint(SWEEP_PRESHAPE, band).polygons]
+    hand = list(swept_hand(stack_polygons(polys), X_Ws0, distance))
+    outline = otype.section()
+    return [*hand, *place_many(outline, nu.reshape(-1, 3))]
 
 
 def _fail(obj: str, reason: str, t0: float) -> ActionPlan:

@@ -13,6 +13,7 @@ from drake_push.planning.rearrangement.grasp import (
     ranked_directions,
 )
 from drake_push.planning.volumes import densify_path
+from drake_push.plant.kinematics import RobotPlanningModel
 from drake_push.scenario.resolve import load_world
 
 
@@ -44,11 +45,17 @@ def test_avoided_objects_are_never_penetrated(ctx):
     assert free.success
     avoid = list(free.penetrated) or ["can"]
     a = plan_push_grasp_action(ctx, "target", avoid)
-    if a.success:
-        assert not set(avoid) & set(a.penetrated)
-        assert not a.volume.intersects(ctx.avoid_volume(avoid))
-    else:
+    if not a.success:
         assert a.reason
+        return
+    assert not set(avoid) & set(a.penetrated)
+    # independently: Drake's collision query with every object at its mean pose finds the robot
+    # touching none of the avoided objects anywhere along the action's path
+    model = RobotPlanningModel(ctx.world, a.info["preshape"])
+    qs = densify_path(model, a.joint_path[:-1])
+    for q in qs[::3]:
+        touched = {b for pair in model.colliding_bodies(q) for b in pair}
+        assert not touched & set(avoid), (q, touched)
 
 
 def test_directions_ranked_by_objects_in_the_corridor(ctx):
