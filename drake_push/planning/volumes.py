@@ -144,12 +144,13 @@ class Grid:
         occ.reshape(-1)[(ix * n[1] + iy) * n[2] + iz] = True
         return outside
 
-    def rasterise(self, p_W: np.ndarray, rho: float) -> Volume:
+    def rasterise(self, p_W: np.ndarray, rho: float, into: np.ndarray | None = None) -> Volume:
         """The voxels touched by the axis-aligned cubes of half side ``rho`` (<= h / 2) around the
-        points ``p_W`` (k, 3)."""
+        points ``p_W`` (k, 3) (``into``: an occupancy array of this grid to mark them in, returned
+        in the volume; default a new one)."""
         if rho > self.h / 2 + 1e-12:
             raise InputError(f"rasterise: rho {rho} above half the voxel edge {self.h / 2}")
-        occ = np.zeros(self.size, dtype=bool)
+        occ = np.zeros(self.size, dtype=bool) if into is None else into.reshape(-1)
         p = np.asarray(p_W, dtype=float).reshape(-1, 3)
         f = (p - self.origin) / self.h
         lo = np.floor(f - rho / self.h).astype(np.int64)
@@ -390,7 +391,9 @@ class RobotShapes:
                     X_BG = inspector.GetPoseInFrame(g).GetAsMatrix4()
                     shape = inspector.GetShape(g)
                     shapes.append((shape, X_BG))
-                    pts.append(_transform(X_BG, shape_points(shape, self.h, self.padding, coarse=True)))
+                    # the hand, which comes closest to objects, finely (no dilation); the arm coarsely
+                    coarse = instance != model.robot.hand
+                    pts.append(_transform(X_BG, shape_points(shape, self.h, self.padding, coarse=coarse)))
                 self.bodies.append(body)
                 self.points.append(np.concatenate(pts))
                 self.shapes.append(shapes)
@@ -422,7 +425,7 @@ class RobotShapes:
         out.shapes = list(self.shapes)
         out.points[j] = np.concatenate([self.points[j],
                                         _transform(X_BO, object_part_points(obj_type, self.h, self.padding,
-                                                                            coarse=True))])
+                                                                            coarse=self.is_arm[j]))])
         held = [(shape, X_BO @ X_OG) for shape, X_OG in object_part_shapes(obj_type)]
         out.shapes[j] = [*self.shapes[j], *held]
         return out
@@ -437,17 +440,20 @@ class RobotShapes:
                 out[i, j] = body.EvalPoseInWorld(m._plant_context).GetAsMatrix4()
         return out
 
-    def world_points(self, qs: np.ndarray, grid: Grid | None = None) -> tuple[np.ndarray, int]:
+    def world_points(self, qs: np.ndarray, grid: Grid | None = None, arm: bool | None = None
+                     ) -> tuple[np.ndarray, int]:
         """The covering points (3, k) in W over the configurations ``qs`` (n, 7), as columns, and how
         many were left out: with a ``grid``, a body whose points' bounding sphere misses the grid's
         box at a configuration is skipped (none of its points could be stored), its points counted
-        as left out."""
+        as left out. ``arm``: True for the arm's links only, False for the hand's only."""
         X = self.body_poses(np.atleast_2d(qs))
         chunks, skipped = [], 0
         if grid is not None:
             lo = grid.origin
             hi = grid.origin + np.asarray(grid.shape) * grid.h
         for j, pts in enumerate(self.points):
+            if arm is not None and self.is_arm[j] != arm:
+                continue
             Xj = X[:, j]
             if grid is not None:
                 c = np.matmul(Xj[:, :3, :3], self._centres[j]) + Xj[:, :3, 3]
@@ -483,9 +489,15 @@ class RobotShapes:
         vol = grid.empty()
         chunk = max(1, 400_000 // max(1, sum(len(p) for p in self.points)))
         for i in range(0, len(qs), chunk):
-            pts, skipped = self.world_points(qs[i:i + chunk], grid)
+            pts, skipped = self.world_points(qs[i:i + chunk], grid, arm=True)
             vol.outside += skipped + grid._mark_columns(vol.occupancy, pts)
-        vol._bounds = _dilate(vol.occupancy)
+        _dilate(vol.occupancy)
+        if not all(self.is_arm):  # the hand's fine points: each marks the voxels its cube touches
+            for i in range(0, len(qs), chunk):
+                pts, skipped = self.world_points(qs[i:i + chunk], grid, arm=False)
+                hand = grid.rasterise(pts.T, grid.h / 2, into=vol.occupancy)
+                vol.outside += skipped + hand.outside
+        vol._bounds = None
         return vol
 
 
