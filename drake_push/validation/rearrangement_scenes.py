@@ -45,11 +45,19 @@ HEAVY_TYPES = ("large_box", "dumbbell")
 #: Objects in a scene, the goal included (inclusive range), and heavy obstacles among them.
 N_OBJECTS = (3, 8)
 N_HEAVY = (0, 2)
+#: At most this many objects, and heavy ones, on the cabinet's shelf (0.45 x 0.8 m: more do not fit
+#: with room between them).
+MAX_ON_SHELF = 5
+MAX_HEAVY_ON_SHELF = 1
 
 #: Margin (m) every footprint keeps inside its support's region, and the least gap (m) between
-#: two objects' outlines.
+#: two objects' outlines (room for a finger).
 EDGE_MARGIN = 0.05
-MIN_GAP = 0.01
+MIN_GAP = 0.03
+
+#: How far short of the goal's centre (m) the corridor's objects stand at most (room for the hand
+#: to come down between them and the goal).
+GOAL_STANDOFF = 0.12
 
 #: Half-width (m) of the corridor from the robot towards the goal in which half of the other
 #: objects are drawn (about a hand's half-width plus an object's radius).
@@ -64,9 +72,9 @@ FURNITURE: dict[str, dict] = {
     "table": {"type": "table", "x": 0.85, "support": "table/top", "base_z": 0.60,
               "goal_box": (0.78, 0.95, -0.20, 0.20), "object_box": (0.55, 0.98, -0.35, 0.35),
               "camera": ([0.1, 0.0, 1.6], [0.85, 0.0, 0.73])},
-    "shelf": {"type": "cabinet", "x": 0.90, "support": "cabinet/shelf", "base_z": 0.45,
-              "goal_box": (0.92, 1.00, -0.12, 0.12), "object_box": (0.725, 1.075, -0.35, 0.35),
-              "camera": ([0.0, 0.20, 1.05], [0.90, 0.0, 0.58])},
+    "shelf": {"type": "cabinet", "x": 0.85, "support": "cabinet/shelf", "base_z": 0.45,
+              "goal_box": (0.86, 0.93, -0.12, 0.12), "object_box": (0.675, 1.025, -0.35, 0.35),
+              "camera": ([0.0, 0.20, 1.05], [0.85, 0.0, 0.58])},
 }
 
 #: Tries per object placement, and whole-scene restarts (with fresh draws) when one runs out.
@@ -78,11 +86,15 @@ def scene_params(seed: int) -> dict:
     """The parameters a seed draws when a caller gives none: furniture, object and heavy counts,
     uncertainty level, goal object type."""
     rng = np.random.default_rng([seed, 0])
+    furniture = FURNITURE_KINDS[int(rng.integers(len(FURNITURE_KINDS)))]
     n_objects = int(rng.integers(N_OBJECTS[0], N_OBJECTS[1] + 1))
+    top = N_HEAVY[1]
+    if furniture == "shelf":
+        n_objects, top = min(n_objects, MAX_ON_SHELF), MAX_HEAVY_ON_SHELF
     return {
-        "furniture": FURNITURE_KINDS[int(rng.integers(len(FURNITURE_KINDS)))],
+        "furniture": furniture,
         "n_objects": n_objects,
-        "n_heavy": int(rng.integers(N_HEAVY[0], min(N_HEAVY[1], n_objects - 1) + 1)),
+        "n_heavy": int(rng.integers(N_HEAVY[0], min(top, n_objects - 1) + 1)),
         "uncertainty": UNCERTAINTY_LEVELS[int(rng.integers(len(UNCERTAINTY_LEVELS)))],
         "goal_type": GOAL_TYPES[int(rng.integers(len(GOAL_TYPES)))],
     }
@@ -179,7 +191,7 @@ def _place_objects(rng: np.random.Generator, furniture: str, n_objects: int, n_h
             elif in_corridor:  # along the line from the base to the goal, short of the goal
                 d = np.hypot(*goal_xy)
                 u = goal_xy / d
-                s = rng.uniform(spec["object_box"][0] / max(u[0], 1e-6), d - 0.05)
+                s = rng.uniform(spec["object_box"][0] / max(u[0], 1e-6), d - GOAL_STANDOFF)
                 xy = s * u + rng.uniform(-CORRIDOR_HALF_WIDTH, CORRIDOR_HALF_WIDTH) * np.array([-u[1], u[0]])
             else:
                 x0, x1, y0, y1 = spec["object_box"]
@@ -228,8 +240,10 @@ def random_set(n: int = 100, seed0: int = 0) -> list[tuple[int, dict]]:
     for k in range(n):
         seed = seed0 + k
         drawn = scene_params(seed)
-        out.append((seed, {"furniture": FURNITURE_KINDS[k % len(FURNITURE_KINDS)],
-                           "n_objects": drawn["n_objects"], "n_heavy": drawn["n_heavy"],
+        furniture = FURNITURE_KINDS[k % len(FURNITURE_KINDS)]
+        n_objects = min(drawn["n_objects"], MAX_ON_SHELF) if furniture == "shelf" else drawn["n_objects"]
+        n_heavy = min(drawn["n_heavy"], n_objects - 1, MAX_HEAVY_ON_SHELF if furniture == "shelf" else 9)
+        out.append((seed, {"furniture": furniture, "n_objects": n_objects, "n_heavy": n_heavy,
                            "uncertainty": UNCERTAINTY_LEVELS[(k // 2) % len(UNCERTAINTY_LEVELS)],
                            "goal_type": drawn["goal_type"]}))
     return out

@@ -19,6 +19,8 @@ from drake_push.validation.rearrangement_scenes import (
     FURNITURE,
     GOAL_TYPES,
     HEAVY_TYPES,
+    MAX_HEAVY_ON_SHELF,
+    MAX_ON_SHELF,
     MIN_GAP,
     N_HEAVY,
     N_OBJECTS,
@@ -112,12 +114,13 @@ def test_random_set_covers_furniture_uncertainty_and_heavy_counts():
     assert random_set(5, seed0=40)[0][0] == 40
 
 
-def test_the_shelf_scenes_of_the_random_set_all_build():
-    shelf = [(s, p) for s, p in random_set(100) if p["furniture"] == "shelf" and p["n_heavy"] == 2
-             and p["n_objects"] == 8]
+def test_the_fullest_shelf_scenes_of_the_random_set_build():
+    shelf = [(s, p) for s, p in random_set(100) if p["furniture"] == "shelf"
+             and p["n_heavy"] == MAX_HEAVY_ON_SHELF and p["n_objects"] == MAX_ON_SHELF]
     assert shelf
-    for seed, params in shelf[:3]:  # the fullest: 2 large objects and 6 more on a 0.35 x 0.7 m shelf
-        assert len(random_rearrangement_world(seed, **params).objects) == 8
+    for seed, params in shelf[:3]:  # the fullest: a large object and 4 more on the cabinet's shelf
+        assert len(random_rearrangement_world(seed, **params).objects) == MAX_ON_SHELF
+    assert all(p["n_objects"] <= MAX_ON_SHELF for _, p in random_set(100) if p["furniture"] == "shelf")
 
 
 def test_table_4_1_seeds_are_five_table_scenes_with_different_goal_types():

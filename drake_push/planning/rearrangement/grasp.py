@@ -131,10 +131,11 @@ def _in_hand(plan: GraspPlan, X_WO_end: np.ndarray, z_hand: float, z_obj: float)
     return X_WH.inverse() @ X_WO
 
 
-def plan_grasp_action(ctx: RearrangementContext, obj: str, avoid: Sequence[str], *, push: bool = True
-                      ) -> ActionPlan:
+def plan_grasp_action(ctx: RearrangementContext, obj: str, avoid: Sequence[str], *, push: bool = True,
+                      skip: int = 0) -> ActionPlan:
     """PushGrasp (``push``) or the static grasp of ``obj`` (goal: in the hand) with ``avoid``'s
-    objects untouchable; an :class:`ActionPlan` or a failure with the planner's reason."""
+    objects untouchable; an :class:`ActionPlan` or a failure with the planner's reason. ``skip``:
+    how many valid push-grasps to pass over (each in another direction; Reconfigure's alternatives)."""
     t0 = time.perf_counter()
     kind = "push_grasp" if push else "static_grasp"
     o = ctx.world.object(obj)
@@ -148,7 +149,7 @@ def plan_grasp_action(ctx: RearrangementContext, obj: str, avoid: Sequence[str],
         preferred = candidate_directions(ctx.world, scene.goal_samples[0], N_DIRECTIONS)
         directions = ranked_directions(ctx, obj, avoid, preferred)
     reason = ""
-    for _ in range(MAX_PLANS):
+    for _ in range(MAX_PLANS + skip):
         plan = (plan_push_grasp(planner, scene, directions=directions) if push
                 else plan_static_grasp(planner, scene))
         if not plan.success:
@@ -160,8 +161,11 @@ def plan_grasp_action(ctx: RearrangementContext, obj: str, avoid: Sequence[str],
         elif set(action.penetrated) & set(avoid):
             hit = sorted(set(action.penetrated) & set(avoid))
             reason = f"the grasp would disturb avoided object(s) {', '.join(hit)}"
-        else:
+        elif skip == 0:
             return _done(ctx, kind, action, t0)
+        else:
+            skip -= 1
+            reason = "no other grasp"
         if not push:
             break
         directions = directions[np.abs(np.angle(np.exp(1j * (directions - plan.direction)))) > 1e-9]
@@ -228,11 +232,16 @@ def _done(ctx: RearrangementContext, kind: str, action: ActionPlan, t0: float) -
     return action
 
 
-def plan_push_grasp_action(ctx: RearrangementContext, obj: str, avoid: Sequence[str]) -> ActionPlan:
+def plan_push_grasp_action(ctx: RearrangementContext, obj: str, avoid: Sequence[str], skip: int = 0
+                           ) -> ActionPlan:
     """PushGrasp of ``obj`` into the hand (see the module docstring)."""
-    return plan_grasp_action(ctx, obj, avoid, push=True)
+    return plan_grasp_action(ctx, obj, avoid, push=True, skip=skip)
 
 
-def plan_static_grasp_action(ctx: RearrangementContext, obj: str, avoid: Sequence[str]) -> ActionPlan:
-    """The static (uncertainty-TSR) grasp of ``obj`` (see the module docstring)."""
+def plan_static_grasp_action(ctx: RearrangementContext, obj: str, avoid: Sequence[str], skip: int = 0
+                             ) -> ActionPlan:
+    """The static (uncertainty-TSR) grasp of ``obj`` (see the module docstring; it has one plan:
+    ``skip`` > 0 fails)."""
+    if skip:
+        return failed("static_grasp", obj, "no other static grasp")
     return plan_grasp_action(ctx, obj, avoid, push=False)

@@ -5,7 +5,8 @@ with a static grasp instead. Here the grasp is a callable (``plan_push_grasp_act
 ``plan_static_grasp_action``) returning an in-hand :class:`ActionPlan` whose last segment closes the
 hand; then
 
-* ``lift``: the hand straight up :data:`LIFT_HEIGHT`, the object held;
+* ``lift``: the hand straight up until the held object clears the other objects on its support
+  (:func:`carry_height`), the object held;
 * ``transfer``: GoTo with the object in the hand (:class:`~drake_push.planning.goto.HeldObject`) to
   the hand pose above the placement, through movable objects if blocked (they are reported);
 * ``place``: straight down until the object's base is :data:`PLACE_DROP` above the support (the
@@ -63,8 +64,21 @@ from drake_push.planning.rearrangement.context import RearrangementContext
 from drake_push.planning.rearrangement.placement import Placement, is_round, stable_placements
 from drake_push.planning.volumes import Volume, object_volume
 
-#: Height (m) the hand lifts the object before the transfer, and lowers it onto the placement.
+#: The least height (m) the hand lifts the object before the transfer (and lowers it onto the
+#: placement), and the clearance (m) it keeps over the other objects on the support and under a
+#: shelf above.
 LIFT_HEIGHT = 0.10
+CARRY_CLEARANCE = 0.04
+
+
+def carry_height(ctx: RearrangementContext, obj: str, support: str) -> float:
+    """How high (m) to lift ``obj`` off ``support`` (or lower it onto it) so that it passes over the
+    other objects standing there, as far as the support's clearance allows."""
+    o = ctx.world.object(obj)
+    others = [m.type.height for n, m in ctx.world.objects.items() if n != obj and m.support.name == support]
+    want = max(LIFT_HEIGHT, max(others, default=0.0) + CARRY_CLEARANCE)
+    room = ctx.world.supports[support].clearance - o.type.height - CARRY_CLEARANCE
+    return max(0.0, min(want, room))
 
 #: Height (m) of the object's base above the support where the hand lets it go.
 PLACE_DROP = 0.005
@@ -77,7 +91,7 @@ GraspFn = Callable[[RearrangementContext, str, Sequence[str]], ActionPlan]
 
 
 def plan_pickup(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence[str], *,
-                grasp: GraspFn, seed: int = 0, max_placements: int = 8) -> ActionPlan:
+                grasp: GraspFn, seed: int = 0, max_placements: int = 8, skip: int = 0) -> ActionPlan:
     """PickUp(o, G, avoidVol): ``grasp`` ``obj``, carry it to a placement satisfying ``goal`` (an
     :class:`AwayGoal` or a :class:`PoseGoal`) and put it down, missing the ``avoid`` objects' volumes
     (see the module docstring). A failure says why (the deepest failure over the placements tried).
@@ -117,7 +131,8 @@ def plan_pickup(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence
     offsets = _in_hand_offsets(g)
 
     ts = time.perf_counter()
-    lift = _straight(ctx, model, X_WH_grasp, +1.0, LIFT_HEIGHT, q_grasp, held, avoid, skip_first=True)
+    lift = _straight(ctx, model, X_WH_grasp, +1.0, carry_height(ctx, obj, o.support.name), q_grasp, held,
+                     avoid, skip_first=True)
     timings["place"] = time.perf_counter() - ts
     if isinstance(lift, str):
         return _fail(obj, f"lift: {lift}", timings, t0)
@@ -127,6 +142,9 @@ def plan_pickup(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence
     for k, pl in enumerate(placements[:max_placements]):
         plan, depth, reason = _try_placement(ctx, obj, goal, avoid, g, pl, model, held, lift, offsets,
                                              closed, seed + k, timings)
+        if plan is not None and skip:  # Reconfigure's alternatives: another placement
+            skip -= 1
+            continue
         if plan is not None:
             timings["total"] = time.perf_counter() - t0
             plan.timings = timings
@@ -155,12 +173,13 @@ def _try_placement(ctx, obj, goal, avoid, g: ActionPlan, pl: Placement, model, h
     free_yaw = not (isinstance(goal, PoseGoal) and goal.tol_theta < math.pi)
     X_WO = _placement_pose(ctx, o, pl, g.X_HO, free_yaw)
     X_WH = X_WO @ g.X_HO.inverse()
-    X_WH_above = RigidTransform(X_WH.rotation(), X_WH.translation() + np.array([0.0, 0.0, LIFT_HEIGHT]))
+    down = carry_height(ctx, obj, pl.support)
+    X_WH_above = RigidTransform(X_WH.rotation(), X_WH.translation() + np.array([0.0, 0.0, down]))
     q_seed = lift[-1].copy()
     # seed: the lift's end turned about the base towards the placement
     q_seed[0] += _wrap(_bearing(ctx, X_WH.translation())
                        - _bearing(ctx, model.hand_pose(lift[-1]).translation()))
-    place = _straight(ctx, model, X_WH_above, -1.0, LIFT_HEIGHT, q_seed, held, avoid)
+    place = _straight(ctx, model, X_WH_above, -1.0, down, q_seed, held, avoid)
     _add(timings, "place", ts)
     if isinstance(place, str):
         return None, 1, f"place: {place}"

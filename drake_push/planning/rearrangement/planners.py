@@ -34,20 +34,20 @@ BUDGET_S = 20.0
 BUDGET_NODES = 60
 
 
-def _push_grasp(ctx, obj, goal, avoid):
-    return plan_push_grasp_action(ctx, obj, avoid)
+def _push_grasp(ctx, obj, goal, avoid, skip=0):
+    return plan_push_grasp_action(ctx, obj, avoid, skip=skip)
 
 
-def _static_grasp(ctx, obj, goal, avoid):
-    return plan_static_grasp_action(ctx, obj, avoid)
+def _static_grasp(ctx, obj, goal, avoid, skip=0):
+    return plan_static_grasp_action(ctx, obj, avoid, skip=skip)
 
 
-def _sweep(ctx, obj, goal, avoid):
-    return plan_sweep(ctx, obj, goal, avoid, seed=ctx.seed)
+def _sweep(ctx, obj, goal, avoid, skip=0):
+    return plan_sweep(ctx, obj, goal, avoid, seed=ctx.seed, skip=skip)
 
 
-def _pickup(grasp, ctx, obj, goal, avoid):
-    return plan_pickup(ctx, obj, goal, avoid, grasp=grasp, seed=ctx.seed)
+def _pickup(grasp, ctx, obj, goal, avoid, skip=0):
+    return plan_pickup(ctx, obj, goal, avoid, grasp=grasp, seed=ctx.seed, skip=skip)
 
 
 def library(planner: str) -> ActionLibrary:

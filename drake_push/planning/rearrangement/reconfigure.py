@@ -21,7 +21,7 @@ from __future__ import annotations
 import dataclasses as dc
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 
 import numpy as np
 
@@ -31,8 +31,13 @@ from drake_push.planning.rearrangement.context import Budget, RearrangementConte
 from drake_push.planning.rearrangement.goto_action import plan_goto_action
 from drake_push.planning.volumes import Volume
 
-#: An action of the library: ``(ctx, o, G, avoid) -> ActionPlan``.
-Action = Callable[[RearrangementContext, str, Goal, Sequence[str]], ActionPlan]
+#: An action of the library: ``(ctx, o, G, avoid, skip=k) -> ActionPlan``: its k-th valid plan
+#: (k > 0: an alternative, e.g. another pushing direction), or a failure.
+Action = Callable[..., ActionPlan]
+
+#: Plans of one action kind tried per Reconfigure call (the first, then alternatives when the
+#: search below the first fails).
+ALTERNATIVES = 2
 
 
 @dc.dataclass(frozen=True)
@@ -98,15 +103,21 @@ class Reconfigure:
         ctx = self.ctx
         self.budget.used_nodes += 1
         reasons: list[str] = []
-        for kind, action_fn in self.library.actions(G):
+        tries = [(kind, fn, k) for kind, fn in self.library.actions(G) for k in range(ALTERNATIVES)]
+        dead: set[str] = set()
+        for kind, action_fn, k in tries:
+            if kind in dead:
+                continue
             stop = self.budget.exhausted()
             if stop:
                 self.stopped = stop
                 reasons.append(stop)
                 break
-            a = self._timed(kind, action_fn, ctx, o, G, avoid)
+            a = self._timed(kind, action_fn, ctx, o, G, avoid, skip=k)
             if not a.success:
-                reasons.append(f"{kind}: {a.reason}")
+                if k == 0:
+                    reasons.append(f"{kind}: {a.reason}")
+                dead.add(kind)  # no (more) plans of this kind
                 continue
             g = None
             if r is not None:  # line 7: GoTo to the start of the next action, clear of o where it is left

@@ -157,10 +157,11 @@ class _Fails:
         return f"{self.TEXT[deepest]} (failed candidates by stage: {counts})"
 
 
-def plan_sweep(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence[str], *, seed: int = 0
-               ) -> ActionPlan:
+def plan_sweep(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence[str], *, seed: int = 0,
+               skip: int = 0) -> ActionPlan:
     """Sweep ``obj`` so that it ends in ``goal`` with the ``avoid`` objects untouched (see the
-    module docstring); an :class:`ActionPlan` or a failure with the deepest stage's reason."""
+    module docstring); an :class:`ActionPlan` or a failure with the deepest stage's reason.
+    ``skip``: how many valid sweeps to pass over (in other directions; Reconfigure's alternatives)."""
     t0 = time.perf_counter()
     if isinstance(goal, InHand):
         return _fail(obj, "a sweep cannot grasp", t0)
@@ -221,6 +222,9 @@ def plan_sweep(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence[
             if set(disturbed) & set(avoid):
                 fails.add("arm_avoid")
                 continue
+            if skip:
+                skip -= 1
+                break  # the next direction
             vol = union([ctx.robot_volume(SWEEP_PRESHAPE, q_all), ctx.object_volume(obj, nu.reshape(-1, 3))])
             action = ActionPlan(success=True, planner="sweep", action="sweep", object=obj, segments=segments,
                                 nu=nu, volume=vol, penetrated=disturbed,

@@ -188,14 +188,18 @@ def test_failures_carry_their_reasons(ctx):
 
 
 def test_an_avoided_object_in_the_only_corridor(ctx):
-    """The can goes across the bottle (0.20 m tall; the lift is 0.10 m): with the bottle avoided, the
-    plan goes around it or fails; it never sweeps the bottle's volume."""
+    """The can goes across the bottle (0.20 m tall): with the bottle avoided, the plan lifts it over,
+    goes around or fails; it never touches the bottle."""
     goal = PoseGoal((0.75, 0.22, 0.0), "table/top", tol_xy=0.03)
     free = plan_pickup(ctx, "can", goal, [], grasp=simple_grasp)
     assert free.success, free.reason
     plan = plan_pickup(ctx, "can", goal, ["bottle"], grasp=simple_grasp, max_placements=3)
     if plan.success:
         _check_plan(ctx, plan, "can")
-        assert not plan.volume.intersects(ctx.volumes["bottle"]) and "bottle" not in plan.penetrated
+        assert "bottle" not in plan.penetrated
+        # independently: the transfer, can in hand, is free of the bottle in the exact checker
+        transfer = next(seg for seg in plan.segments if seg.label == "transfer")
+        others = [n for n in ctx.movable if n not in ("bottle", "can")]
+        assert ctx.goto.path_free(transfer.q, ignored=others, held=HeldObject("can", plan.info["X_HO"]))
     else:
         assert "bottle" in plan.reason

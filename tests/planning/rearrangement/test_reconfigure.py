@@ -20,7 +20,9 @@ def ctx():
 def stub(ctx, touches: dict[str, list[str]], fails: set[str] = frozenset(), calls: list | None = None):
     """An action whose volume is the union of the volumes of the objects ``touches[o]``."""
 
-    def act(c, o, goal, avoid):
+    def act(c, o, goal, avoid, skip=0):
+        if skip:
+            return failed("sweep", o, "no alternative")
         if calls is not None:
             calls.append((o, type(goal).__name__, tuple(avoid)))
         if o in fails:
