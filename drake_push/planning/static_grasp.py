@@ -34,9 +34,10 @@ DEPTH_BACKOFFS = (0.0, 0.01, 0.02)
 STATIC_CLEARANCE = 0.002
 
 
-def plan_static_grasp(planner: GraspPlanner, scene: GraspScene, max_arm_tries: int = MAX_ARM_TRIES
-                      ) -> GraspPlan:
-    """The uncertainty-TSR baseline over ``planner``'s search space; a failure says why.
+def plan_static_grasp(planner: GraspPlanner, scene: GraspScene, max_arm_tries: int = MAX_ARM_TRIES,
+                      directions: np.ndarray | None = None) -> GraspPlan:
+    """The uncertainty-TSR baseline over ``planner``'s search space (``directions``, rad, in order
+    of preference: instead of the planner's own); a failure says why.
 
     The zone and sweep tests run for every candidate at once; the arm checks walk the
     candidates that passed them in the push-grasp planner's order of preference."""
@@ -44,7 +45,7 @@ def plan_static_grasp(planner: GraspPlanner, scene: GraspScene, max_arm_tries: i
     fails = Failures()
     arm = ArmChecks(planner, max_arm_tries)
     com = scene.target_type.center_of_mass[:2]
-    lines = candidate_lines(planner, scene)
+    lines = candidate_lines(planner, scene, directions)
     depth, code, hits = [], [], []
     for pi, p in enumerate(planner.preshapes):
         zone = GraspZone.from_hand(planner.object_polygons[p])

@@ -135,7 +135,7 @@ def plan_grasp_action(ctx: RearrangementContext, obj: str, avoid: Sequence[str],
                       skip: int = 0) -> ActionPlan:
     """PushGrasp (``push``) or the static grasp of ``obj`` (goal: in the hand) with ``avoid``'s
     objects untouchable; an :class:`ActionPlan` or a failure with the planner's reason. ``skip``:
-    how many valid push-grasps to pass over (each in another direction; Reconfigure's alternatives)."""
+    how many valid grasps to pass over (each in another direction; Reconfigure's alternatives)."""
     t0 = time.perf_counter()
     kind = "push_grasp" if push else "static_grasp"
     o = ctx.world.object(obj)
@@ -143,15 +143,14 @@ def plan_grasp_action(ctx: RearrangementContext, obj: str, avoid: Sequence[str],
         return _done(ctx, kind, failed(kind, obj, f"{obj} ({o.type.name}) is not graspable"), t0)
     planner = ctx.grasp_planner(obj)
     scene = grasp_scene(ctx, obj, avoid)
-    directions = None
-    if push:
-        # the planner's radial preference, then the thesis' ranking by objects in the way
-        preferred = candidate_directions(ctx.world, scene.goal_samples[0], N_DIRECTIONS)
-        directions = ranked_directions(ctx, obj, avoid, preferred)
+    # the planner's radial preference, then the thesis' ranking by objects in the way (the static
+    # grasp searches the same directions in the same order)
+    preferred = candidate_directions(ctx.world, scene.goal_samples[0], N_DIRECTIONS)
+    directions = ranked_directions(ctx, obj, avoid, preferred)
     reason = ""
     for _ in range(MAX_PLANS + skip):
         plan = (plan_push_grasp(planner, scene, directions=directions) if push
-                else plan_static_grasp(planner, scene))
+                else plan_static_grasp(planner, scene, directions=directions))
         if not plan.success:
             reason = plan.reason if not reason else f"{reason}; then {plan.reason}"
             break
@@ -166,8 +165,6 @@ def plan_grasp_action(ctx: RearrangementContext, obj: str, avoid: Sequence[str],
         else:
             skip -= 1
             reason = "no other grasp"
-        if not push:
-            break
         directions = directions[np.abs(np.angle(np.exp(1j * (directions - plan.direction)))) > 1e-9]
         if not len(directions):
             break
@@ -240,8 +237,5 @@ def plan_push_grasp_action(ctx: RearrangementContext, obj: str, avoid: Sequence[
 
 def plan_static_grasp_action(ctx: RearrangementContext, obj: str, avoid: Sequence[str], skip: int = 0
                              ) -> ActionPlan:
-    """The static (uncertainty-TSR) grasp of ``obj`` (see the module docstring; it has one plan:
-    ``skip`` > 0 fails)."""
-    if skip:
-        return failed("static_grasp", obj, "no other static grasp")
-    return plan_grasp_action(ctx, obj, avoid, push=False)
+    """The static (uncertainty-TSR) grasp of ``obj`` (see the module docstring)."""
+    return plan_grasp_action(ctx, obj, avoid, push=False, skip=skip)
