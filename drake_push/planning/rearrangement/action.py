@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses as dc
 import math
+from collections.abc import Callable
 
 import numpy as np
 from pydrake.math import RigidTransform
@@ -82,8 +83,8 @@ class ActionPlan(PlanResult):
     ``segments``: tau; ``nu``: (k, n, 3) planar pose samples X_WO of the object at k steps of the
     action (the first: its uncertainty samples at the start; empty for GoTo); ``in_hand``: the
     object ends in the hand (then ``X_HO``, its pose in the hand frame H, is set); ``volume``:
-    Volume(robot, tau) + Volume(o, nu) (None where not computed); ``penetrated``: the movable
-    objects (besides ``object``) whose uncertainty volume it may overlap.
+    Volume(robot, tau) + Volume(o, nu) (None where not computed yet: :meth:`full_volume`);
+    ``penetrated``: the movable objects (besides ``object``) it may disturb.
     """
 
     action: str = ""
@@ -93,9 +94,18 @@ class ActionPlan(PlanResult):
     in_hand: bool = False
     X_HO: RigidTransform | None = None
     volume: Volume | None = None
+    #: Builds ``volume`` on first use (:meth:`full_volume`): only a plan that recurses needs it for
+    #: the NGR, and many planned actions are never used (measured: most of the robot-volume time).
+    volume_fn: Callable[[], Volume] | None = dc.field(default=None, repr=False, compare=False)
     penetrated: list[str] = dc.field(default_factory=list)
     #: Free-form facts for replays and reports (push distance, direction, placement support, ...).
     info: dict = dc.field(default_factory=dict)
+
+    def full_volume(self) -> Volume | None:
+        """Volume(robot, tau) + Volume(o, nu), built now if it was left to :attr:`volume_fn`."""
+        if self.volume is None and self.volume_fn is not None:
+            self.volume, self.volume_fn = self.volume_fn(), None
+        return self.volume
 
     @property
     def q_start(self) -> np.ndarray:

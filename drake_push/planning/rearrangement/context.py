@@ -27,6 +27,7 @@ import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
 
+from drake_push.capture.region import PUSH_HEIGHT
 from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import OPEN_HAND, PUSH_PRESHAPE, WAM_HOME, Preshape
 from drake_push.core.uncertainty import object_samples
@@ -34,6 +35,7 @@ from drake_push.core.world import WorldModel, place_many
 from drake_push.planning.goto import GoToPlanner
 from drake_push.planning.goto_mcr import MinConstraintGoTo
 from drake_push.planning.push_grasp import PRESHAPE_PROXIMALS, GraspPlanner
+from drake_push.planning.rearrangement.action import retreat_height
 from drake_push.planning.volumes import (
     DEFAULT_VOXEL,
     ColumnCover,
@@ -48,6 +50,9 @@ from drake_push.plant.kinematics import RobotPlanningModel
 
 #: The hand's preshape while sweeping: the fingers flexed so their outer side is one long flat side.
 SWEEP_PRESHAPE = Preshape(0.0, 1.0)
+
+#: The shortest straight descent (m) onto an action's start.
+MIN_APPROACH_LIFT = 0.12
 
 #: Margin (m) of the region of interest around the supports.
 ROI_MARGIN = 0.10
@@ -251,6 +256,17 @@ class RearrangementContext:
         tree = shapely.STRtree(place_many(outline, poses))
         return [n for n, g in near if any(tree.geometries[i].intersection(g).area > 1e-6
                                           for i in tree.query(g, predicate="intersects"))]
+
+    def approach_lift(self, obj: str) -> float:
+        """How far above its working height (the palm at the push height) the hand comes straight
+        down to work on ``obj`` (and GoTos end): above the tallest object on ``obj``'s support by
+        the retreat clearance, so that the GoTos run over the clutter; at least
+        :data:`MIN_APPROACH_LIFT`, and no higher than the support's clearance allows."""
+        o = self.world.object(obj)
+        tallest = max(m.type.height for m in self.world.objects.values() if m.support.name == o.support.name)
+        over = retreat_height(tallest, PUSH_HEIGHT)
+        under = retreat_height(0.0, PUSH_HEIGHT, o.support.clearance)
+        return min(max(MIN_APPROACH_LIFT, over), under)
 
     def timed(self, kind: str, seconds: float) -> None:
         """Adds ``seconds`` of planning to the action kind ``kind``."""

@@ -9,7 +9,8 @@ The arm is IK'd and checked in models without the movable objects. PushGrasp ran
 goal object crosses (fewest first; the planner's radial preference breaks ties), so the first plan
 found disturbs as few objects as it can.
 
-tau: "approach" (straight down from :data:`APPROACH_LIFT` above the push's start), "push" (the
+tau: "approach" (straight down onto the push's start from above the support's other objects,
+:meth:`~drake_push.planning.rearrangement.context.RearrangementContext.approach_lift`), "push" (the
 hand's straight push, ``pushed`` = the object; absent for a static grasp, whose approach is
 the straight move in), "close" (the fingers close on the object, which is held from then on).
 nu: the object's samples pushed along the plan by the batched quasi-static simulator under the
@@ -54,9 +55,6 @@ from drake_push.plant.kinematics import push_hand_pose
 
 #: Pushing directions PushGrasp ranks (the thesis' 36).
 N_DIRECTIONS = 36
-
-#: Height (m) above the push's start from which the hand comes straight down.
-APPROACH_LIFT = 0.12
 
 #: Length (m) of the hand's corridor behind the goal object counted by the direction ranking.
 CORRIDOR = 0.35
@@ -112,10 +110,10 @@ def ranked_directions(ctx: RearrangementContext, obj: str, avoid: Sequence[str],
     return np.asarray(preferred, dtype=float)[np.argsort(hits, kind="stable")]
 
 
-def _approach(model, X_WH0: RigidTransform, q0: np.ndarray) -> np.ndarray | None:
-    """Joint waypoints from :data:`APPROACH_LIFT` above X_WH0 straight down to ``q0`` (at X_WH0)."""
-    X_above = RigidTransform(X_WH0.rotation(), X_WH0.translation() + np.array([0.0, 0.0, APPROACH_LIFT]))
-    down = model.straight_path(X_above, [0.0, 0.0, -1.0], APPROACH_LIFT, step=APPROACH_STEP, q_seed=q0,
+def _approach(model, X_WH0: RigidTransform, q0: np.ndarray, lift: float) -> np.ndarray | None:
+    """Joint waypoints from ``lift`` above X_WH0 straight down to ``q0`` (at X_WH0)."""
+    X_above = RigidTransform(X_WH0.rotation(), X_WH0.translation() + np.array([0.0, 0.0, lift]))
+    down = model.straight_path(X_above, [0.0, 0.0, -1.0], lift, step=APPROACH_STEP, q_seed=q0,
                                max_joint_step=0.3)
     if not down.success:
         return None
@@ -174,7 +172,7 @@ def plan_grasp_action(ctx: RearrangementContext, obj: str, avoid: Sequence[str],
 def _action(ctx: RearrangementContext, obj: str, kind: str, planner, scene: GraspScene, plan: GraspPlan
             ) -> ActionPlan | str:
     model = planner.models[plan.preshape]
-    descent = _approach(model, plan.X_WH[0], plan.q_arm[0])
+    descent = _approach(model, plan.X_WH[0], plan.q_arm[0], ctx.approach_lift(obj))
     if descent is None:
         return "no straight approach from above to the grasp's start"
     o = ctx.world.object(obj)
@@ -189,13 +187,14 @@ def _action(ctx: RearrangementContext, obj: str, kind: str, planner, scene: Gras
         nu = ctx.samples[obj][None]
     segments.append(Segment(plan.q_arm[-1:], closed, "close", held=obj))
     q_path = np.vstack([descent, plan.q_arm[1:]])
-    vol = union([ctx.robot_volume(plan.preshape, q_path),
-                 ctx.robot_volume(closed, plan.q_arm[-1:]),
-                 ctx.object_volume(obj, nu.reshape(-1, 3))])
+    def volume():
+        return union([ctx.robot_volume(plan.preshape, q_path), ctx.robot_volume(closed, plan.q_arm[-1:]),
+                      ctx.object_volume(obj, nu.reshape(-1, 3))])
+
     z_hand = o.z + scene.push_height
     X_HO = _in_hand(plan, nu[-1][0], z_hand, o.z)
     action = ActionPlan(success=True, planner=kind, action=kind, object=obj, segments=segments, nu=nu,
-                        in_hand=True, X_HO=X_HO, volume=vol,
+                        in_hand=True, X_HO=X_HO, volume_fn=volume,
                         info={"direction": plan.direction, "push_distance": plan.push_distance,
                               "aperture": plan.aperture, "preshape": plan.preshape, "closed": closed,
                               "X_Wh_start": plan.X_Wh_start, "X_Wh_end": plan.X_Wh_end})

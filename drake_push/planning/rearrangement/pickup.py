@@ -206,12 +206,15 @@ def _try_placement(ctx, obj, goal, avoid, g: ActionPlan, pl: Placement, model, h
     p_final = np.array([X_WO.translation()[0], X_WO.translation()[1], _yaw(X_WO.rotation())])
     final = _compose(p_final, offsets)
     held_shapes = ctx.shapes(closed).with_held(o.type, _X_PO(model, g.X_HO))
-    vols: list[Volume] = [] if g.volume is None else [g.volume]
     transfer = held_shapes.volume(tr.path, ctx.grid)
-    vols.append(held_shapes.volume(np.vstack([lift, place]), ctx.grid))
-    vols.append(ctx.shapes(OPEN_HAND).volume(retreat, ctx.grid))
     placed = object_volume(o.type, final, pl.z, ctx.grid)
-    vol = vols[0].union(*vols[1:], transfer, placed)
+
+    def volume() -> Volume:  # the whole action's, for the NGR: built only when needed
+        vols: list[Volume] = [] if g.full_volume() is None else [g.full_volume()]
+        vols.append(held_shapes.volume(np.vstack([lift, place]), ctx.grid))
+        vols.append(ctx.shapes(OPEN_HAND).volume(retreat, ctx.grid))
+        return vols[0].union(*vols[1:], transfer, placed)
+
     # What the action may disturb: what its grasp disturbs (found exactly there), what the transfer
     # (hand and held object) comes near, and what stands where it is placed. The vertical lift,
     # place and retreat stay over the grasp's and the placement's outlines (clear of others in plan
@@ -241,7 +244,7 @@ def _try_placement(ctx, obj, goal, avoid, g: ActionPlan, pl: Placement, model, h
                 Segment(place[-1:], OPEN_HAND, "open"),
                 Segment(retreat, OPEN_HAND, "retreat")]
     plan = ActionPlan(success=True, planner="pickup", action="pickup", object=obj, segments=segments,
-                      nu=np.stack(nu), in_hand=False, X_HO=None, volume=vol, penetrated=penetrated,
+                      nu=np.stack(nu), in_hand=False, X_HO=None, volume_fn=volume, penetrated=penetrated,
                       info={"placement": p_final, "support": pl.support, "grasp": g.action, "X_HO": g.X_HO,
                             "grasp_info": dict(g.info), "transfer_through_movable": tr.through_movable})
     return plan, 5, ""

@@ -105,6 +105,8 @@ def plan_rearrangement(world: WorldModel, goal_object: str, goal: Goal | None = 
         return RearrangementPlan(success=False, reason=reason, planner=name, goal_object=goal_object,
                                  goal=goal, nodes=search.budget.used_nodes, setup_s=ctx.setup_s,
                                  failed_object=found.failure.object, timings=timings)
+    for s in found.steps:  # volumes never needed stay unbuilt; the plan must pickle (workers)
+        s.volume_fn = None
     moved = list(dict.fromkeys(s.object for s in found.steps if s.action != "goto"))
     return RearrangementPlan(success=True, planner=name, goal_object=goal_object, goal=goal,
                              steps=found.steps, moved=moved, planning_steps=found.planning_steps,

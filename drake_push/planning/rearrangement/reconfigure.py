@@ -131,7 +131,6 @@ class Reconfigure:
                 if not g.success:
                     reasons.append(f"{kind}: {g.reason}")
                     continue
-            vol = a.volume if g is None else a.volume.union(g.volume)
             move_next = list(dict.fromkeys([*move, *a.penetrated, *(g.penetrated if g else [])]))
             move_next = [n for n in move_next if n != o]
             if any(n in avoid for n in move_next):  # the actions check avoidVol; this is the invariant
@@ -151,6 +150,7 @@ class Reconfigure:
                     reasons.append(f"{kind}: the way from the initial configuration is blocked by "
                                    f"{', '.join(move_next)}")
                     continue
+            vol = a.full_volume() if g is None else a.full_volume().union(g.volume)
             ngr_next = vol if ngr is None else ngr.union(vol)
             avoid_next = [*avoid, o]
             for i in self._order(move_next):

@@ -24,7 +24,7 @@ and case: the initial samples until the hand reaches them, then wherever the pus
 support (its outline :data:`SUPPORT_MARGIN` inside) and, for StablePoses - NGR, Volume(o, nu[-1])
 misses the NGR (for a pose goal: every final pose within it).
 
-tau: "approach" (straight down :data:`APPROACH_LIFT`), "sweep" (``pushed`` = the object), and
+tau: "approach" (straight down from above the support's other objects), "sweep" (``pushed`` = the object), and
 "retreat" (:data:`BACK_OFF` back against the sweep, then up above the object's top). IK with
 the arm model at
 :data:`~drake_push.planning.rearrangement.context.SWEEP_PRESHAPE` (the fingers flexed to make a
@@ -85,8 +85,6 @@ SIM_STEP = 0.005
 NU_STEP = 0.025
 #: The final outlines keep this far (m) inside the support's edges.
 SUPPORT_MARGIN = 0.01
-#: Height (m) above the start from which the hand comes down.
-APPROACH_LIFT = 0.12
 #: The retreat: back (m) against the sweep direction, away from the object the side leaves, then up.
 BACK_OFF = 0.06
 
@@ -225,9 +223,13 @@ def plan_sweep(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence[
             if skip:
                 skip -= 1
                 break  # the next direction
-            vol = union([ctx.robot_volume(SWEEP_PRESHAPE, q_all), ctx.object_volume(obj, nu.reshape(-1, 3))])
+
+            def volume(q_all=q_all, nu=nu):
+                return union([ctx.robot_volume(SWEEP_PRESHAPE, q_all),
+                              ctx.object_volume(obj, nu.reshape(-1, 3))])
+
             action = ActionPlan(success=True, planner="sweep", action="sweep", object=obj, segments=segments,
-                                nu=nu, volume=vol, penetrated=disturbed,
+                                nu=nu, volume_fn=volume, penetrated=disturbed,
                                 info={"direction": float(phi), "distance": float(distance), "offset": off,
                                       "side": side,
                                       "X_Ws0": X_Ws0, "preshape": SWEEP_PRESHAPE, "cases": len(cases)})
@@ -316,11 +318,12 @@ def _arm(ctx, obj: str, X_Ws0: np.ndarray, phi: float, distance: float, side: in
     u = np.array([math.cos(phi), math.sin(phi), 0.0])
     p_WB = ctx.world.X_WB.translation()[:2]
     yaw = math.atan2(X_Ws0[1] - p_WB[1], X_Ws0[0] - p_WB[0])
-    above = type(X_WH0)(X_WH0.rotation(), X_WH0.translation() + np.array([0.0, 0.0, APPROACH_LIFT]))
+    lift = ctx.approach_lift(obj)
+    above = type(X_WH0)(X_WH0.rotation(), X_WH0.translation() + np.array([0.0, 0.0, lift]))
     seeds = ([yaw, 0.3, 0.0, 1.6, 0.0, -0.3, 0.0], [yaw, -0.2, 1.8, 2.3, 0.0, 0.75, 0.0],
              [yaw, 0.3, -1.8, 2.3, 0.0, 0.75, 0.0])  # elbow up; upper arm rolled either way
     for seed in map(np.array, seeds):
-        down = model.straight_path(above, [0.0, 0.0, -1.0], APPROACH_LIFT, step=IK_STEP, q_seed=seed,
+        down = model.straight_path(above, [0.0, 0.0, -1.0], lift, step=IK_STEP, q_seed=seed,
                                    max_joint_step=0.3)
         if not down.success:
             continue

@@ -33,10 +33,11 @@ def test_push_grasp_action_holds_the_object_and_covers_its_motion(ctx):
     qs = densify_path(ctx.goto.model, np.vstack([s.q for s in a.segments[:2]]))
     model = ctx.model(a.info["preshape"])
     palms = np.array([model.hand_pose(q).translation() for q in qs[::5]])
-    assert a.volume.contains(palms).all()
+    assert a.full_volume().contains(palms).all()
     # the object's predicted poses are in it too
     z = ctx.world.objects["target"].z + 0.05
-    assert a.volume.contains(np.column_stack([a.nu.reshape(-1, 3)[:, :2], np.full(a.nu.size // 3, z)])).all()
+    centres = np.column_stack([a.nu.reshape(-1, 3)[:, :2], np.full(a.nu.size // 3, z)])
+    assert a.full_volume().contains(centres).all()
     assert "target" not in a.penetrated
 
 

@@ -96,8 +96,8 @@ def _check_plan(ctx, plan: ActionPlan, obj: str):
     np.testing.assert_allclose(X_WO.translation()[:2], plan.final_samples[0, :2], atol=2e-3)
     # volume: the placed object in it; timings by part
     placed = object_volume(ctx.world.object(obj).type, plan.final_samples, sup.z, ctx.grid)
-    assert plan.volume is not None and plan.volume.intersects(placed)
-    assert not (placed.occupancy & ~plan.volume.occupancy).any()
+    assert plan.full_volume() is not None and plan.full_volume().intersects(placed)
+    assert not (placed.occupancy & ~plan.full_volume().occupancy).any()
     assert obj not in plan.penetrated
     assert {"grasp", "placements", "place", "goto", "volume", "total"} <= set(plan.timings)
     assert plan.timings["total"] >= plan.timings["grasp"] + plan.timings["goto"]
