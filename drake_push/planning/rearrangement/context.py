@@ -140,6 +140,9 @@ class RearrangementContext:
         self._footprints: dict[str, object] = {}
         self._fixed: list | None = None
         self._arm_shapes: RobotShapes | None = None
+        #: Results the search reuses across its branches (actions that do not depend on the NGR),
+        #: by the action's own key.
+        self.memo: dict = {}
         for n in self.movable:  # capture regions are precomputation (cached on disk), not planning
             if world.objects[n].type.graspable:
                 self.grasp_planner(n)

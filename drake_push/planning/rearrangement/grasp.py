@@ -111,13 +111,15 @@ def ranked_directions(ctx: RearrangementContext, obj: str, avoid: Sequence[str],
 
 
 def _approach(model, X_WH0: RigidTransform, q0: np.ndarray, lift: float) -> np.ndarray | None:
-    """Joint waypoints from ``lift`` above X_WH0 straight down to ``q0`` (at X_WH0)."""
+    """Joint waypoints from ``lift`` above X_WH0 straight down to ``q0`` (at X_WH0), free of the
+    fixed world, or None."""
     X_above = RigidTransform(X_WH0.rotation(), X_WH0.translation() + np.array([0.0, 0.0, lift]))
     down = model.straight_path(X_above, [0.0, 0.0, -1.0], lift, step=APPROACH_STEP, q_seed=q0,
                                max_joint_step=0.3)
     if not down.success:
         return None
-    return np.vstack([down.q[:-1], q0[None]])
+    q = np.vstack([down.q[:-1], q0[None]])
+    return q if model.path_collision_free(q)[0] else None
 
 
 def _in_hand(plan: GraspPlan, X_WO_end: np.ndarray, z_hand: float, z_obj: float) -> RigidTransform:
@@ -134,8 +136,16 @@ def plan_grasp_action(ctx: RearrangementContext, obj: str, avoid: Sequence[str],
     """PushGrasp (``push``) or the static grasp of ``obj`` (goal: in the hand) with ``avoid``'s
     objects untouchable; an :class:`ActionPlan` or a failure with the planner's reason. ``skip``:
     how many valid grasps to pass over (each in another direction; Reconfigure's alternatives)."""
-    t0 = time.perf_counter()
     kind = "push_grasp" if push else "static_grasp"
+    key = (kind, obj, tuple(sorted(avoid)), skip)
+    if key not in ctx.memo:  # a grasp does not depend on the NGR: branches of the search share it
+        ctx.memo[key] = _plan_grasp(ctx, obj, avoid, push, skip, kind)
+    return ctx.memo[key]
+
+
+def _plan_grasp(ctx: RearrangementContext, obj: str, avoid: Sequence[str], push: bool, skip: int, kind: str
+                ) -> ActionPlan:
+    t0 = time.perf_counter()
     o = ctx.world.object(obj)
     if not o.type.graspable:
         return _done(ctx, kind, failed(kind, obj, f"{obj} ({o.type.name}) is not graspable"), t0)
@@ -174,7 +184,7 @@ def _action(ctx: RearrangementContext, obj: str, kind: str, planner, scene: Gras
     model = planner.models[plan.preshape]
     descent = _approach(model, plan.X_WH[0], plan.q_arm[0], ctx.approach_lift(obj))
     if descent is None:
-        return "no straight approach from above to the grasp's start"
+        return "no collision-free straight approach from above to the grasp's start"
     o = ctx.world.object(obj)
     closed = closed_preshape(ctx, obj, plan.preshape)
     segments = [Segment(descent, plan.preshape, "approach")]

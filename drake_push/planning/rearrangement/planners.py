@@ -92,6 +92,7 @@ def plan_rearrangement(world: WorldModel, goal_object: str, goal: Goal | None = 
     else:
         ctx.goto_variant = goto
     ctx.timings.clear()
+    ctx.memo.clear()  # each plan plans from scratch (benchmarks time whole plans)
     t0 = time.perf_counter()
     search = Reconfigure(ctx, lib, Budget(budget_s, budget_nodes))
     found = search.run(goal_object, goal)
