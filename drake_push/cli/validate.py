@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from drake_push.cli.common import Command, add_json_flag, add_runner_options, add_seed, emit, int_in
+from drake_push.cli.common import Command, add_json_flag, add_runner_options, add_seed, emit, float_in, int_in
 from drake_push.core.errors import InputError
 from drake_push.core.paths import MCUBE_ENV, SHARED_ENV, mcube_dir, output_dir, output_path
 from drake_push.validation.scenes import N_VALIDATION
@@ -70,6 +70,45 @@ def _clutter_run(args: argparse.Namespace) -> int:
         emit(out, False, _clutter_table)
     return 0
 
+
+
+def _rearrangement_args(p: argparse.ArgumentParser) -> None:
+    add_json_flag(p)
+    add_seed(p)
+    add_runner_options(p)
+    p.add_argument("--draws", type=int_in(1, 1000), default=3,
+                   help="executions of each plan, each with fresh true poses and frictions "
+                   "(default %(default)s)")
+    p.add_argument("--squeeze", type=float_in(0.0, 1.2, "rad"), default=0.0,
+                   help="close the hand this much further than the plan's closed preshape (rad; default "
+                   "%(default)s: the plan as is; a real BarrettHand closes on until its fingers stall)")
+    p.add_argument("--rows", action="store_true", help="add per-plan rows to the JSON")
+
+
+def _rearrangement_table(out: dict) -> str:
+    rows = [{"scene": r["scene"], "planner": r["planner"], "planned": r["planned"],
+             "succeeded": f"{sum(e['ok'] for e in r['executions'])}/{len(r['executions'])}"
+             if r["planned"] else "-", "actions": ", ".join(r.get("actions", []))} for r in out["_rows"]]
+    lines = [format_table(rows), f"{out['succeeded']} of {out['executions']} executions of {out['plans']} "
+             f"plans succeeded (success rate {format_value(out['success_rate'])})"]
+    lines += [f"  {f['scene']} {f['planner']} draw {f['draw']}: {f['action']}: {f['why']}"
+              for f in out["failures"]]
+    return "\n".join(lines)
+
+
+def _rearrangement_run(args: argparse.Namespace) -> int:
+    from drake_push.validation.rearrangement import (  # loaded on use: keeps the CLI start-up fast
+        validate_rearrangement,
+    )
+    out = validate_rearrangement(args.draws, args.seed, args.workers, args.dask, squeeze=args.squeeze)
+    if args.json:
+        keep = {k: v for k, v in out.items() if not k.startswith("_")}
+        if args.rows:
+            keep["rows"] = out["_rows"]
+        emit(keep, True)
+    else:
+        emit(out, False, _rearrangement_table)
+    return 0
 
 
 _MCUBE_COLS = ("surface", "shape", "speed_mm_s", "n", "pos_err_mm", "ori_err_deg",
@@ -178,4 +217,7 @@ COMMANDS = [
             add_arguments=_capture_args, run=_capture_run),
     Command("clutter", "execute clutter-grasps in Drake physics with every object free",
             _clutter_args, _clutter_run, group="validate"),
+    Command("rearrangement", "execute the rearrangement benchmark's plans (thesis ch. 4) in Drake "
+            "physics with every object free, from true poses and frictions drawn from their uncertainty",
+            _rearrangement_args, _rearrangement_run, group="validate"),
 ]
