@@ -266,9 +266,10 @@ def execute(world: WorldModel, plan: RearrangementPlan, truth: Truth, speeds: di
             continue
         outline = place(world.object(n).type.section(), pose)
         if not region.covers(outline):
-            out = outline.difference(region)
-            failures.append((captions[k], f"{n} ended outside its planned region "
-                             f"({1e4 * out.area:.1f} cm^2 of its outline out)"))
+            far = max(region.distance(shapely.Point(c)) for c in outline.exterior.coords) + REGION_TOL
+            failures.append((captions[k], f"{n} ended outside its planned region: its outline reaches "
+                             f"{1e3 * far:.0f} mm beyond the planned final outlines (tolerance "
+                             f"{1e3 * REGION_TOL:.0f} mm)"))
     goal_name = plan.goal_object
     if isinstance(plan.goal, PoseGoal):
         if not plan.goal.contains(_planar(X_end[goal_name])[None]):
