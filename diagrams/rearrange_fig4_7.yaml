@@ -12,7 +12,7 @@ robot:
 furniture:
   - {name: cabinet, type: cabinet, pose: {x: 0.85, y: 0.0, theta_deg: 0}}
 objects:
-  - {name: can, type: soda_can, support: cabinet/shelf, pose: {x: 0.93, y: -0.14, theta_deg: 0}}
+  - {name: can, type: soda_can, support: cabinet/shelf, pose: {x: 0.93, y: -0.17, theta_deg: 0}}
   - {name: box, type: large_box, support: cabinet/shelf, pose: {x: 0.75, y: 0.0, theta_deg: 0}}
 camera:
   config: {X_PB: {translation: [0.0, 0.20, 1.05]}, focal: !FovDegrees {y: 55}}

@@ -38,7 +38,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_push.core import se2
 from drake_push.core.errors import InputError
-from drake_push.core.robot_facts import Preshape
+from drake_push.core.robot_facts import BH_PROXIMAL_LIMITS, Preshape
 from drake_push.core.world import place_many
 from drake_push.planning.grasp_candidates import candidate_directions
 from drake_push.planning.grasp_plan import GraspPlan
@@ -52,6 +52,10 @@ from drake_push.planning.swept_hand import stack_polygons, swept_hand
 from drake_push.planning.volumes import union
 from drake_push.plant.hand import hand_footprint, preshape_for_aperture
 from drake_push.plant.kinematics import push_hand_pose
+
+#: How far (rad of proximal flex) past the fingertips' touch on the object's width the hand is
+#: commanded to close (``validate rearrangement``: 0.7 rad made every executed grasp hold).
+GRIP_SQUEEZE = 0.7
 
 #: Pushing directions PushGrasp ranks (the thesis' 36).
 N_DIRECTIONS = 36
@@ -73,13 +77,17 @@ MAX_PLANS = 3
 
 
 def closed_preshape(ctx: RearrangementContext, obj: str, preshape: Preshape) -> Preshape:
-    """The preshape the hand closes to on ``obj`` (its outline's width), or ``preshape`` when the
-    hand cannot close that far."""
+    """The preshape the hand is commanded to on ``obj``: :data:`GRIP_SQUEEZE` past the one whose
+    fingertips span the object's width (or ``preshape`` when the hand cannot close that far). The
+    BarrettHand closes under a torque limit until its fingers stall on the object; commanding only
+    the width's preshape leaves the PD-driven fingers short of the object, which sits near the palm
+    (measured by ``validate rearrangement``: no grasp held)."""
     width = 2 * float(ctx.world.object(obj).type.footprint().bounding_radius)
     try:
-        return preshape_for_aperture(max(width, 0.06), preshape.spread)
+        touch = preshape_for_aperture(max(width, 0.06), preshape.spread)
     except InputError:
         return preshape
+    return Preshape(touch.spread, min(touch.proximal + GRIP_SQUEEZE, BH_PROXIMAL_LIMITS[1]))
 
 
 def grasp_scene(ctx: RearrangementContext, obj: str, avoid: Sequence[str]) -> GraspScene:

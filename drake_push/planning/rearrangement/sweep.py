@@ -19,10 +19,11 @@ nu, conservative under the same samples and parameters as push-grasp: every pose
 by the batched quasi-static simulator (:func:`~drake_push.mechanics.simulate.simulate_push`) for
 every (pressure, mu_c) case of the object's declared ranges (``parameter_cases(..., "grid")``),
 so nu holds the object's simulated poses at every :data:`NU_STEP` m of the sweep, for each sample
-and case: the initial samples until the hand reaches them, then wherever the pushing carries them
-(the band along the sweeping side). The goal is met when every final pose stands on the object's
-support (its outline :data:`SUPPORT_MARGIN` inside) and, for StablePoses - NGR, Volume(o, nu[-1])
-misses the NGR (for a pose goal: every final pose within it).
+and case, each also shifted by :data:`MODEL_MARGIN` along and across the sweep (the model's error
+against Drake's contact simulation): the initial samples until the hand reaches them, then
+wherever the pushing carries them (the band along the sweeping side). The goal is met when every
+simulated final pose stands on the object's support (its outline :data:`SUPPORT_MARGIN` inside) and, for
+StablePoses - NGR, Volume(o, nu[-1]) misses the NGR (for a pose goal: every final pose within it).
 
 tau: "approach" (straight down from above the support's other objects), "sweep" (``pushed`` = the object), and
 "retreat" (:data:`BACK_OFF` back against the sweep, then up above the object's top). IK with
@@ -83,6 +84,10 @@ START_GAP = 0.01
 #: Simulation step (m) and nu's spacing (m).
 SIM_STEP = 0.005
 NU_STEP = 0.025
+#: How far (m) a swept object may end from where the quasi-static model puts it (measured by
+#: ``validate rearrangement``: Drake's contact simulation left swept objects up to ~4.5 cm beyond
+#: the simulated outlines, 2 cm of which the check tolerates).
+MODEL_MARGIN = 0.03
 #: The final outlines keep this far (m) inside the support's edges.
 SUPPORT_MARGIN = 0.01
 #: The retreat: back (m) against the sweep direction, away from the object the side leaves, then up.
@@ -285,8 +290,9 @@ def _shortest(ctx, obj, goal, X_Ws0, poses, verts, region, fails) -> tuple[int, 
     """The first of :data:`DISTANCES` whose final poses meet the goal: (path index, nu (k, M, 3) in W)."""
     for D in DISTANCES:
         idx = round(D / SIM_STEP)
-        final = se2.compose(X_Ws0, poses[:, idx])
-        pts = se2.transform_points(final, verts).reshape(-1, 2)
+        simulated = se2.compose(X_Ws0, poses[:, idx])
+        final = _with_model_margin(simulated, X_Ws0[2])
+        pts = se2.transform_points(simulated, verts).reshape(-1, 2)
         if not shapely.contains_xy(region, pts[:, 0], pts[:, 1]).all():
             fails.add("support")
             return None  # longer sweeps only go further off
@@ -297,11 +303,22 @@ def _shortest(ctx, obj, goal, X_Ws0, poses, verts, region, fails) -> tuple[int, 
         else:
             ok = False
         if ok:
-            keep = np.unique(np.append(np.arange(0, idx + 1, round(NU_STEP / SIM_STEP)), idx))
-            nu = np.stack([se2.compose(X_Ws0, poses[:, k]) for k in keep])
-            return idx, nu
+            keep = np.unique(np.arange(0, idx, round(NU_STEP / SIM_STEP)))
+            steps = [_with_model_margin(se2.compose(X_Ws0, poses[:, k]), X_Ws0[2]) for k in keep]
+            return idx, np.stack([*steps, final])
     fails.add("goal")
     return None
+
+
+def _with_model_margin(poses: np.ndarray, phi: float) -> np.ndarray:
+    """The simulated poses (M, 3) and the same shifted :data:`MODEL_MARGIN` along and across the
+    sweep direction ``phi`` (5 M, 3): the quasi-static model's error against Drake's contact
+    simulation, so that nu covers where the object really goes."""
+    c, s = math.cos(phi), math.sin(phi)
+    shifts = MODEL_MARGIN * np.array([[0, 0], [c, s], [-c, -s], [-s, c], [s, -c]])
+    out = np.repeat(poses[None], len(shifts), axis=0)
+    out[..., :2] += shifts[:, None, :]
+    return out.reshape(-1, 3)
 
 
 def _reachable(p_WB, X_Ws0, phi, distance) -> bool:

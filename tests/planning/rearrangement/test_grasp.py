@@ -28,7 +28,9 @@ def test_push_grasp_action_holds_the_object_and_covers_its_motion(ctx):
     assert [s.label for s in a.segments] == ["approach", "push", "close"]
     assert a.segments[1].pushed == "target" and a.segments[2].held == "target"
     assert a.in_hand and a.X_HO is not None
-    np.testing.assert_allclose(a.nu[0], ctx.samples["target"])
+    np.testing.assert_allclose(a.nu[0][:, :2], ctx.samples["target"][:, :2], atol=1e-9)
+    dtheta = np.angle(np.exp(1j * (a.nu[0][:, 2] - ctx.samples["target"][:, 2])))
+    np.testing.assert_allclose(dtheta, 0.0, atol=1e-6)
     # every configuration the checker visits lies in the volume (the hand's palm centre, sampled)
     qs = densify_path(ctx.goto.model, np.vstack([s.q for s in a.segments[:2]]))
     model = ctx.model(a.info["preshape"])
