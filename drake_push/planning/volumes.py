@@ -59,9 +59,11 @@ from pydrake.geometry import Box, Capsule, Cylinder, Shape, Sphere
 
 from drake_push.core.errors import InputError
 from drake_push.core.objects import ObjectType
+from drake_push.core.robot_facts import Preshape
 from drake_push.core.uncertainty import object_samples
 from drake_push.core.world import WorldModel, WorldObject
 from drake_push.plant.kinematics import RobotPlanningModel
+from drake_push.plant.robot import set_hand
 
 #: Default voxel edge (m).
 DEFAULT_VOXEL = 0.01
@@ -370,11 +372,19 @@ class RobotShapes:
     Built once per planning model and voxel size; :meth:`volume` rasterises a joint path.
     """
 
-    def __init__(self, model: RobotPlanningModel, h: float = DEFAULT_VOXEL, padding: float = 0.0) -> None:
+    def __init__(self, model: RobotPlanningModel, h: float = DEFAULT_VOXEL, padding: float = 0.0,
+                 preshape: Preshape | None = None) -> None:
         self.model = model
         self.h = float(h)
         self.padding = float(padding)
         plant = model.plant
+        # the hand's joints at ``preshape`` (default the model's): one model serves every preshape
+        self._q_hand = model._q_hand.copy()
+        if preshape is not None:
+            saved = plant.GetPositions(model._plant_context, model.robot.hand).copy()
+            set_hand(plant, model._plant_context, model.robot, preshape.spread, preshape.proximal)
+            self._q_hand = plant.GetPositions(model._plant_context, model.robot.hand).copy()
+            plant.SetPositions(model._plant_context, model.robot.hand, saved)
         inspector = plant.get_geometry_query_input_port().Eval(model._plant_context).inspector()
         self.bodies = []
         self.points: list[np.ndarray] = []  # per body, in the body frame
@@ -435,7 +445,9 @@ class RobotShapes:
         m = self.model
         out = np.empty((len(qs), len(self.bodies), 4, 4))
         for i, q in enumerate(qs):
-            m.plant.SetPositions(m._plant_context, m.full_q(q))
+            full = m.full_q(q)
+            m.plant.SetPositionsInArray(m.robot.hand, self._q_hand, full)
+            m.plant.SetPositions(m._plant_context, full)
             for j, body in enumerate(self.bodies):
                 out[i, j] = body.EvalPoseInWorld(m._plant_context).GetAsMatrix4()
         return out

@@ -159,10 +159,12 @@ class RobotPlanningModel:
         q_seed: np.ndarray | None = None,
         max_joint_step: float = 0.25,
         min_distance: float | None = None,
+        restarts: int = 12,
     ) -> PathResult:
         """IK along a straight hand path from ``X_WH_start`` moving ``distance`` (m) along
         the world ``direction``, orientation fixed. Each waypoint is seeded from the
-        previous solution; a jump above ``max_joint_step`` (rad) counts as a failure."""
+        previous solution; a jump above ``max_joint_step`` (rad) counts as a failure.
+        ``restarts``: :meth:`solve_ik`'s restarts per waypoint (fewer fail faster)."""
         direction = np.asarray(direction, dtype=float)
         norm = np.linalg.norm(direction)
         if not (np.isfinite(direction).all() and norm > 0 and math.isfinite(distance) and distance >= 0):
@@ -171,12 +173,12 @@ class RobotPlanningModel:
         poses = [RigidTransform(X_WH_start.rotation(), X_WH_start.translation() + direction / norm * s)
                  for s in np.linspace(0.0, distance, n + 1)]
         qs: list[np.ndarray] = []
-        first = self.solve_ik(poses[0], q_seed, min_distance=min_distance)
+        first = self.solve_ik(poses[0], q_seed, min_distance=min_distance, restarts=restarts)
         if not first.success:
             return PathResult(False, np.zeros((0, 7)), poses, f"start pose unreachable: {first.reason}", 0)
         qs.append(first.q)
         for i, X in enumerate(poses[1:], start=1):
-            res = self.solve_ik(X, qs[-1], min_distance=min_distance, stay_close=10.0)
+            res = self.solve_ik(X, qs[-1], min_distance=min_distance, stay_close=10.0, restarts=restarts)
             if not res.success:
                 return PathResult(False, np.array(qs), poses, f"waypoint {i}: {res.reason}", i)
             jump = float(np.max(np.abs(res.q - qs[-1])))

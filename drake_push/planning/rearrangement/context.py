@@ -51,6 +51,10 @@ from drake_push.plant.kinematics import RobotPlanningModel
 #: The hand's preshape while sweeping: the fingers flexed so their outer side is one long flat side.
 SWEEP_PRESHAPE = Preshape(0.0, 1.0)
 
+#: IK restarts per waypoint of the actions' straight hand paths (a path that needs more is rarely
+#: continuous; failing fast keeps the search's time for other candidates).
+IK_RESTARTS = 2
+
 #: The shortest straight descent (m) onto an action's start.
 MIN_APPROACH_LIFT = 0.12
 
@@ -151,7 +155,9 @@ class RearrangementContext:
 
     # shared models --------------------------------------------------------------------------
     def model(self, preshape: Preshape) -> RobotPlanningModel:
-        """The arm model at ``preshape`` in the scene without its movable objects (built once)."""
+        """The arm model at ``preshape`` in the scene without its movable objects (built once; IK
+        does not depend on the fingers, so any built model serves IK at any preshape).
+        """
         if preshape not in self._models:
             self._models[preshape] = RobotPlanningModel(self.fixed_world, preshape)
         return self._models[preshape]
@@ -162,8 +168,8 @@ class RearrangementContext:
 
     def shapes(self, preshape: Preshape) -> RobotShapes:
         """The robot's covering points at ``preshape`` (for Volume(robot, tau)), built once."""
-        if preshape not in self._shapes:
-            self._shapes[preshape] = RobotShapes(self.model(preshape), self.grid.h)
+        if preshape not in self._shapes:  # on the push preshape's model, its hand set to ``preshape``
+            self._shapes[preshape] = RobotShapes(self.model(PUSH_PRESHAPE), self.grid.h, preshape=preshape)
         return self._shapes[preshape]
 
     def arm_volume(self, qs: np.ndarray) -> Volume:

@@ -46,7 +46,7 @@ from drake_push.planning.grasp_scene import GraspScene, make_scene
 from drake_push.planning.prediction import predict_motion
 from drake_push.planning.push_grasp import plan_push_grasp
 from drake_push.planning.rearrangement.action import ActionPlan, Segment, failed
-from drake_push.planning.rearrangement.context import RearrangementContext
+from drake_push.planning.rearrangement.context import IK_RESTARTS, RearrangementContext
 from drake_push.planning.static_grasp import plan_static_grasp
 from drake_push.planning.swept_hand import stack_polygons, swept_hand
 from drake_push.planning.volumes import union
@@ -123,7 +123,7 @@ def _approach(model, X_WH0: RigidTransform, q0: np.ndarray, lift: float) -> np.n
     fixed world, or None."""
     X_above = RigidTransform(X_WH0.rotation(), X_WH0.translation() + np.array([0.0, 0.0, lift]))
     down = model.straight_path(X_above, [0.0, 0.0, -1.0], lift, step=APPROACH_STEP, q_seed=q0,
-                               max_joint_step=0.3)
+                               max_joint_step=0.3, restarts=IK_RESTARTS)
     if not down.success:
         return None
     q = np.vstack([down.q[:-1], q0[None]])

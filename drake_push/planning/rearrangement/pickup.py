@@ -48,7 +48,7 @@ import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_push.core.errors import InputError
-from drake_push.core.robot_facts import OPEN_HAND, Preshape
+from drake_push.core.robot_facts import OPEN_HAND, PUSH_PRESHAPE, Preshape
 from drake_push.planning.goto import HeldObject
 from drake_push.planning.rearrangement.action import (
     ActionPlan,
@@ -60,7 +60,7 @@ from drake_push.planning.rearrangement.action import (
     failed,
     retreat_height,
 )
-from drake_push.planning.rearrangement.context import RearrangementContext
+from drake_push.planning.rearrangement.context import IK_RESTARTS, RearrangementContext
 from drake_push.planning.rearrangement.placement import Placement, is_round, stable_placements
 from drake_push.planning.volumes import Volume, object_volume
 
@@ -79,6 +79,9 @@ def carry_height(ctx: RearrangementContext, obj: str, support: str) -> float:
     want = max(LIFT_HEIGHT, max(others, default=0.0) + CARRY_CLEARANCE)
     room = ctx.world.supports[support].clearance - o.type.height - CARRY_CLEARANCE
     return max(0.0, min(want, room))
+
+#: IK step (m) of the vertical moves (the joints change little along them).
+VERTICAL_STEP = 0.05
 
 #: Height (m) of the object's base above the support where the hand lets it go.
 PLACE_DROP = 0.005
@@ -126,7 +129,7 @@ def plan_pickup(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence
     closed = g.segments[-1].preshape
     held = HeldObject(obj, g.X_HO)
     q_grasp = g.q_end
-    model = ctx.model(closed)
+    model = ctx.model(PUSH_PRESHAPE)  # IK and the furniture's check: the fingers do not matter here
     X_WH_grasp = model.hand_pose(q_grasp)
     offsets = _in_hand_offsets(g)
 
@@ -192,7 +195,7 @@ def _try_placement(ctx, obj, goal, avoid, g: ActionPlan, pl: Placement, model, h
         return None, 2, f"transfer: {tr.reason}"
 
     ts = time.perf_counter()
-    opened = ctx.model(OPEN_HAND)
+    opened = model
     X_WH_open = opened.hand_pose(place[-1])
     clearance = ctx.world.supports[pl.support].clearance
     up = retreat_height(o.type.height, X_WH_open.translation()[2] - pl.z, clearance)
@@ -261,7 +264,8 @@ def _straight(ctx: RearrangementContext, model, X_WH: RigidTransform, up: float,
     of the fixed world at the model's preshape and, with the held object, the held object free of it
     too (``skip_first``: the first waypoint is where the object still touches its support); or why
     not."""
-    path = model.straight_path(X_WH, np.array([0.0, 0.0, up]), distance, step=0.02, q_seed=q_seed)
+    path = model.straight_path(X_WH, np.array([0.0, 0.0, up]), distance, step=VERTICAL_STEP,
+                               q_seed=q_seed, restarts=IK_RESTARTS)
     if not path.success:
         return path.reason
     ok, i = model.path_collision_free(path.q)

@@ -66,7 +66,7 @@ from drake_push.planning.rearrangement.action import (
     failed,
     retreat_height,
 )
-from drake_push.planning.rearrangement.context import SWEEP_PRESHAPE, RearrangementContext
+from drake_push.planning.rearrangement.context import IK_RESTARTS, SWEEP_PRESHAPE, RearrangementContext
 from drake_push.planning.swept_hand import stack_polygons, swept_hand
 from drake_push.planning.volumes import union
 from drake_push.plant.hand import hand_footprint
@@ -341,21 +341,22 @@ def _arm(ctx, obj: str, X_Ws0: np.ndarray, phi: float, distance: float, side: in
              [yaw, 0.3, -1.8, 2.3, 0.0, 0.75, 0.0])  # elbow up; upper arm rolled either way
     for seed in map(np.array, seeds):
         down = model.straight_path(above, [0.0, 0.0, -1.0], lift, step=IK_STEP, q_seed=seed,
-                                   max_joint_step=0.3)
+                                   max_joint_step=0.3, restarts=IK_RESTARTS)
         if not down.success:
             continue
-        sweep = model.straight_path(X_WH0, u, distance, step=IK_STEP, q_seed=down.q[-1], max_joint_step=0.3)
+        sweep = model.straight_path(X_WH0, u, distance, step=IK_STEP, q_seed=down.q[-1], max_joint_step=0.3,
+                                    restarts=IK_RESTARTS)
         if sweep.success:
             break
     else:
         return "ik"
     back = model.straight_path(sweep.X_WH[-1], -u, BACK_OFF, step=IK_STEP, q_seed=sweep.q[-1],
-                               max_joint_step=0.3)
+                               max_joint_step=0.3, restarts=IK_RESTARTS)
     if not back.success:
         return "ik"
     rise = retreat_height(o.type.height, PUSH_HEIGHT, o.support.clearance)
     up = model.straight_path(back.X_WH[-1], [0.0, 0.0, 1.0], rise, step=IK_STEP, q_seed=back.q[-1],
-                             max_joint_step=0.3)
+                             max_joint_step=0.3, restarts=IK_RESTARTS)
     if not up.success:
         return "ik"
     retreat = np.vstack([back.q, up.q[1:]])
