@@ -10,12 +10,12 @@ description: Sweep the large box aside on a cabinet shelf and push-grasp the can
 robot:
   base: {xyz: [0.0, 0.0, 0.45], rpy_deg: [0, 0, 0]}
 furniture:
-  - {name: cabinet, type: cabinet, pose: {x: 0.82, y: 0.0, theta_deg: 0}}
+  - {name: cabinet, type: cabinet, pose: {x: 0.81, y: 0.0, theta_deg: 0}}
 objects:
   - {name: can, type: soda_can, support: cabinet/shelf, pose: {x: 0.93, y: -0.17, theta_deg: 0}}
-  - {name: box, type: large_box, support: cabinet/shelf, pose: {x: 0.755, y: 0.0, theta_deg: 0}}
+  - {name: box, type: large_box, support: cabinet/shelf, pose: {x: 0.745, y: 0.0, theta_deg: 0}}
 camera:
   config: {X_PB: {translation: [0.0, 0.20, 1.05]}, focal: !FovDegrees {y: 55}}
-  look_at: [0.82, 0.0, 0.58]
+  look_at: [0.81, 0.0, 0.58]
 task:
   rearrange: {goal_object: can, goal: in_hand, planner: pushing, goto: rrt}

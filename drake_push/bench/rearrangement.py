@@ -43,8 +43,10 @@ FIGURES = {"fig4_1": "rearrange_fig4_1.yaml", "fig4_6": "rearrange_fig4_6.yaml",
 #: Runs per Table 4.1 scene.
 RUNS = 3
 
-#: Planning budget per plan (s, Reconfigure calls).
+#: Planning budget per plan (s, Reconfigure calls); the random set's is shorter (its goal is on the
+#: solved scenes' times; a failing scene costs the whole budget).
 BUDGET_S, BUDGET_NODES = 20.0, 60
+RANDOM_BUDGET_S = 10.0
 
 #: Planner variants: name -> (planner, GoTo variant).
 VARIANTS = {"pushing": ("pushing", "rrt"), "pick_and_place": ("pick_and_place", "rrt"),
@@ -96,8 +98,9 @@ def run_case(case: Case) -> dict:
            "objects": len(world.objects), "planners": {}}
     for name in case.variants:
         planner, goto = VARIANTS[name]
+        budget = RANDOM_BUDGET_S if case.kind == "random" else BUDGET_S
         plan = plan_rearrangement(world, goal_object, goal, planner=planner, goto=goto, seed=case.run,
-                                  budget_s=BUDGET_S, budget_nodes=BUDGET_NODES, ctx=ctx)
+                                  budget_s=budget, budget_nodes=BUDGET_NODES, ctx=ctx)
         out["planners"][name] = plan_row(plan)
     return out
 
