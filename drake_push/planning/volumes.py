@@ -9,19 +9,23 @@ lattice of points with spacing at most ``s`` along each axis, keeping the lattic
 capsules), so every point of the shape lies within ``rho`` of a kept point. The kept points, moved
 to the world, are rasterised in one of two ways:
 
-* objects (:meth:`Grid.rasterise`): ``s = h / sqrt(3)``, so ``rho = h / 2``, and each point marks
-  every voxel its axis-aligned cube of half side ``rho`` touches (at most 2 per axis): the voxel of
-  any point within ``rho`` of it is among them. Over-approximation at most ``rho + h = 1.5 h`` per
-  axis;
-* the robot (:meth:`Grid.rasterise_dilated`, ~40 times fewer writes, since it runs for every
+* fine (:meth:`Grid.rasterise`): ``s = h / sqrt(3)``, so ``rho = h / 2``, and each point marks every
+  voxel its axis-aligned cube of half side ``rho`` touches (at most 2 per axis): the voxel of any
+  point within ``rho`` of it is among them. Over-approximation at most ``rho + h = 1.5 h`` per axis.
+  The robot's hand, which comes closest to objects, is rasterised this way;
+* coarse with dilation (the arm's links, ~40 times fewer writes, since it runs for every
   configuration of a path): ``s`` just under ``h``, so ``rho < h``; each point marks its own voxel
   and the result is dilated once by one voxel (a 3 x 3 x 3 cube): a point within ``rho < h`` of a
   kept point lies in a voxel at most one index away along each axis. Over-approximation at most
   ``rho + 2 h`` (about 2.9 h) per axis.
 
+Objects are vertical prisms, so they are covered in 2-D and extruded (:func:`object_columns`, at
+most ``1.5 h`` over sideways): a sparse :class:`ColumnCover` that :meth:`Volume.hits` tests against
+a volume without building a full grid, or rasterised by :func:`object_volume`.
+
 With the default ``h = 1 cm``, FindPenetrated may so report an object whose samples pass within
-about 3-4 cm of the arm (measured on ``table_push.yaml``: a free GoTo path 2.9 cm from the can and
-3.9 cm from the bottle's mean pose reported both); pass a finer grid for tighter volumes.
+a few cm of the arm; the rearrangement actions therefore find the objects they disturb exactly in
+plan view for the hand and the pushed object, and use these volumes for the arm's links and the NGR.
 
 Volume(robot, tau) samples the joint path at the collision checker's edge resolution (the
 configurations ``SceneGraphCollisionChecker.CheckEdgeCollisionFree`` checks: each segment cut into
@@ -35,15 +39,19 @@ support; Volume(o, nu) is the same over the concatenated samples of a region tra
 
 Points outside the grid are counted in :attr:`Volume.outside` (their voxels cannot be stored);
 :meth:`Volume.intersects` answers True when both volumes spill outside, so the test stays
-conservative. :meth:`Grid.for_world` sizes the grid to the arm's reach, so the robot never spills.
+conservative. :meth:`Grid.for_world` sizes the grid to the arm's reach, so the robot never spills;
+rearrangement uses a grid over the scene's supports only (objects never spill from it), and skips
+robot bodies far from it (:meth:`RobotShapes.world_points`).
 
 Measured cost (2-core dev machine shared with other jobs, ``table_push.yaml``, grid from
-:meth:`Grid.for_world`): at ``h = 1 cm`` (260 x 260 x 225 voxels, 15 M), Volume(robot, tau) costs
+:meth:`Grid.for_world`, before the hand was rasterised finely and objects in 2-D): at
+``h = 1 cm`` (260 x 260 x 225 voxels, 15 M), Volume(robot, tau) costs
 about 0.7 ms per configuration sample (30 k covering points each): a 4.4 rad GoTo path, 222 samples
 at the checker's 0.02 step, in 0.15 s; the six objects' uncertainty volumes (the bottle with 30
 samples) 0.09 s together, once per arrangement; FindPenetrated against six objects 35 ms; a union
 of seven volumes 25 ms. At ``h = 5 mm`` (122 M voxels): 3.9 ms per configuration, 0.56 s for the
-six objects, 145 ms for FindPenetrated.
+six objects, 145 ms for FindPenetrated. Now, on rearrangement's grid over a table (100 x 160 x 46
+voxels): a push-grasp's Volume(robot, tau) ~20 ms, an object over 150 poses ~1 ms.
 """
 
 from __future__ import annotations
