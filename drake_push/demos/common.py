@@ -14,6 +14,7 @@ from drake_push.core.world import WorldModel
 from drake_push.planning.straight_push import StraightPushPlan
 from drake_push.plant.motion import Motion
 from drake_push.station import Station
+from drake_push.systems import ObjectPositionsOverride
 from drake_push.viz.meshcat_replay import recording
 
 
@@ -51,3 +52,17 @@ def run_recorded(simulator: Simulator, meshcat: Meshcat, t_end: float, html: str
     with recording(meshcat, html) as replay:
         simulator.AdvanceTo(t_end)
     return replay.path
+
+
+def route_object_positions(builder, station: Station, positions_port) -> None:
+    """Connects ``positions_port`` (every object's 7 free-body positions) through an
+    :class:`ObjectPositionsOverride` into the kinematic station's geometry poses: its planar
+    ``object_poses`` sit at the start heights, and lifted or set-down objects need full poses."""
+    assembler = builder.GetMutableSubsystemByName("plant_positions")
+    to_pose = builder.GetMutableSubsystemByName("positions_to_poses")
+    builder.Disconnect(assembler.GetOutputPort("plant_positions"), to_pose.get_input_port())
+    override = builder.AddNamedSystem("object_positions_override",
+                                      ObjectPositionsOverride(station.plant, station.object_names))
+    builder.Connect(assembler.GetOutputPort("plant_positions"), override.GetInputPort("plant_positions"))
+    builder.Connect(positions_port, override.GetInputPort("object_positions"))
+    builder.Connect(override.GetOutputPort("plant_positions"), to_pose.get_input_port())

@@ -25,12 +25,12 @@ from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import OPEN_HAND
 from drake_push.core.world import WorldModel
 from drake_push.demos import scenario_name
+from drake_push.demos.common import route_object_positions
 from drake_push.planning.rearrangement.action import AwayGoal, InHand, PoseGoal, RearrangementPlan
 from drake_push.planning.rearrangement.playback import Timeline, rearrangement_motion
 from drake_push.plant.kinematics import RobotPlanningModel
 from drake_push.plant.robot import set_hand
 from drake_push.station import Station, add_station, connect_robot_trajectory
-from drake_push.systems.held_objects import ObjectPositionsOverride
 from drake_push.systems.rearrangement_source import RearrangedObjects, RearrangementPlanSource
 from drake_push.viz.meshcat_replay import fresh_meshcat, recording
 from drake_push.viz.rearrangement_replay import add_caption_overlay, animate_visibility, draw_reasoning
@@ -86,16 +86,7 @@ def _diagram(world: WorldModel, plan: RearrangementPlan, mode: str, meshcat: Mes
         for port in ("held", "pushed", "preshape"):
             builder.Connect(source.GetOutputPort(port), objects.GetInputPort(port))
         builder.Connect(objects.GetOutputPort("object_poses"), station.object_poses_input)
-        # The station's planar object poses sit at the start heights; lifted and placed objects
-        # need their full poses: route the plant's q through the override (as the search demo does).
-        assembler = builder.GetMutableSubsystemByName("plant_positions")
-        to_pose = builder.GetMutableSubsystemByName("positions_to_poses")
-        builder.Disconnect(assembler.GetOutputPort("plant_positions"), to_pose.get_input_port())
-        override = builder.AddNamedSystem("object_positions_override",
-                                          ObjectPositionsOverride(plant, station.object_names))
-        builder.Connect(assembler.GetOutputPort("plant_positions"), override.GetInputPort("plant_positions"))
-        builder.Connect(objects.GetOutputPort("object_positions"), override.GetInputPort("object_positions"))
-        builder.Connect(override.GetOutputPort("plant_positions"), to_pose.get_input_port())
+        route_object_positions(builder, station, objects.GetOutputPort("object_positions"))
     return builder.Build(), station, timeline, motion, objects
 
 

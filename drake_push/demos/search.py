@@ -66,6 +66,7 @@ from drake_push.core.robot_facts import (
 )
 from drake_push.core.world import Support, WorldModel, WorldObject
 from drake_push.demos import scenario_name
+from drake_push.demos.common import route_object_positions
 from drake_push.planning.search.execution import PlacementSurface, SearchRun, run_search
 from drake_push.planning.search.geometry import CandidateGrid, ReachModel
 from drake_push.plant.hand import preshape_for_aperture
@@ -73,7 +74,7 @@ from drake_push.plant.kinematics import RobotPlanningModel, push_hand_pose
 from drake_push.plant.motion import Motion
 from drake_push.plant.robot import set_hand
 from drake_push.station import add_station, connect_robot_trajectory, make_station
-from drake_push.systems.held_objects import HeldObjects, ObjectPositionsOverride
+from drake_push.systems.held_objects import HeldObjects
 from drake_push.viz.meshcat_replay import fresh_meshcat, recording
 
 #: A target whose label pixels cover at least this fraction of its unoccluded
@@ -605,16 +606,7 @@ def run_search_demo(world: WorldModel, html: str | Path, meshcat=None, *, algori
                     held.GetInputPort("robot_positions"))
     builder.Connect(grasp_source.get_output_port(), held.GetInputPort("grasped"))
     builder.Connect(held.GetOutputPort("object_poses"), station.object_poses_input)
-    # The station's object_poses are planar at the start heights; lifted and
-    # set-down objects need their full poses, so route q through the override.
-    assembler = builder.GetMutableSubsystemByName("plant_positions")
-    to_pose = builder.GetMutableSubsystemByName("positions_to_poses")
-    builder.Disconnect(assembler.GetOutputPort("plant_positions"), to_pose.get_input_port())
-    override = builder.AddNamedSystem("object_positions_override",
-                                      ObjectPositionsOverride(plant, station.object_names))
-    builder.Connect(assembler.GetOutputPort("plant_positions"), override.GetInputPort("plant_positions"))
-    builder.Connect(held.GetOutputPort("object_positions"), override.GetInputPort("object_positions"))
-    builder.Connect(override.GetOutputPort("plant_positions"), to_pose.get_input_port())
+    route_object_positions(builder, station, held.GetOutputPort("object_positions"))
     diagram = builder.Build()
 
     silhouette = target_silhouette(world, target_name, _robot_q(plant, robot, look_q, PUSH_PRESHAPE))

@@ -30,14 +30,24 @@ from drake_push.core.errors import InputError
 NOTHING = -1
 
 
-def _pose_to_vector(X: RigidTransform) -> np.ndarray:
+def pose_to_vector(X: RigidTransform) -> np.ndarray:
     """[qw, qx, qy, qz, x, y, z]: the layout of a free body's generalized positions."""
     return np.concatenate([X.rotation().ToQuaternion().wxyz(), X.translation()])
 
 
-def _vector_to_pose(v: np.ndarray) -> RigidTransform:
+def vector_to_pose(v: np.ndarray) -> RigidTransform:
+    """The inverse of :func:`pose_to_vector` (the quaternion normalised)."""
     q = np.asarray(v[:4], dtype=float)
     return RigidTransform(Quaternion(q / np.linalg.norm(q)), v[4:7])
+
+
+def planar_poses(vectors: np.ndarray) -> np.ndarray:
+    """(n, 3) planar poses (x, y, yaw) of free-body position vectors (n, 7)."""
+    out = np.zeros((len(vectors), 3))
+    for i, v in enumerate(vectors):
+        X = vector_to_pose(v)
+        out[i] = (*X.translation()[:2], RollPitchYaw(X.rotation()).yaw_angle())
+    return out
 
 
 class HeldObjects(LeafSystem):
@@ -82,8 +92,8 @@ class HeldObjects(LeafSystem):
         self._n = len(object_names)
         self._n_robot = plant.num_positions(robot.arm) + plant.num_positions(robot.hand)
         self._scratch = plant.CreateDefaultContext()
-        initial = np.concatenate([*(_pose_to_vector(X) for X in X_WO_initial),
-                                  _pose_to_vector(RigidTransform()), [NOTHING]])
+        initial = np.concatenate([*(pose_to_vector(X) for X in X_WO_initial),
+                                  pose_to_vector(RigidTransform()), [NOTHING]])
         self._state = self.DeclareDiscreteState(initial)
         self.DeclareVectorInputPort("robot_positions", self._n_robot)
         self.DeclareVectorInputPort("grasped", 1)
@@ -105,7 +115,7 @@ class HeldObjects(LeafSystem):
         poses = x[:7 * self._n].reshape(self._n, 7).copy()
         held = round(float(x[-1]))
         if held != NOTHING:
-            poses[held] = _pose_to_vector(self._X_WH(context) @ _vector_to_pose(x[7 * self._n:-1]))
+            poses[held] = pose_to_vector(self._X_WH(context) @ vector_to_pose(x[7 * self._n:-1]))
         return poses
 
     def _update(self, context: Context, discrete_state: DiscreteValues) -> None:
@@ -119,17 +129,13 @@ class HeldObjects(LeafSystem):
         poses = self._poses(context)  # releases the old object where the hand is now
         X_HO = RigidTransform()
         if wanted != NOTHING:
-            X_HO = self._X_WH(context).inverse() @ _vector_to_pose(poses[wanted])
-        discrete_state.set_value(self._state, np.concatenate([poses.ravel(), _pose_to_vector(X_HO),
+            X_HO = self._X_WH(context).inverse() @ vector_to_pose(poses[wanted])
+        discrete_state.set_value(self._state, np.concatenate([poses.ravel(), pose_to_vector(X_HO),
                                                               [wanted]]))
 
     def _calc_planar(self, context: Context, output: BasicVector) -> None:
         poses = self._poses(context)
-        out = np.zeros((self._n, 3))
-        for i, v in enumerate(poses):
-            X = _vector_to_pose(v)
-            out[i] = (*X.translation()[:2], RollPitchYaw(X.rotation()).yaw_angle())
-        output.SetFromVector(out.ravel())
+        output.SetFromVector(planar_poses(poses).ravel())
 
     def _calc_positions(self, context: Context, output: BasicVector) -> None:
         output.SetFromVector(self._poses(context).ravel())

@@ -19,7 +19,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-from pydrake.common.eigen_geometry import Quaternion
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
@@ -33,18 +32,7 @@ from drake_push.mechanics.pusher import Pusher
 from drake_push.mechanics.simulate import simulate_push
 from drake_push.planning.rearrangement.playback import Timeline
 from drake_push.plant.hand import hand_footprint
-from drake_push.systems.held_objects import NOTHING
-
-
-def _pose_to_vector(X: RigidTransform) -> np.ndarray:
-    """[qw, qx, qy, qz, x, y, z]: a free body's generalized positions."""
-    return np.concatenate([X.rotation().ToQuaternion().wxyz(), X.translation()])
-
-
-def _vector_to_pose(v: np.ndarray) -> RigidTransform:
-    q = np.asarray(v[:4], dtype=float)
-    return RigidTransform(Quaternion(q / np.linalg.norm(q)), v[4:7])
-
+from drake_push.systems.held_objects import NOTHING, planar_poses, pose_to_vector, vector_to_pose
 
 #: Heights of the hand's contact band are rounded to this (m), so footprints are cached.
 BAND_STEP = 0.005
@@ -148,8 +136,8 @@ class RearrangedObjects(LeafSystem):
         self._n_arm = plant.num_positions(robot.arm)
         self._scratch = plant.CreateDefaultContext()
         self._pushers: dict[tuple, Pusher | None] = {}
-        x0 = np.concatenate([*(_pose_to_vector(se2.to_transform(o.pose, o.z)) for o in self._objects),
-                             _pose_to_vector(RigidTransform()), [NOTHING], np.zeros(4)])
+        x0 = np.concatenate([*(pose_to_vector(se2.to_transform(o.pose, o.z)) for o in self._objects),
+                             pose_to_vector(RigidTransform()), [NOTHING], np.zeros(4)])
         self._layout = 7 * n  # start of X_HO
         self._state = self.DeclareDiscreteState(x0)
         self.DeclareVectorInputPort("robot_positions", self._n_arm + plant.num_positions(robot.hand))
@@ -173,7 +161,7 @@ class RearrangedObjects(LeafSystem):
         poses = x[:m].reshape(self._n, 7).copy()
         held = round(float(x[m + 7]))
         if held != NOTHING:
-            poses[held] = _pose_to_vector(self._X_WH(context) @ _vector_to_pose(x[m:m + 7]))
+            poses[held] = pose_to_vector(self._X_WH(context) @ vector_to_pose(x[m:m + 7]))
         return poses
 
     def _pusher(self, i: int, preshape: Preshape, palm_z: float) -> Pusher | None:
@@ -200,9 +188,9 @@ class RearrangedObjects(LeafSystem):
         X_WH = self._X_WH(context)
         if wanted != held:
             poses = self._poses(context, x)  # releases the old object where the hand is now
-            X_HO = RigidTransform() if wanted == NOTHING else X_WH.inverse() @ _vector_to_pose(poses[wanted])
+            X_HO = RigidTransform() if wanted == NOTHING else X_WH.inverse() @ vector_to_pose(poses[wanted])
             x[:m] = poses.ravel()
-            x[m:m + 7] = _pose_to_vector(X_HO)
+            x[m:m + 7] = pose_to_vector(X_HO)
             x[m + 7] = wanted
         hand = se2.from_transform(X_WH, axis=2)  # h: +x along the palm normal
         pushed = round(float(self.get_input_port(2).Eval(context)[0]))
@@ -213,12 +201,12 @@ class RearrangedObjects(LeafSystem):
             preshape = Preshape(*self.get_input_port(3).Eval(context))
             pusher = self._pusher(pushed, preshape, X_WH.translation()[2])
             if pusher is not None:
-                X = _vector_to_pose(x[7 * pushed:7 * pushed + 7])
+                X = vector_to_pose(x[7 * pushed:7 * pushed + 7])
                 X_WO = np.array([*X.translation()[:2], RollPitchYaw(X.rotation()).yaw_angle()])
                 o = self._objects[pushed]
                 r = simulate_push(o.type.footprint(), pusher, np.stack([x[m + 8:m + 11], hand]), X_WO,
                                   mu_c=self._mu[pushed], c=self._c[pushed], max_step=self._max_step)
-                x[7 * pushed:7 * pushed + 7] = _pose_to_vector(se2.to_transform(r.final_poses[0],
+                x[7 * pushed:7 * pushed + 7] = pose_to_vector(se2.to_transform(r.final_poses[0],
                                                                                 X.translation()[2]))
         x[m + 8:m + 11] = hand
         x[m + 11] = 1.0
@@ -226,11 +214,7 @@ class RearrangedObjects(LeafSystem):
 
     def _calc_planar(self, context: Context, output: BasicVector) -> None:
         poses = self._poses(context, context.get_discrete_state(self._state).get_value())
-        out = np.zeros((self._n, 3))
-        for i, v in enumerate(poses):
-            X = _vector_to_pose(v)
-            out[i] = (*X.translation()[:2], RollPitchYaw(X.rotation()).yaw_angle())
-        output.SetFromVector(out.ravel())
+        output.SetFromVector(planar_poses(poses).ravel())
 
     def _calc_positions(self, context: Context, output: BasicVector) -> None:
         x = context.get_discrete_state(self._state).get_value()
