@@ -3,10 +3,9 @@ through :class:`~drake_push.planning.goto.GoToPlanner` (OMPL RRT-Connect, free f
 the movable objects not avoided) or the minimum-constraint-removal GoTo
 (:class:`~drake_push.planning.goto_mcr.MinConstraintGoTo`: through the fewest movable objects).
 
-A held object moves with the hand, and an object the preceding action moved is an obstacle where it
-was left (the MCR variant models neither: those moves use RRT-Connect). ``keep_clear``: a volume
-the path may not overlap besides avoidVol
-(Algorithm 2 line 7: the manipulated object where the action left it).
+A held object moves with the hand (the MCR variant does not model one: those moves use
+RRT-Connect), and an object the preceding action moved is an obstacle where it was left.
+``keep_clear``: a volume the path may not overlap besides avoidVol.
 """
 
 from __future__ import annotations
@@ -46,9 +45,13 @@ def plan_goto_action(ctx: RearrangementContext, q_from: np.ndarray, q_to: np.nda
         vol = ctx.grid.empty()
         penetrated: list[str] = []
     else:
-        if ctx.goto_variant == "mcr" and held is None and not moved:
-            res = ctx.mcr.plan(q_from, q_to, seed=seed, avoid=avoid, time_limit=4 * ctx.goto_time_limit,
-                               near=near)
+        if ctx.goto_variant == "mcr" and held is None:
+            ctx.goto._place_moved(moved)  # the moved object is an obstacle of the roadmap too
+            try:
+                res = ctx.mcr.plan(q_from, q_to, seed=seed, avoid=avoid, time_limit=4 * ctx.goto_time_limit,
+                                   near=near)
+            finally:
+                ctx.goto._detach()
         else:
             res = ctx.goto.plan(q_from, q_to, seed=seed, avoid=avoid, time_limit=ctx.goto_time_limit,
                                 penetrate="if_blocked", held=held, near=near, moved=moved)

@@ -122,10 +122,12 @@ class Reconfigure:
             g = None
             if r is not None:  # line 7: GoTo to the start of the next action, clear of o where it is left
                 # o where the action left it is an obstacle of the GoTo's collision checks: a box
-                # covering every final sample's outline (Volume(o, nu[1]), exactly, not in voxels,
-                # which would overlap the hand that has just let go of it)
+                # covering every final sample's outline (as simulated: without a sweep's margin for
+                # the model's error, which the NGR keeps), not voxels, which would overlap the hand
+                # that has just let go of it
                 held = HeldObject(o, a.X_HO) if a.in_hand else None
-                left = None if a.in_hand or not len(a.final_samples) else {o: a.final_samples}
+                final = a.info.get("final_simulated", a.final_samples)
+                left = None if a.in_hand or not len(final) else {o: final}
                 g = self._timed("goto", plan_goto_action, ctx, a.q_end, r, avoid, held=held,
                                 near=[r_object] if r_object else [], moved=left)
                 if not g.success:

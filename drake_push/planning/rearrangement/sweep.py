@@ -199,6 +199,7 @@ def plan_sweep(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence[
             if found is None:
                 continue
             idx, nu = found
+            simulated = se2.compose(X_Ws0, poses[:, idx])  # nu[-1] without the model margin
             distance = idx * SIM_STEP
             planar = _planar_sweep(otype, side, X_Ws0, distance, nu)
             z_range = (o.z, o.z + PUSH_HEIGHT + HAND_TOP)
@@ -236,7 +237,7 @@ def plan_sweep(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence[
             action = ActionPlan(success=True, planner="sweep", action="sweep", object=obj, segments=segments,
                                 nu=nu, volume_fn=volume, penetrated=disturbed,
                                 info={"direction": float(phi), "distance": float(distance), "offset": off,
-                                      "side": side,
+                                      "side": side, "final_simulated": simulated,
                                       "X_Ws0": X_Ws0, "preshape": SWEEP_PRESHAPE, "cases": len(cases)})
             action.timings["total"] = time.perf_counter() - t0
             return action
