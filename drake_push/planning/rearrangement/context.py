@@ -29,7 +29,7 @@ from shapely.geometry.base import BaseGeometry
 
 from drake_push.capture.region import PUSH_HEIGHT
 from drake_push.core.errors import InputError
-from drake_push.core.robot_facts import OPEN_HAND, PUSH_PRESHAPE, WAM_HOME, Preshape
+from drake_push.core.robot_facts import PUSH_PRESHAPE, WAM_HOME, Preshape
 from drake_push.core.uncertainty import object_samples
 from drake_push.core.world import WorldModel, place_many
 from drake_push.planning.goto import GoToPlanner
@@ -50,6 +50,15 @@ from drake_push.plant.kinematics import RobotPlanningModel
 
 #: The hand's preshape while sweeping: the fingers flexed so their outer side is one long flat side.
 SWEEP_PRESHAPE = Preshape(0.0, 1.0)
+
+#: The hand's preshape during GoTos: the same compact one (open fingers reach 15 cm further and
+#: hit what an action's start stands beside).
+GOTO_PRESHAPE = SWEEP_PRESHAPE
+
+#: A GoTo's deterministic budget (state and motion checks; the same plan on a loaded machine) and a
+#: wall-clock guard (s) far above what that budget takes.
+GOTO_CHECKS = 8000
+GOTO_TIME_GUARD = 10.0
 
 #: IK restarts per waypoint of the actions' straight hand paths (a path that needs more is rarely
 #: continuous; failing fast keeps the search's time for other candidates).
@@ -111,8 +120,8 @@ class RearrangementContext:
     """
 
     def __init__(self, world: WorldModel, *, seed: int = 0, h: float = DEFAULT_VOXEL,
-                 grasp_proximals: Iterable[float] = PRESHAPE_PROXIMALS, goto_time_limit: float = 1.0,
-                 goto_variant: str = "rrt") -> None:
+                 grasp_proximals: Iterable[float] = PRESHAPE_PROXIMALS,
+                 goto_time_limit: float = GOTO_TIME_GUARD, goto_variant: str = "rrt") -> None:
         t0 = time.perf_counter()
         if goto_variant not in ("rrt", "mcr"):
             raise InputError(f"rearrangement: GoTo variant must be 'rrt' or 'mcr', not {goto_variant!r}")
@@ -129,7 +138,7 @@ class RearrangementContext:
             for n in self.movable}
         q0 = WAM_HOME if world.initial_arm_q is None else world.initial_arm_q
         self.q_home = np.asarray(q0, dtype=float)
-        self.goto = GoToPlanner(world, OPEN_HAND, grid=self.grid)
+        self.goto = GoToPlanner(world, GOTO_PRESHAPE, grid=self.grid)
         self.goto._object_volumes = self.volumes  # the same samples as everything else here
         self._mcr = None
         # Arm models without the movable objects (an action may go through them; volumes tell).
@@ -139,7 +148,7 @@ class RearrangementContext:
         self.grasp_proximals = tuple(grasp_proximals)
         for p in (*self.grasp_preshapes, PUSH_PRESHAPE, SWEEP_PRESHAPE):
             self.model(p)
-        self._shapes: dict[Preshape, RobotShapes] = {OPEN_HAND: self.goto.shapes}
+        self._shapes: dict[Preshape, RobotShapes] = {GOTO_PRESHAPE: self.goto.shapes}
         self._grasp_planners: dict[str, GraspPlanner] = {}
         self._footprints: dict[str, object] = {}
         self._fixed: list | None = None
@@ -175,7 +184,7 @@ class RearrangementContext:
     def arm_volume(self, qs: np.ndarray) -> Volume:
         """Volume(arm, tau): the arm's links (no hand) along the joint path ``qs``."""
         if self._arm_shapes is None:
-            self._arm_shapes = self.shapes(OPEN_HAND).arm_only()
+            self._arm_shapes = self.shapes(GOTO_PRESHAPE).arm_only()
         return self._arm_shapes.volume(qs, self.grid)
 
     def planar_hits(self, shapes, z_range: tuple[float, float], exclude: Iterable[str] = ()) -> list[str]:

@@ -15,10 +15,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from drake_push.core.robot_facts import OPEN_HAND
 from drake_push.planning.goto import HeldObject
 from drake_push.planning.rearrangement.action import ActionPlan, Segment, failed
-from drake_push.planning.rearrangement.context import RearrangementContext
+from drake_push.planning.rearrangement.context import GOTO_CHECKS, GOTO_PRESHAPE, RearrangementContext
 from drake_push.planning.volumes import Volume
 
 #: Joint distance (rad) below which two configurations are the same and no GoTo is planned.
@@ -36,7 +35,7 @@ def plan_goto_action(ctx: RearrangementContext, q_from: np.ndarray, q_to: np.nda
     action left elsewhere, name -> its pose samples there (an obstacle there, not where it was)."""
     t0 = time.perf_counter()
     seed = ctx.seed if seed is None else seed
-    preshape = OPEN_HAND if preshape is None else preshape
+    preshape = GOTO_PRESHAPE if preshape is None else preshape
     avoid = [n for n in avoid if held is None or n != held.name]
     q_from, q_to = np.asarray(q_from, dtype=float), np.asarray(q_to, dtype=float)
     if np.linalg.norm(q_to - q_from) < SAME_Q:
@@ -48,12 +47,13 @@ def plan_goto_action(ctx: RearrangementContext, q_from: np.ndarray, q_to: np.nda
         if ctx.goto_variant == "mcr" and held is None:
             ctx.goto._place_moved(moved)  # the moved object is an obstacle of the roadmap too
             try:
-                res = ctx.mcr.plan(q_from, q_to, seed=seed, avoid=avoid, time_limit=4 * ctx.goto_time_limit,
+                res = ctx.mcr.plan(q_from, q_to, seed=seed, avoid=avoid, time_limit=ctx.goto_time_limit,
                                    near=near)
             finally:
                 ctx.goto._detach()
         else:
             res = ctx.goto.plan(q_from, q_to, seed=seed, avoid=avoid, time_limit=ctx.goto_time_limit,
+                                max_checks=GOTO_CHECKS,
                                 penetrate="if_blocked", held=held, near=near, moved=moved)
         if not res.success:
             return _done(ctx, failed("goto", held.name if held else None, f"GoTo: {res.reason}"), t0)

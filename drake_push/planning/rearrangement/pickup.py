@@ -11,8 +11,8 @@ hand; then
   the hand pose above the placement, through movable objects if blocked (they are reported);
 * ``place``: straight down until the object's base is :data:`PLACE_DROP` above the support (the
   held object may not touch the support in the collision checks);
-* ``open``: the hand opens (:data:`~drake_push.core.robot_facts.OPEN_HAND`: the BarrettHand's
-  fingers lie flat in the palm plane, clear of the object), the object is released;
+* ``open``: the hand opens back to the grasp's preshape (not wide open: the straight fingers would
+  reach 15 cm further, into the neighbours), the object is released;
 * ``retreat``: the open hand straight up until it is above the object's top
   (:func:`~drake_push.planning.rearrangement.action.retreat_height`).
 
@@ -48,7 +48,7 @@ import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_push.core.errors import InputError
-from drake_push.core.robot_facts import OPEN_HAND, PUSH_PRESHAPE, Preshape
+from drake_push.core.robot_facts import PUSH_PRESHAPE, Preshape
 from drake_push.planning.goto import HeldObject
 from drake_push.planning.rearrangement.action import (
     ActionPlan,
@@ -60,7 +60,7 @@ from drake_push.planning.rearrangement.action import (
     failed,
     retreat_height,
 )
-from drake_push.planning.rearrangement.context import IK_RESTARTS, RearrangementContext
+from drake_push.planning.rearrangement.context import GOTO_CHECKS, IK_RESTARTS, RearrangementContext
 from drake_push.planning.rearrangement.placement import Placement, is_round, stable_placements
 from drake_push.planning.volumes import Volume, object_volume
 
@@ -189,13 +189,15 @@ def _try_placement(ctx, obj, goal, avoid, g: ActionPlan, pl: Placement, model, h
 
     ts = time.perf_counter()
     tr = ctx.goto.plan(lift[-1], place[0], penetrate="if_blocked", avoid=avoid, held=held, seed=seed,
-                       time_limit=ctx.goto_time_limit, compute_volume=False)
+                       time_limit=ctx.goto_time_limit, max_checks=GOTO_CHECKS, compute_volume=False)
     _add(timings, "goto", ts)
     if not tr.success:
         return None, 2, f"transfer: {tr.reason}"
 
     ts = time.perf_counter()
     opened = model
+    # the hand opens to the grasp's preshape, not wide: open fingers reach 15 cm further, into neighbours
+    opened_preshape = g.info.get("preshape", PUSH_PRESHAPE)
     X_WH_open = opened.hand_pose(place[-1])
     clearance = ctx.world.supports[pl.support].clearance
     up = retreat_height(o.type.height, X_WH_open.translation()[2] - pl.z, clearance)
@@ -215,7 +217,7 @@ def _try_placement(ctx, obj, goal, avoid, g: ActionPlan, pl: Placement, model, h
     def volume() -> Volume:  # the whole action's, for the NGR: built only when needed
         vols: list[Volume] = [] if g.full_volume() is None else [g.full_volume()]
         vols.append(held_shapes.volume(np.vstack([lift, place]), ctx.grid))
-        vols.append(ctx.shapes(OPEN_HAND).volume(retreat, ctx.grid))
+        vols.append(ctx.shapes(opened_preshape).volume(retreat, ctx.grid))
         return vols[0].union(*vols[1:], transfer, placed)
 
     # What the action may disturb: what its grasp disturbs (found exactly there), what the transfer
@@ -244,8 +246,8 @@ def _try_placement(ctx, obj, goal, avoid, g: ActionPlan, pl: Placement, model, h
                 Segment(lift, closed, "lift", held=obj),
                 Segment(tr.path, closed, "transfer", held=obj),
                 Segment(place, closed, "place", held=obj),
-                Segment(place[-1:], OPEN_HAND, "open"),
-                Segment(retreat, OPEN_HAND, "retreat")]
+                Segment(place[-1:], opened_preshape, "open"),
+                Segment(retreat, opened_preshape, "retreat")]
     plan = ActionPlan(success=True, planner="pickup", action="pickup", object=obj, segments=segments,
                       nu=np.stack(nu), in_hand=False, X_HO=None, volume_fn=volume, penetrated=penetrated,
                       info={"placement": p_final, "support": pl.support, "grasp": g.action, "X_HO": g.X_HO,

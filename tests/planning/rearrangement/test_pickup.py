@@ -12,7 +12,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_push.capture.region import PUSH_HEIGHT
 from drake_push.core.errors import InputError
-from drake_push.core.robot_facts import OPEN_HAND, Preshape
+from drake_push.core.robot_facts import Preshape
 from drake_push.planning.goto import HeldObject
 from drake_push.planning.rearrangement.action import (
     SEGMENT_LABELS,
@@ -85,7 +85,11 @@ def _check_plan(ctx, plan: ActionPlan, obj: str):
         assert s.held == (obj if s.label in ("close", "lift", "transfer", "place") else None)
     for a, b in zip(plan.segments, plan.segments[1:], strict=False):  # one continuous joint path
         np.testing.assert_allclose(a.q[-1], b.q[0], atol=1e-9)
-    assert plan.segments[-1].preshape == OPEN_HAND and plan.segments[-2].preshape == OPEN_HAND
+    # the hand opens back to the grasp's preshape, not wide open (straight fingers reach into neighbours)
+    opened = plan.info["grasp_info"].get("preshape", plan.segments[-1].preshape)
+    assert plan.segments[-1].preshape == opened == plan.segments[-2].preshape
+    lift = next(s for s in plan.segments if s.label == "lift")
+    assert plan.segments[-2].preshape.proximal < lift.preshape.proximal
     assert plan.action == "pickup" and plan.object == obj and not plan.in_hand
     assert plan.nu.ndim == 3 and plan.nu.shape[1:] == (len(ctx.samples[obj]), 3)
     # the held object under the hand at the place segment's end, PLACE_DROP above the support
