@@ -618,7 +618,9 @@ def object_columns(obj_type: ObjectType, poses: np.ndarray, z: float, grid: Grid
         iy = np.concatenate([lo_y, hi_y, lo_y, hi_y])
         inside = (ix >= 0) & (ix < n[0]) & (iy >= 0) & (iy < n[1])
         outside += int(np.count_nonzero(~inside)) + (len(ix) if z0 < 0 or z1 >= n[2] else 0)
-        flat = np.unique(ix[inside] * n[1] + iy[inside])
+        marks = np.zeros(int(n[0] * n[1]), dtype=bool)  # dedupe on the 2-D grid (cheaper than unique)
+        marks[ix[inside] * n[1] + iy[inside]] = True
+        flat = np.flatnonzero(marks)
         za, zb = max(z0, 0), min(z1, int(n[2]) - 1)
         if za <= zb and len(flat):
             parts.append((flat // n[1], flat % n[1], za, zb))

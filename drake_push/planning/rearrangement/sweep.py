@@ -253,7 +253,8 @@ def _planar_sweep(otype, side: int, X_Ws0: np.ndarray, distance: float, nu: np.n
              for p in hand_footprint(SWEEP_PRESHAPE, band).polygons]
     hand = list(swept_hand(stack_polygons(polys), X_Ws0, distance))
     outline = otype.section()
-    return [*hand, *place_many(outline, nu.reshape(-1, 3))]
+    poses = np.unique(nu.reshape(-1, 3).round(6), axis=0)  # the steps' repeated copies once
+    return [*hand, *place_many(outline, poses)]
 
 
 def _fail(obj: str, reason: str, t0: float) -> ActionPlan:
@@ -304,8 +305,12 @@ def _shortest(ctx, obj, goal, X_Ws0, poses, verts, region, fails) -> tuple[int, 
         else:
             ok = False
         if ok:
+            # the steps before the end as simulated (each repeated to nu's width), the end with the
+            # model's margin: where the object ends matters to the NGR, its way there only to what
+            # it passes, and the simulation's steps are 2.5 cm apart (objects are wider)
             keep = np.unique(np.arange(0, idx, round(NU_STEP / SIM_STEP)))
-            steps = [_with_model_margin(se2.compose(X_Ws0, poses[:, k]), X_Ws0[2]) for k in keep]
+            width = len(final) // len(simulated)
+            steps = [np.tile(se2.compose(X_Ws0, poses[:, k]), (width, 1)) for k in keep]
             return idx, np.stack([*steps, final])
     fails.add("goal")
     return None
