@@ -12,12 +12,12 @@ robot:
 furniture:
   - {name: table, type: table, pose: {x: 0.85, y: 0.0, theta_deg: 0}}
 objects:
-  - {name: can, type: soda_can, pose: {x: 0.87, y: 0.0, theta_deg: 0}}
-  - {name: box, type: large_box, pose: {x: 0.63, y: 0.0, theta_deg: 0}}
-  - {name: dumbbell, type: dumbbell, pose: {x: 0.63, y: 0.36, theta_deg: 90}}
+  - {name: can, type: soda_can, pose: {x: 0.93, y: 0.0, theta_deg: 0}}
+  - {name: box, type: large_box, pose: {x: 0.70, y: 0.0, theta_deg: 0}}
+  - {name: dumbbell, type: dumbbell, pose: {x: 0.70, y: 0.36, theta_deg: 90}}
 obstacles:
-  # a low wall standing on the table, 27 cm to the right of the box: room for the sweeping hand, not for the box
-  - {name: wall, size: [0.50, 0.04, 0.30], center: [0.75, -0.44, 0.88]}
+  # a low wall on the table 27 cm to the right of the box: room for the sweeping hand, not for the box
+  - {name: wall, size: [0.50, 0.04, 0.30], center: [0.80, -0.44, 0.88]}
 camera:
   config: {X_PB: {translation: [0.1, 0.0, 1.6], rotation: !Rpy {deg: [-135, 0, -90]}}}
 task:

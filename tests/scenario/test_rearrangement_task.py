@@ -106,7 +106,7 @@ POSE = "task.rearrange.goal_pose:"
     # the centre is on the table, the rim is not: the whole footprint must be
     (FIG_4_1, CAN_AT % (1.235, 0.0, ""), "task.rearrange.goal_pose: 'can' at (1.235, 0.000) is off every"),
     (FIG_4_1, CAN_AT % (1e9, 0.0, ""), "task.rearrange.goal_pose.x: must be in [-100, 100] m"),
-    (FIG_4_1, CAN_AT % (0.75, -0.44, ""), f"{POSE} 'can' at (0.750, -0.440) would overlap 'wall'"),
+    (FIG_4_1, CAN_AT % (0.80, -0.44, ""), f"{POSE} 'can' at (0.800, -0.440) would overlap 'wall'"),
     (FIG_4_1, CAN_AT % (0.8, 0.3, ", goal_support: shelf/top"), "task.rearrange.goal_support: no support"),
     (FIG_4_1, CAN_AT % (0.8, 0.3, ", goal_support: table/top"), None),
     (FIG_4_7, CAN_AT % (1.0, 0.40, ", goal_support: cabinet/shelf"),
@@ -138,11 +138,11 @@ def test_a_goal_pose_inside_furniture_is_refused():
 
 
 def test_a_goal_pose_on_an_immovable_object_is_refused():
-    text = FIG_4_1.replace("{name: dumbbell, type: dumbbell, pose: {x: 0.63, y: 0.36, theta_deg: 90}}",
+    text = FIG_4_1.replace("{name: dumbbell, type: dumbbell, pose: {x: 0.70, y: 0.36, theta_deg: 90}}",
                            "{name: dumbbell, type: dumbbell, pose: {x: 0.63, y: 0.36, theta_deg: 90},"
                            " movable: false}")
     assert "movable: false" in text
-    message = error_of(with_task(text, CAN_AT % (0.63, 0.36, "")))
+    message = error_of(with_task(text, CAN_AT % (0.70, 0.36, "")))
     assert "would overlap 'dumbbell', which cannot be moved" in message
     message = error_of(with_task(text, "{goal_object: dumbbell}"))
     assert "task.rearrange.goal_object: 'dumbbell' is not movable" in message
