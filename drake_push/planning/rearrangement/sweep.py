@@ -179,68 +179,92 @@ def plan_sweep(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence[
     path = straight_path(np.zeros(3), MAX_DISTANCE, SIM_STEP)
     fails = _Fails()
     ik_tries = 0
+    # the candidates in order of preference: direction, side, offset, start frame
+    sides = {}
+    cands = []
     for phi in sweep_directions(p_WB, o.pose[:2]):
         side = palm_side(p_WB, o.pose[:2], phi)
-        polys = _sweep_polygons(otype, side)
-        hand_pts = np.vstack(polys)
-        x_lead = float(hand_pts[:, 0].max())
-        side_lo, side_hi = float(hand_pts[:, 1].min()), float(hand_pts[:, 1].max())
-        pusher = Pusher(polygons=polys, name="hand_sweep")
+        if side not in sides:
+            polys = _sweep_polygons(otype, side)
+            pts = np.vstack(polys)
+            sides[side] = (Pusher(polygons=polys, name="hand_sweep"), float(pts[:, 0].max()),
+                           0.5 * (float(pts[:, 1].min()) + float(pts[:, 1].max())))
+        _, x_lead, y_mid = sides[side]
         for off in OFFSETS:
-            X_Ws0 = _start_frame(samples, verts, phi, x_lead, 0.5 * (side_lo + side_hi) + off)
+            X_Ws0 = _start_frame(samples, verts, phi, x_lead, y_mid + off)
             if max(np.hypot(*(X_Ws0[:2] - p_WB)),
                    np.hypot(*(X_Ws0[:2] + MAX_DISTANCE * np.array([math.cos(phi), math.sin(phi)]) - p_WB))
                    ) > MAX_REACH_XY + MAX_DISTANCE:
                 fails.add("reach")
                 continue
-            X_sO = se2.relative(X_Ws0, samples)
-            poses = _simulate(footprint, pusher, path, X_sO, cases)  # (M, S + 1, 3) in s
-            found = _shortest(ctx, obj, goal, X_Ws0, poses, verts, region, fails)
-            if found is None:
+            cands.append((float(phi), side, off, X_Ws0))
+    # the mean first, every candidate of a side in one batched simulation: most fail on it
+    passed = set(range(len(cands)))
+    if len(samples) > 1:
+        passed = set()
+        for side, (pusher, _, _) in sides.items():
+            mine = [i for i, c in enumerate(cands) if c[1] == side]
+            if not mine:
                 continue
-            idx, nu = found
-            simulated = se2.compose(X_Ws0, poses[:, idx])  # nu[-1] without the model margin
-            distance = idx * SIM_STEP
-            planar = _planar_sweep(otype, side, X_Ws0, distance, nu)
-            z_range = (o.z, o.z + PUSH_HEIGHT + HAND_TOP)
-            disturbed = ctx.planar_hits(planar, z_range, exclude=[obj])
-            if set(disturbed) & set(avoid):
-                fails.add("avoid")
-                continue
-            if ctx.hits_fixed(obj, nu[1:].reshape(-1, 3)):
-                fails.add("fixed")
-                continue
-            if not _reachable(p_WB, X_Ws0, phi, distance):
-                fails.add("reach")
-                continue
-            if ik_tries >= MAX_IK_TRIES:
-                fails.add("ik")
-                continue
-            ik_tries += 1
-            arm = _arm(ctx, obj, X_Ws0, phi, distance, side)
-            if isinstance(arm, str):
-                fails.add(arm)
-                continue
-            segments, q_all = arm
-            disturbed += ctx.penetrated(ctx.arm_volume(q_all), exclude=[obj, *disturbed])
-            if set(disturbed) & set(avoid):
-                fails.add("arm_avoid")
-                continue
-            if skip:
-                skip -= 1
-                break  # the next direction
+            means = np.array([se2.relative(cands[i][3], samples[:1])[0] for i in mine])
+            sims = _simulate(footprint, pusher, path, means, cases)  # (cases * len(mine), S + 1, 3)
+            for j, i in enumerate(mine):
+                rows = sims[j::len(mine)]  # candidate i's mean under every case
+                if _shortest(ctx, obj, goal, cands[i][3], rows, verts, region, fails) is not None:
+                    passed.add(i)
+    done_phi = None
+    for i, (phi, side, off, X_Ws0) in enumerate(cands):
+        if i not in passed or phi == done_phi:
+            continue
+        pusher = sides[side][0]
+        X_sO = se2.relative(X_Ws0, samples)
+        poses = _simulate(footprint, pusher, path, X_sO, cases)  # (M, S + 1, 3) in s
+        found = _shortest(ctx, obj, goal, X_Ws0, poses, verts, region, fails)
+        if found is None:
+            continue
+        idx, nu = found
+        simulated = se2.compose(X_Ws0, poses[:, idx])  # nu[-1] without the model margin
+        distance = idx * SIM_STEP
+        planar = _planar_sweep(otype, side, X_Ws0, distance, nu)
+        z_range = (o.z, o.z + PUSH_HEIGHT + HAND_TOP)
+        disturbed = ctx.planar_hits(planar, z_range, exclude=[obj])
+        if set(disturbed) & set(avoid):
+            fails.add("avoid")
+            continue
+        if ctx.hits_fixed(obj, nu[1:].reshape(-1, 3)):
+            fails.add("fixed")
+            continue
+        if not _reachable(p_WB, X_Ws0, phi, distance):
+            fails.add("reach")
+            continue
+        if ik_tries >= MAX_IK_TRIES:
+            fails.add("ik")
+            continue
+        ik_tries += 1
+        arm = _arm(ctx, obj, X_Ws0, phi, distance, side)
+        if isinstance(arm, str):
+            fails.add(arm)
+            continue
+        segments, q_all = arm
+        disturbed += ctx.penetrated(ctx.arm_volume(q_all), exclude=[obj, *disturbed])
+        if set(disturbed) & set(avoid):
+            fails.add("arm_avoid")
+            continue
+        if skip:
+            skip -= 1
+            break  # the next direction
 
-            def volume(q_all=q_all, nu=nu):
-                return union([ctx.robot_volume(SWEEP_PRESHAPE, q_all),
-                              ctx.object_volume(obj, nu.reshape(-1, 3))])
+        def volume(q_all=q_all, nu=nu):
+            return union([ctx.robot_volume(SWEEP_PRESHAPE, q_all),
+                          ctx.object_volume(obj, nu.reshape(-1, 3))])
 
-            action = ActionPlan(success=True, planner="sweep", action="sweep", object=obj, segments=segments,
-                                nu=nu, volume_fn=volume, penetrated=disturbed,
-                                info={"direction": float(phi), "distance": float(distance), "offset": off,
-                                      "side": side, "final_simulated": simulated,
-                                      "X_Ws0": X_Ws0, "preshape": SWEEP_PRESHAPE, "cases": len(cases)})
-            action.timings["total"] = time.perf_counter() - t0
-            return action
+        action = ActionPlan(success=True, planner="sweep", action="sweep", object=obj, segments=segments,
+                            nu=nu, volume_fn=volume, penetrated=disturbed,
+                            info={"direction": float(phi), "distance": float(distance), "offset": off,
+                                  "side": side, "final_simulated": simulated,
+                                  "X_Ws0": X_Ws0, "preshape": SWEEP_PRESHAPE, "cases": len(cases)})
+        action.timings["total"] = time.perf_counter() - t0
+        return action
     return _fail(obj, f"sweep: {fails.reason()}", t0)
 
 
