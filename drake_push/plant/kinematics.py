@@ -164,7 +164,8 @@ class RobotPlanningModel:
         """IK along a straight hand path from ``X_WH_start`` moving ``distance`` (m) along
         the world ``direction``, orientation fixed. Each waypoint is seeded from the
         previous solution; a jump above ``max_joint_step`` (rad) counts as a failure.
-        ``restarts``: :meth:`solve_ik`'s restarts per waypoint (fewer fail faster)."""
+        ``restarts``: :meth:`solve_ik`'s restarts per waypoint after the first (fewer fail faster;
+        the first, which picks the arm's posture for the whole path, always gets the full 12)."""
         direction = np.asarray(direction, dtype=float)
         norm = np.linalg.norm(direction)
         if not (np.isfinite(direction).all() and norm > 0 and math.isfinite(distance) and distance >= 0):
@@ -173,7 +174,7 @@ class RobotPlanningModel:
         poses = [RigidTransform(X_WH_start.rotation(), X_WH_start.translation() + direction / norm * s)
                  for s in np.linspace(0.0, distance, n + 1)]
         qs: list[np.ndarray] = []
-        first = self.solve_ik(poses[0], q_seed, min_distance=min_distance, restarts=restarts)
+        first = self.solve_ik(poses[0], q_seed, min_distance=min_distance)
         if not first.success:
             return PathResult(False, np.zeros((0, 7)), poses, f"start pose unreachable: {first.reason}", 0)
         qs.append(first.q)
