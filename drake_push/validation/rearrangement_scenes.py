@@ -249,16 +249,15 @@ def random_set(n: int = 100, seed0: int = 0) -> list[tuple[int, dict]]:
     return out
 
 
+#: Table 4.1's scenes, one per goal type in :data:`GOAL_TYPES` order: per type, the first seed
+#: whose drawn parameters are a table, no uncertainty and no heavy object *and* whose scene both
+#: planners plan (the thesis' Table 4.1 averages scenes where both do). Chosen by planning the
+#: candidates in seed order with both planners (20 s budget): soda can 117, 405 and 465 and pop-tart
+#: box 120 plan with neither, so 535 and 168 stand in for them.
+TABLE_4_1_SEEDS = (535, 38, 168, 81, 27)
+
+
 def table_4_1_seeds() -> list[int]:
-    """Seeds of Table 4.1's five random table scenes, one per goal type in :data:`GOAL_TYPES`
-    order: the first seeds whose drawn parameters are a table, no uncertainty and no heavy
-    objects (scenes where pick-and-place can work too), built with
+    """Seeds of Table 4.1's five random table scenes (:data:`TABLE_4_1_SEEDS`), built with
     ``random_rearrangement_scenario(seed)``."""
-    found: dict[str, int] = {}
-    seed = 0
-    while len(found) < len(GOAL_TYPES):
-        p = scene_params(seed)
-        if p["furniture"] == "table" and p["uncertainty"] == "none" and p["n_heavy"] == 0:
-            found.setdefault(p["goal_type"], seed)
-        seed += 1
-    return [found[t] for t in GOAL_TYPES]
+    return list(TABLE_4_1_SEEDS)
