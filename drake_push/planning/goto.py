@@ -349,18 +349,24 @@ class GoToPlanner:
             result = GoToResult(success=True, planner="goto", path=path, through_movable=bool(ignored),
                                 raw_waypoints=raw, checks=checks, timings=timings)
             if compute_volume:
-                tv = time.perf_counter()
-                result.volume = self.path_volume(path, held)
-                others = {n: v for n, v in self.object_volumes.items() if held is None or n != held.name}
-                result.penetrated = find_penetrated(result.volume, others)
-                timings["volume"] = time.perf_counter() - tv
-                hit = [n for n in result.penetrated if n in avoid and n not in near]
-                if hit:
-                    result.success = False
-                    result.reason = f"the path's volume overlaps avoided object(s) {', '.join(hit)}"
+                self.add_volume(result, avoid, near, held)
             timings["total"] = time.perf_counter() - t0
             return result
         return self._failure(t0, "; ".join(reasons), timings)
+
+    def add_volume(self, result: GoToResult, avoid: Iterable[str], near: Iterable[str] = (),
+                   held: HeldObject | None = None) -> None:
+        """Sets ``result``'s Volume(robot, tau) and penetrated objects (its ``timings["volume"]``);
+        fails it when the volume overlaps an avoided object that is not ``near``."""
+        tv = time.perf_counter()
+        result.volume = self.path_volume(result.path, held)
+        others = {n: v for n, v in self.object_volumes.items() if held is None or n != held.name}
+        result.penetrated = find_penetrated(result.volume, others)
+        result.timings["volume"] = time.perf_counter() - tv
+        hit = [n for n in result.penetrated if n in set(avoid) and n not in set(near)]
+        if hit:
+            result.success = False
+            result.reason = f"the path's volume overlaps avoided object(s) {', '.join(hit)}"
 
     def _failure(self, t0: float, reason: str, timings: dict[str, float] | None = None) -> GoToResult:
         timings = dict(timings or {})

@@ -47,7 +47,7 @@ from scipy.spatial import cKDTree
 
 from drake_push.core.robot_facts import WAM_POSITION_LOWER, WAM_POSITION_UPPER
 from drake_push.planning.goto import GoToPlanner, GoToResult, shortcut
-from drake_push.planning.volumes import densify_path, find_penetrated
+from drake_push.planning.volumes import densify_path
 
 
 class MinConstraintGoTo:
@@ -156,14 +156,7 @@ class MinConstraintGoTo:
                             raw_waypoints=len(raw), timings=timings)
         result.collided = self.names_of(mask)
         if compute_volume:
-            tv = time.perf_counter()
-            result.volume = goto.path_volume(path)
-            result.penetrated = find_penetrated(result.volume, goto.object_volumes)
-            timings["volume"] = time.perf_counter() - tv
-            hit = [n for n in result.penetrated if n in avoid and n not in near]
-            if hit:
-                result.success = False
-                result.reason = f"the path's volume overlaps avoided object(s) {', '.join(hit)}"
+            goto.add_volume(result, avoid, near)
         timings["total"] = time.perf_counter() - t0
         return result
 

@@ -5,7 +5,6 @@ the movable objects not avoided) or the minimum-constraint-removal GoTo
 
 A held object moves with the hand (the MCR variant does not model one: those moves use
 RRT-Connect), and an object the preceding action moved is an obstacle where it was left.
-``keep_clear``: a volume the path may not overlap besides avoidVol.
 """
 
 from __future__ import annotations
@@ -18,14 +17,13 @@ import numpy as np
 from drake_push.planning.goto import HeldObject
 from drake_push.planning.rearrangement.action import ActionPlan, Segment, failed
 from drake_push.planning.rearrangement.context import GOTO_CHECKS, GOTO_PRESHAPE, RearrangementContext
-from drake_push.planning.volumes import Volume
 
 #: Joint distance (rad) below which two configurations are the same and no GoTo is planned.
 SAME_Q = 1e-6
 
 
 def plan_goto_action(ctx: RearrangementContext, q_from: np.ndarray, q_to: np.ndarray, avoid: Sequence[str],
-                     *, held: HeldObject | None = None, keep_clear: Volume | None = None,
+                     *, held: HeldObject | None = None,
                      label: str = "transit", preshape=None, seed: int | None = None,
                      near: Sequence[str] = (), moved: dict[str, np.ndarray] | None = None) -> ActionPlan:
     """A GoTo from ``q_from`` to ``q_to`` as an :class:`ActionPlan` (``action="goto"``), its
@@ -59,8 +57,6 @@ def plan_goto_action(ctx: RearrangementContext, q_from: np.ndarray, q_to: np.nda
             return _done(ctx, failed("goto", held.name if held else None, f"GoTo: {res.reason}"), t0)
         path, vol = res.path, res.volume
         penetrated = [n for n in res.penetrated if n not in avoid and (held is None or n != held.name)]
-    if keep_clear is not None and vol.intersects(keep_clear):
-        return _done(ctx, failed("goto", None, "GoTo: the path's volume overlaps the object just moved"), t0)
     action = ActionPlan(success=True, planner="goto" if res is None else res.planner, action="goto",
                         object=held.name if held else None,
                         segments=[Segment(path, preshape, label, held=held.name if held else None)],
