@@ -39,7 +39,7 @@ import dataclasses as dc
 import itertools
 import math
 import time
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 
 import numpy as np
 from ompl import base as ob
@@ -57,7 +57,7 @@ from drake_push.planning.volumes import (
     Grid,
     RobotShapes,
     Volume,
-    find_penetrated,
+    VolumeIndex,
     object_part_shapes,
     object_volumes,
 )
@@ -91,11 +91,20 @@ class GoToResult(PlanResult):
     penetrated: list[str] = dc.field(default_factory=list)
     through_movable: bool = False
     volume: Volume | None = None
+    #: Builds ``volume`` on first use (:meth:`full_volume`): the penetrated objects are found
+    #: without it (:class:`~drake_push.planning.volumes.VolumeIndex`).
+    volume_fn: Callable[[], Volume] | None = dc.field(default=None, repr=False, compare=False)
     raw_waypoints: int = 0
     checks: int = 0
     #: The movable objects the path collides with at their mean poses, where the planner knows them
     #: (the minimum-constraint GoTo's search minimises this set); empty otherwise.
     collided: list[str] = dc.field(default_factory=list)
+
+    def full_volume(self) -> Volume | None:
+        """Volume(robot, tau), built now if it was left to :attr:`volume_fn`."""
+        if self.volume is None and self.volume_fn is not None:
+            self.volume, self.volume_fn = self.volume_fn(), None
+        return self.volume
 
     @property
     def length(self) -> float:
@@ -148,6 +157,7 @@ class GoToPlanner:
         self.grid = grid or Grid.for_world(world, h)
         self._shapes: RobotShapes | None = None
         self._object_volumes: dict[str, Volume] | None = None
+        self._index: VolumeIndex | None = None
         plant = self.model.plant
         self._robot_bodies = [plant.get_body(i) for inst in (self.model.robot.arm, self.model.robot.hand)
                               for i in plant.GetBodyIndices(inst)]
@@ -173,13 +183,23 @@ class GoToPlanner:
             self._object_volumes = object_volumes(self.world, self.grid)
         return self._object_volumes
 
+    @property
+    def index(self) -> VolumeIndex:
+        """FindPenetrated against :attr:`object_volumes`, without building a path's volume."""
+        if self._index is None:
+            self._index = VolumeIndex(self.grid, self.object_volumes)
+        return self._index
+
+    def held_shapes(self, held: HeldObject | None = None) -> RobotShapes:
+        """The robot's covering points, with the held object (if any) moving with the hand."""
+        if held is None:
+            return self.shapes
+        return self.shapes.with_held(self.world.object(held.name).type, self._X_PO(held))
+
     def path_volume(self, path: np.ndarray, held: HeldObject | None = None) -> Volume:
         """Volume(robot, tau) of a joint path, at the checker's edge resolution (with the held
         object, if any, moving with the hand)."""
-        shapes = self.shapes
-        if held is not None:
-            shapes = shapes.with_held(self.world.object(held.name).type, self._X_PO(held))
-        return shapes.volume(path, self.grid)
+        return self.held_shapes(held).volume(path, self.grid)
 
     def _X_PO(self, held: HeldObject) -> np.ndarray:
         """X_PO (4 x 4): the held object's frame in the body P of the hand frame."""
@@ -359,9 +379,9 @@ class GoToPlanner:
         """Sets ``result``'s Volume(robot, tau) and penetrated objects (its ``timings["volume"]``);
         fails it when the volume overlaps an avoided object that is not ``near``."""
         tv = time.perf_counter()
-        result.volume = self.path_volume(result.path, held)
-        others = {n: v for n, v in self.object_volumes.items() if held is None or n != held.name}
-        result.penetrated = find_penetrated(result.volume, others)
+        shapes, path = self.held_shapes(held), result.path
+        result.volume_fn = lambda: shapes.volume(path, self.grid)
+        result.penetrated = self.index.penetrated(shapes, path, exclude=[held.name] if held else [])
         result.timings["volume"] = time.perf_counter() - tv
         hit = [n for n in result.penetrated if n in set(avoid) and n not in set(near)]
         if hit:

@@ -164,8 +164,11 @@ class Grid:
         p = np.asarray(p_W, dtype=float).reshape(-1, 3)
         f = (p - self.origin) / self.h
         lo = np.floor(f - rho / self.h).astype(np.int64)
-        hi = np.floor(f + rho / self.h).astype(np.int64)
         n = np.asarray(self.shape)
+        if abs(rho - self.h / 2) < 1e-12:  # every cube spans exactly the voxels lo and lo + 1 per axis
+            outside = self._mark_blocks(occ.reshape(self.shape), lo)
+            return Volume(self, occ.reshape(self.shape), outside)
+        hi = np.floor(f + rho / self.h).astype(np.int64)
         inside = np.all(lo >= 0, axis=1) & np.all(hi < n, axis=1)
         outside = int(np.count_nonzero(~inside))
         if outside:  # keep the in-grid voxels of the spilling cubes too
@@ -181,6 +184,34 @@ class Grid:
                 for c in (0, 1):
                     occ[base + a * step[:, 0] + b * step[:, 1] + c * step[:, 2]] = True
         return Volume(self, occ.reshape(self.shape), outside)
+
+    def _mark_blocks(self, occ: np.ndarray, lo: np.ndarray) -> int:
+        """Sets the 2 x 2 x 2 voxel blocks from the corners ``lo`` (k, 3) in ``occ`` (their in-grid
+        voxels): one write per block corner into a padded scratch grid, then one forward dilation of
+        the written box (eight writes per block, as :meth:`rasterise` makes them, cost ~10 times
+        more). Returns how many blocks are not wholly in the grid."""
+        n = np.asarray(self.shape)
+        inside = np.all(lo >= 0, axis=1) & np.all(lo < n - 1, axis=1)
+        outside = int(len(lo) - np.count_nonzero(inside))
+        keep = np.all(lo >= -1, axis=1) & np.all(lo < n, axis=1) if outside else slice(None)
+        s = lo[keep] + 1  # scratch index: voxel g is scratch g + 1
+        if not len(s):
+            return outside
+        a, b = s.min(axis=0), s.max(axis=0) + 2  # the blocks' box in scratch indices [a, b)
+        m = b - a
+        box = np.zeros(tuple(int(v) for v in m), dtype=bool)
+        r = s - a
+        box.reshape(-1)[(r[:, 0] * m[1] + r[:, 1]) * m[2] + r[:, 2]] = True
+        box[1:] |= box[:-1]
+        box[:, 1:] |= box[:, :-1]
+        box[:, :, 1:] |= box[:, :, :-1]
+        # back to grid indices, cut at the grid
+        g0, g1 = np.maximum(a - 1, 0), np.minimum(b - 1, n)
+        if np.all(g1 > g0):
+            src = tuple(slice(int(g0[i] + 1 - a[i]), int(g1[i] + 1 - a[i])) for i in range(3))
+            dst = tuple(slice(int(g0[i]), int(g1[i])) for i in range(3))
+            occ[dst] |= box[src]
+        return outside
 
 
 def _dilate(occ: np.ndarray) -> tuple[np.ndarray, np.ndarray] | bool:
@@ -460,22 +491,25 @@ class RobotShapes:
                 out[i, j] = body.EvalPoseInWorld(m._plant_context).GetAsMatrix4()
         return out
 
-    def world_points(self, qs: np.ndarray, grid: Grid | None = None, arm: bool | None = None
+    def world_points(self, qs: np.ndarray, grid: Grid | None = None, arm: bool | None = None,
+                     box: tuple[np.ndarray, np.ndarray] | None = None, poses: np.ndarray | None = None
                      ) -> tuple[np.ndarray, int]:
         """The covering points (3, k) in W over the configurations ``qs`` (n, 7), as columns, and how
         many were left out: with a ``grid``, a body whose points' bounding sphere misses the grid's
-        box at a configuration is skipped (none of its points could be stored), its points counted
-        as left out. ``arm``: True for the arm's links only, False for the hand's only."""
-        X = self.body_poses(np.atleast_2d(qs))
+        box (or ``box``, (lo, hi) in W) at a configuration is skipped (none of its points could be
+        stored), its points counted as left out. ``arm``: True for the arm's links only, False for
+        the hand's only. ``poses``: :meth:`body_poses` of ``qs``, if known."""
+        X = self.body_poses(np.atleast_2d(qs)) if poses is None else poses
         chunks, skipped = [], 0
-        if grid is not None:
-            lo = grid.origin
-            hi = grid.origin + np.asarray(grid.shape) * grid.h
+        if box is None and grid is not None:
+            box = (grid.origin, grid.origin + np.asarray(grid.shape) * grid.h)
+        if box is not None:
+            lo, hi = (np.asarray(b, dtype=float) for b in box)
         for j, pts in enumerate(self.points):
             if arm is not None and self.is_arm[j] != arm:
                 continue
             Xj = X[:, j]
-            if grid is not None:
+            if box is not None:
                 c = np.matmul(Xj[:, :3, :3], self._centres[j]) + Xj[:, :3, 3]
                 near = np.all((c + self._radii[j] >= lo) & (c - self._radii[j] <= hi), axis=1)
                 skipped += int(np.count_nonzero(~near)) * len(pts)
@@ -663,6 +697,153 @@ def find_penetrated(vol: Volume, objects: Mapping[str, Volume]) -> list[str]:
     may overlap, in the mapping's order. ``objects``: name -> Volume, e.g. from
     :func:`object_volumes`."""
     return [name for name, v in objects.items() if vol.intersects(v)]
+
+
+class VolumeIndex:
+    """FindPenetrated without Volume(robot, tau): which of a fixed set of volumes (the objects'
+    uncertainty volumes) the robot's covering points along a path would mark, looked up point by
+    point.
+
+    Per voxel a bit mask of the volumes occupying it, and two dilations of it that answer exactly
+    what :meth:`RobotShapes.volume` then :func:`find_penetrated` would: an arm point marks its voxel
+    and the 26 around it (a volume is hit iff one of those 27 holds it: the mask dilated by one
+    voxel, read at the point's voxel), a hand point the 2 x 2 x 2 block from ``lo = floor(f - 1/2)``
+    (the mask ORed over that block, read at ``lo``, which may be -1). Bodies far from every volume
+    are skipped. Measured: 5-10 times cheaper than building the path's volume, which only a plan
+    that recurses needs (for the NGR).
+    """
+
+    def __init__(self, grid: Grid, volumes: Mapping[str, Volume]) -> None:
+        self.grid = grid
+        self.names = list(volumes)
+        words = max(1, math.ceil(len(self.names) / 64))
+        bits = np.zeros((*grid.shape, words), dtype=np.uint64)
+        self.spill = np.zeros(words, dtype=np.uint64)  # volumes with points beyond the grid
+        lo, hi = np.array(grid.shape), np.zeros(3, dtype=int)
+        for i, vol in enumerate(volumes.values()):
+            if vol.grid is not grid:
+                grid.empty()._same_grid(vol)
+            bit = np.uint64(1) << np.uint64(i % 64)
+            bits[..., i // 64][vol.occupancy] |= bit
+            if vol.outside:
+                self.spill[i // 64] |= bit
+            b = vol.bounds()
+            if b is not None:
+                lo, hi = np.minimum(lo, b[0]), np.maximum(hi, b[1])
+        self._bits = bits
+        n = np.asarray(grid.shape)
+        # arm: the mask dilated by one voxel (index = the point's voxel, in the grid)
+        near = bits.copy()
+        for axis in range(3):
+            grown = near.copy()
+            _shift_or(grown, near, axis, +1)
+            _shift_or(grown, near, axis, -1)
+            near = grown
+        self._near = near.reshape(-1, words)
+        # hand: the mask ORed over the block [lo, lo + 1] per axis, for lo in [-1, n - 1] (index lo + 1)
+        padded = np.zeros((*(n + 2), words), dtype=np.uint64)
+        padded[1:-1, 1:-1, 1:-1] = bits
+        cube = padded
+        for axis in range(3):
+            grown = cube.copy()
+            _shift_or(grown, cube, axis, +1)
+            cube = grown
+        self._cube = cube[:-1, :-1, :-1].reshape(-1, words)
+        self._cube_shape = n + 1
+        # the world box within which a covering point can hit a volume (a voxel beyond, for the dilations)
+        self.empty = bool(np.any(lo >= hi))
+        self.box = (grid.origin + (lo - 1) * grid.h, grid.origin + (hi + 1) * grid.h)
+
+    def _names(self, mask: np.ndarray) -> list[str]:
+        return [n for i, n in enumerate(self.names) if int(mask[i // 64]) >> (i % 64) & 1]
+
+    def hit_by_points(self, arm: np.ndarray, hand: np.ndarray, outside: int = 0) -> np.ndarray:
+        """The bit mask of the volumes hit by coarse (arm) points (3, k) and fine (hand) points (3, m)
+        in W, ``outside`` counting covering points left out beyond the grid."""
+        n = self.grid.shape
+        mask = np.zeros(self.spill.shape, dtype=np.uint64)
+        if arm.shape[1]:
+            ix, iy, iz = self._indices(arm, 0.0)
+            # unsigned views: a negative index becomes huge, one comparison per bound
+            ux, uy, uz = ix.view(np.uint64), iy.view(np.uint64), iz.view(np.uint64)
+            inside = (ux < n[0]) & (uy < n[1]) & (uz < n[2])
+            # as Grid._mark_columns: a point in the outer layer counts (its dilation may leave the grid)
+            core = ((ux - 1) < n[0] - 2) & ((uy - 1) < n[1] - 2) & ((uz - 1) < n[2] - 2)
+            outside += int(len(ix) - np.count_nonzero(core))
+            if outside:
+                ix, iy, iz = ix[inside], iy[inside], iz[inside]
+            if len(ix):
+                mask |= np.bitwise_or.reduce(self._near[(ix * n[1] + iy) * n[2] + iz], axis=0)
+        if hand.shape[1]:
+            ix, iy, iz = self._indices(hand, 0.5)
+            m = self._cube_shape
+            # the cube index is lo + 1, in [0, n] for a block with a voxel in the grid
+            ux, uy, uz = ((v + 1).view(np.uint64) for v in (ix, iy, iz))
+            keep = (ux < m[0]) & (uy < m[1]) & (uz < m[2])
+            whole = (ux - 1 < n[0] - 1) & (uy - 1 < n[1] - 1) & (uz - 1 < n[2] - 1)
+            spilt = int(len(ix) - np.count_nonzero(whole))
+            outside += spilt
+            if spilt:
+                ix, iy, iz = ix[keep], iy[keep], iz[keep]
+            if len(ix):
+                mask |= np.bitwise_or.reduce(self._cube[((ix + 1) * m[1] + iy + 1) * m[2] + iz + 1], axis=0)
+        if outside:
+            mask |= self.spill
+        return mask
+
+    def _indices(self, p: np.ndarray, shift: float) -> tuple[np.ndarray, ...]:
+        """``floor((p - origin) / h - shift)`` per axis of the points ``p`` (3, k), as int64 rows."""
+        g = self.grid
+        inv = 1.0 / g.h
+        return tuple(np.floor((p[a] - g.origin[a]) * inv - shift).astype(np.int64) for a in range(3))
+
+    def penetrated(self, shapes: RobotShapes, qs: np.ndarray, densify: bool = True,
+                   exclude: Iterable[str] = ()) -> list[str]:
+        """FindPenetrated(Volume(robot, tau), volumes) for the joint path ``qs`` (n, 7) of the robot
+        ``shapes`` (what :meth:`RobotShapes.volume` with the same ``densify`` would overlap), less
+        ``exclude``, in the index's order."""
+        skip = set(exclude)
+        if self.empty and not self.spill.any():
+            return []
+        if abs(self.grid.h - shapes.h) > 1e-12:
+            raise InputError(f"robot shapes built for voxels of {shapes.h} m, grid has {self.grid.h} m")
+        qs = densify_path(shapes.model, qs) if densify else np.atleast_2d(np.asarray(qs, dtype=float))
+        # with a volume beyond the grid, every covering point counts (its "outside" decides)
+        box = None if self.spill.any() else self.box
+        mask = np.zeros(self.spill.shape, dtype=np.uint64)
+        chunk = max(1, 400_000 // max(1, sum(len(p) for p in shapes.points)))
+        for i in range(0, len(qs), chunk):
+            X = shapes.body_poses(qs[i:i + chunk])
+            arm, out_a = shapes.world_points(qs[i:i + chunk], self.grid, arm=True, box=box, poses=X)
+            hand, out_h = shapes.world_points(qs[i:i + chunk], self.grid, arm=False, box=box, poses=X)
+            mask |= self.hit_by_points(arm, hand, out_a + out_h)
+        return [n for n in self._names(mask) if n not in skip]
+
+    def hit_by_volume(self, vol: Volume, exclude: Iterable[str] = ()) -> list[str]:
+        """FindPenetrated(vol, volumes), less ``exclude``."""
+        skip = set(exclude)
+        words = self.spill.shape[0]
+        b = vol.bounds()
+        mask = np.zeros(words, dtype=np.uint64)
+        if b is not None:
+            sl = tuple(slice(int(b[0][i]), int(b[1][i])) for i in range(3))
+            sub = self._bits[sl][vol.occupancy[sl]]
+            if len(sub):
+                mask |= np.bitwise_or.reduce(sub, axis=0)
+        if vol.outside:
+            mask |= self.spill
+        return [n for n in self._names(mask) if n not in skip]
+
+
+def _shift_or(out: np.ndarray, src: np.ndarray, axis: int, step: int) -> None:
+    """``out[i] |= src[i + step]`` along ``axis`` where both are in range (step = +1 or -1)."""
+    a = [slice(None)] * src.ndim
+    b = [slice(None)] * src.ndim
+    if step > 0:
+        a[axis], b[axis] = slice(None, -1), slice(1, None)
+    else:
+        a[axis], b[axis] = slice(1, None), slice(None, -1)
+    out[tuple(a)] |= src[tuple(b)]
 
 
 def object_volumes(world: WorldModel, grid: Grid, movable_only: bool = True,

@@ -1,5 +1,12 @@
 """The robot in its scene for planning: IK for hand poses and straight hand paths (Drake
-``InverseKinematics`` + SNOPT) and arm collision checks (``SceneGraphCollisionChecker``)."""
+``InverseKinematics`` + SNOPT) and arm collision checks (``SceneGraphCollisionChecker``).
+
+Along a straight hand path each waypoint is 1-5 cm from the last: there a few damped Newton steps
+on the hand's Jacobian from the previous configuration reach the pose exactly (the minimum-norm
+joint change, which is what SNOPT's stay-close cost asks for) in ~0.1 ms instead of SNOPT's
+~4 ms; SNOPT solves the first waypoint, and any waypoint where the Newton steps do not converge
+within the joint limits.
+"""
 
 import dataclasses as dc
 import math
@@ -9,6 +16,7 @@ import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.planning import RobotDiagram, RobotDiagramBuilder, SceneGraphCollisionChecker
 from pydrake.solvers import SnoptSolver, Solve
 
@@ -50,6 +58,12 @@ class PathResult:
     X_WH: list[RigidTransform]
     reason: str = ""
     failed_step: int | None = None
+
+
+#: Newton steps :meth:`RobotPlanningModel.track` takes at most, and its damping (a pose error of
+#: a few cm converges in 2-3 steps; damping keeps steps bounded near singular postures).
+TRACK_ITERATIONS = 6
+TRACK_DAMPING = 1e-3
 
 
 class RobotPlanningModel:
@@ -145,6 +159,44 @@ class RobotPlanningModel:
             return IkResult(False, q_arm, f"IK failed ({result.get_solution_result().name})")
         return IkResult(True, q_arm)
 
+    def track(self, X_WH: RigidTransform, q_near: np.ndarray, position_tol: float = 1e-3,
+              angle_tol: float = 1e-2, iterations: int = TRACK_ITERATIONS) -> IkResult | None:
+        """The arm configuration putting H at ``X_WH`` by damped Newton steps on the hand's
+        Jacobian from ``q_near`` (a nearby solution: the previous waypoint of a path), within a
+        tenth of the tolerances and the joint limits; None where they do not converge (then use
+        :meth:`solve_ik`)."""
+        plant, ctx, frame = self.plant, self._plant_context, self.robot.hand_frame
+        cols = self._arm_velocity_indices()
+        q = np.asarray(q_near, dtype=float).copy()
+        if np.any(q < WAM_POSITION_LOWER) or np.any(q > WAM_POSITION_UPPER):
+            return None
+        free = np.ones(7, dtype=bool)  # a joint that reaches its limit stays there (as SNOPT's would)
+        R_target, p_target = X_WH.rotation(), X_WH.translation()
+        for _ in range(iterations + 1):
+            plant.SetPositions(ctx, self.full_q(q))
+            X = frame.CalcPoseInWorld(ctx)
+            e_p = p_target - X.translation()
+            aa = (R_target @ X.rotation().inverse()).ToAngleAxis()
+            if np.linalg.norm(e_p) < 0.1 * position_tol and aa.angle() < 0.1 * angle_tol:
+                return IkResult(True, q)
+            J = plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, frame, np.zeros(3),
+                                                  plant.world_frame(), plant.world_frame())[:, cols[free]]
+            e = np.concatenate([aa.axis() * aa.angle(), e_p])
+            q[free] += J.T @ np.linalg.solve(J @ J.T + TRACK_DAMPING**2 * np.eye(6), e)
+            clipped = np.clip(q, WAM_POSITION_LOWER, WAM_POSITION_UPPER)
+            free &= clipped == q
+            q = clipped
+            if np.count_nonzero(free) < 6:
+                return None
+        return None
+
+    def _arm_velocity_indices(self) -> np.ndarray:
+        if getattr(self, "_arm_v", None) is None:
+            marker = np.zeros(self.plant.num_velocities())
+            self.plant.SetVelocitiesInArray(self.robot.arm, np.ones(7), marker)
+            self._arm_v = np.flatnonzero(marker)
+        return self._arm_v
+
     def _arm_indices(self) -> np.ndarray:
         marker = np.zeros(self.plant.num_positions())
         self.plant.SetPositionsInArray(self.robot.arm, np.ones(7), marker)
@@ -179,7 +231,9 @@ class RobotPlanningModel:
             return PathResult(False, np.zeros((0, 7)), poses, f"start pose unreachable: {first.reason}", 0)
         qs.append(first.q)
         for i, X in enumerate(poses[1:], start=1):
-            res = self.solve_ik(X, qs[-1], min_distance=min_distance, stay_close=10.0, restarts=restarts)
+            res = self.track(X, qs[-1]) if min_distance is None else None
+            if res is None:
+                res = self.solve_ik(X, qs[-1], min_distance=min_distance, stay_close=10.0, restarts=restarts)
             if not res.success:
                 return PathResult(False, np.array(qs), poses, f"waypoint {i}: {res.reason}", i)
             jump = float(np.max(np.abs(res.q - qs[-1])))

@@ -51,7 +51,7 @@ def test_free_path_is_collision_free_at_the_checker_resolution(planner):
         assert planner.model.collision_free(q)
     assert planner.model.path_collision_free(path)[0]
     assert len(path) <= result.raw_waypoints  # shortcutting never adds waypoints
-    assert result.volume is not None and result.volume.count > 0
+    assert result.full_volume() is not None and result.full_volume().count > 0
     assert result.timings["total"] >= result.timings["rrt free"] > 0
 
 

@@ -163,6 +163,42 @@ def test_union_and_find_penetrated(model, world, grid, shapes):
     assert (robot | placed).count == both.count
 
 
+def test_volume_index_answers_find_penetrated_without_the_volume(model, world, grid, shapes):
+    """The index's answer for a path (hand finely, arm coarsely, held object included) and for a
+    volume equals building Volume(robot, tau) and FindPenetrated on it, object by object."""
+    vols = dict(vm.object_volumes(world, grid))
+    can = world.objects["can"].type
+    rng = np.random.default_rng(3)
+    for k, q in enumerate((Q_B, Q_C, Q_A + np.array([0.3, 0.7, 0.0, -0.5, 0.0, 0.4, 0.0]))):
+        for d in (-0.06, -0.02, 0.0, 0.03):  # cans at and around the hand along each path
+            p = model.hand_pose(q).translation() + rng.normal(0, 0.03, 3)
+            vols[f"can_{k}_{d}"] = vm.object_volume(can, [p[0], p[1] + d, 0.0], p[2] - 0.06, grid)
+    index = vm.VolumeIndex(grid, vols)
+    held = shapes.with_held(can, np.eye(4))
+    arm = shapes.arm_only()
+    hits = 0
+    for path in (np.array([Q_A, Q_B]), np.array([Q_A, Q_C, Q_B]), np.array([Q_C, Q_A])):
+        for sh in (shapes, held, arm):
+            robot = sh.volume(path, grid)
+            expected = vm.find_penetrated(robot, vols)
+            assert index.penetrated(sh, path) == expected
+            assert index.hit_by_volume(robot) == expected
+            assert index.penetrated(sh, path, exclude=expected[:1]) == expected[1:]
+            hits += len(expected)
+    assert hits > 10  # the cases do hit objects
+
+
+def test_block_rasterisation_equals_the_eight_corner_writes():
+    """rho = h / 2 (one write per cube and a dilation) marks what the general path marks."""
+    grid = vm.Grid.around([0, 0, 0], [0.3, 0.2, 0.1], 0.01)
+    rng = np.random.default_rng(0)
+    for n in (1, 50, 3000):
+        p = rng.uniform(-0.03, 0.33, (n, 3))
+        fast = grid.rasterise(p, 0.005)
+        slow = grid.rasterise(p, 0.005 - 1e-13)  # the general path: hi may equal lo here only at exact ties
+        assert np.array_equal(fast.occupancy, slow.occupancy) and fast.outside == slow.outside
+
+
 def test_outside_the_grid_stays_conservative():
     grid = vm.Grid.around([0, 0, 0], [0.2, 0.2, 0.2], 0.01)
     a = grid.rasterise_dilated(np.array([[0.1, 0.1, 0.1], [0.5, 0.5, 0.5]]))

@@ -67,3 +67,31 @@ def test_collision_checks_find_the_table(model):
     assert "table" in bodies
     ok, bad = model.path_collision_free(np.array([free.q, sunk.q]))
     assert not ok and bad == 0
+
+
+def test_track_reaches_the_pose_near_the_seed_within_the_limits(model):
+    X0 = push_hand_pose([0.66, 0.02, 0.79], 0.0)
+    q0 = model.solve_ik(X0).q
+    X1 = push_hand_pose([0.69, 0.04, 0.78], 0.05)
+    tracked = model.track(X1, q0)
+    assert tracked is not None and tracked.success
+    X = model.hand_pose(tracked.q)
+    assert np.linalg.norm(X.translation() - X1.translation()) < 1e-4
+    assert (X.rotation().inverse() @ X1.rotation()).ToAngleAxis().angle() < 1e-3
+    solved = model.solve_ik(X1, q0, stay_close=10.0)
+    # the minimum-norm change is no farther from the seed than SNOPT's stay-close answer (+ its tolerance)
+    assert np.linalg.norm(tracked.q - q0) <= np.linalg.norm(solved.q - q0) + 0.02
+    lower, upper = model.plant.GetPositionLowerLimits()[:7], model.plant.GetPositionUpperLimits()[:7]
+    assert np.all(tracked.q >= lower) and np.all(tracked.q <= upper)
+    assert model.track(push_hand_pose([2.5, 0.0, 0.8], 0.0), q0) is None  # out of reach: no answer
+
+
+def test_track_holds_a_joint_at_its_limit(model):
+    lower, upper = model.plant.GetPositionLowerLimits()[:7], model.plant.GetPositionUpperLimits()[:7]
+    X0 = push_hand_pose([0.66, 0.02, 0.79], 0.0)
+    path = model.straight_path(X0, [0.0, -1.0, 0.0], 0.25, step=0.01)
+    assert path.success, path.reason
+    assert np.all(path.q >= lower - 1e-12) and np.all(path.q <= upper + 1e-12)
+    assert np.any(np.isclose(path.q, lower) | np.isclose(path.q, upper))  # the path meets a limit
+    for q, X in zip(path.q, path.X_WH, strict=True):
+        assert np.abs(model.hand_pose(q).translation() - X.translation()).max() < 1.01e-3

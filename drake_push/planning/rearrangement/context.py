@@ -42,6 +42,7 @@ from drake_push.planning.volumes import (
     Grid,
     RobotShapes,
     Volume,
+    VolumeIndex,
     object_columns,
     object_volume,
     union,
@@ -181,11 +182,17 @@ class RearrangementContext:
             self._shapes[preshape] = RobotShapes(self.model(PUSH_PRESHAPE), self.grid.h, preshape=preshape)
         return self._shapes[preshape]
 
-    def arm_volume(self, qs: np.ndarray) -> Volume:
-        """Volume(arm, tau): the arm's links (no hand) along the joint path ``qs``."""
+    def arm_penetrated(self, qs: np.ndarray, exclude: Iterable[str] = ()) -> list[str]:
+        """FindPenetrated(Volume(arm, tau)): the movable objects (less ``exclude``) that the arm's
+        links (no hand) may overlap along the joint path ``qs``."""
         if self._arm_shapes is None:
             self._arm_shapes = self.shapes(GOTO_PRESHAPE).arm_only()
-        return self._arm_shapes.volume(qs, self.grid)
+        return self.index.penetrated(self._arm_shapes, qs, exclude=exclude)
+
+    @property
+    def index(self) -> VolumeIndex:
+        """FindPenetrated against the objects' uncertainty volumes, without building a path's volume."""
+        return self.goto.index
 
     def planar_hits(self, shapes, z_range: tuple[float, float], exclude: Iterable[str] = ()) -> list[str]:
         """The movable objects (less ``exclude``) whose sample outlines overlap any of the planar

@@ -39,7 +39,7 @@ def plan_goto_action(ctx: RearrangementContext, q_from: np.ndarray, q_to: np.nda
     if np.linalg.norm(q_to - q_from) < SAME_Q:
         res = None
         path = np.array([q_from, q_to])
-        vol = ctx.grid.empty()
+        volume_fn = ctx.grid.empty
         penetrated: list[str] = []
     else:
         if ctx.goto_variant == "mcr" and held is None:
@@ -55,12 +55,12 @@ def plan_goto_action(ctx: RearrangementContext, q_from: np.ndarray, q_to: np.nda
                                 penetrate="if_blocked", held=held, near=near, moved=moved)
         if not res.success:
             return _done(ctx, failed("goto", held.name if held else None, f"GoTo: {res.reason}"), t0)
-        path, vol = res.path, res.volume
+        path, volume_fn = res.path, res.full_volume
         penetrated = [n for n in res.penetrated if n not in avoid and (held is None or n != held.name)]
     action = ActionPlan(success=True, planner="goto" if res is None else res.planner, action="goto",
                         object=held.name if held else None,
                         segments=[Segment(path, preshape, label, held=held.name if held else None)],
-                        volume=vol, penetrated=penetrated, in_hand=held is not None,
+                        volume_fn=volume_fn, penetrated=penetrated, in_hand=held is not None,
                         X_HO=held.X_HO if held else None,
                         info={"through_movable": bool(res is not None and res.through_movable)})
     return _done(ctx, action, t0)

@@ -237,7 +237,7 @@ def _disturbed(ctx: RearrangementContext, obj: str, planner, plan: GraspPlan, cl
     planar = [*hand, *pushed_object]
     z_range = (o.z, o.z + planner.push_height + band[1])
     hits = ctx.planar_hits(planar, z_range, exclude=[obj])
-    arm = ctx.penetrated(ctx.arm_volume(q_path), exclude=[obj])
+    arm = ctx.arm_penetrated(q_path, exclude=[obj])
     return list(dict.fromkeys([*hits, *arm]))
 
 

@@ -211,24 +211,23 @@ def _try_placement(ctx, obj, goal, avoid, g: ActionPlan, pl: Placement, model, h
     p_final = np.array([X_WO.translation()[0], X_WO.translation()[1], _yaw(X_WO.rotation())])
     final = _compose(p_final, offsets)
     held_shapes = ctx.shapes(closed).with_held(o.type, _X_PO(model, g.X_HO))
-    transfer = held_shapes.volume(tr.path, ctx.grid)
     placed = object_volume(o.type, final, pl.z, ctx.grid)
 
     def volume() -> Volume:  # the whole action's, for the NGR: built only when needed
         vols: list[Volume] = [] if g.full_volume() is None else [g.full_volume()]
-        vols.append(held_shapes.volume(np.vstack([lift, place]), ctx.grid))
+        vols.append(held_shapes.volume(np.vstack([lift, place, tr.path]), ctx.grid))
         vols.append(ctx.shapes(opened_preshape).volume(retreat, ctx.grid))
-        return vols[0].union(*vols[1:], transfer, placed)
+        return vols[0].union(*vols[1:], placed)
 
     # What the action may disturb: what its grasp disturbs (found exactly there), what the transfer
     # (hand and held object) comes near, and what stands where it is placed. The vertical lift,
     # place and retreat stay over the grasp's and the placement's outlines (clear of others in plan
     # view), so their voxels, which reach a few cm around the hand, are left out of this test.
-    near = transfer.union(placed)
-    hit = sorted({*(set(g.penetrated) & set(avoid)),
-                  *(a for a in avoid if a in ctx.volumes and near.intersects(ctx.volumes[a]))})
+    near = {*ctx.index.penetrated(held_shapes, tr.path, exclude=[obj]),
+            *ctx.index.hit_by_volume(placed, exclude=[obj])}
+    hit = sorted({*(set(g.penetrated) & set(avoid)), *(a for a in avoid if a in near)})
     penetrated = list(dict.fromkeys([*(n for n in g.penetrated if n not in avoid),
-                                     *ctx.penetrated(near, exclude=[obj, *avoid])]))
+                                     *(n for n in ctx.movable if n in near and n not in avoid)]))
     _add(timings, "volume", ts)
     if hit:
         return None, 4, f"the action's volume overlaps avoided object(s) {', '.join(hit)}"

@@ -152,7 +152,7 @@ class Reconfigure:
                     reasons.append(f"{kind}: the way from the initial configuration is blocked by "
                                    f"{', '.join(move_next)}")
                     continue
-            vol = a.full_volume() if g is None else a.full_volume().union(g.volume)
+            vol = a.full_volume() if g is None else a.full_volume().union(g.full_volume())
             ngr_next = vol if ngr is None else ngr.union(vol)
             avoid_next = [*avoid, o]
             for i in self._order(move_next):

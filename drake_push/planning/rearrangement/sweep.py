@@ -246,7 +246,7 @@ def plan_sweep(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence[
             fails.add(arm)
             continue
         segments, q_all = arm
-        disturbed += ctx.penetrated(ctx.arm_volume(q_all), exclude=[obj, *disturbed])
+        disturbed += ctx.arm_penetrated(q_all, exclude=[obj, *disturbed])
         if set(disturbed) & set(avoid):
             fails.add("arm_avoid")
             continue
