@@ -32,6 +32,8 @@ from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import PUSH_PRESHAPE, WAM_HOME, Preshape
 from drake_push.core.uncertainty import object_samples
 from drake_push.core.world import WorldModel, place_many
+from drake_push.mechanics.pusher import Pusher
+from drake_push.mechanics.simulate import simulate_push, straight_path
 from drake_push.planning.goto import GoToPlanner
 from drake_push.planning.goto_mcr import MinConstraintGoTo
 from drake_push.planning.push_grasp import PRESHAPE_PROXIMALS, GraspPlanner
@@ -47,6 +49,7 @@ from drake_push.planning.volumes import (
     object_volume,
     union,
 )
+from drake_push.plant.hand import hand_footprint
 from drake_push.plant.kinematics import RobotPlanningModel
 
 #: The hand's preshape while sweeping: the fingers flexed so their outer side is one long flat side.
@@ -95,6 +98,17 @@ class Budget:
     @property
     def remaining_s(self) -> float:
         return max(0.0, self.seconds - (time.perf_counter() - self.t0))
+
+
+def _warm_simulator(world: WorldModel) -> None:
+    """One tiny batched push: loads the simulator's compiled kernels (~0.8 s in a fresh process,
+    once), which is setup, not the first plan's planning time."""
+    movable = [o for o in world.objects.values() if o.movable]
+    if not movable:
+        return
+    pusher = Pusher(polygons=hand_footprint(PUSH_PRESHAPE, (-PUSH_HEIGHT, 0.1)).polygons, name="warm-up")
+    simulate_push(movable[0].type.footprint(), pusher, straight_path(np.zeros(3), 0.01, 0.005),
+                  np.array([[0.3, 0.0, 0.0]]), max_step=0.005)
 
 
 def roi_grid(world: WorldModel, h: float = DEFAULT_VOXEL) -> Grid:
@@ -160,6 +174,7 @@ class RearrangementContext:
         for n in self.movable:  # capture regions are precomputation (cached on disk), not planning
             if world.objects[n].type.graspable:
                 self.grasp_planner(n)
+        _warm_simulator(world)
         self.timings: collections.Counter[str] = collections.Counter()
         self.setup_s = time.perf_counter() - t0
 

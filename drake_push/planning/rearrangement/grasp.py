@@ -123,7 +123,8 @@ def _approach(model, X_WH0: RigidTransform, q0: np.ndarray, lift: float) -> np.n
     fixed world, or None."""
     X_above = RigidTransform(X_WH0.rotation(), X_WH0.translation() + np.array([0.0, 0.0, lift]))
     down = model.straight_path(X_above, [0.0, 0.0, -1.0], lift, step=APPROACH_STEP, q_seed=q0,
-                               max_joint_step=0.3, restarts=IK_RESTARTS)
+                               max_joint_step=0.3, restarts=IK_RESTARTS,
+                               first_restarts=IK_RESTARTS)
     if not down.success:
         return None
     q = np.vstack([down.q[:-1], q0[None]])

@@ -266,7 +266,7 @@ def _straight(ctx: RearrangementContext, model, X_WH: RigidTransform, up: float,
     too (``skip_first``: the first waypoint is where the object still touches its support); or why
     not."""
     path = model.straight_path(X_WH, np.array([0.0, 0.0, up]), distance, step=VERTICAL_STEP,
-                               q_seed=q_seed, restarts=IK_RESTARTS)
+                               q_seed=q_seed, restarts=IK_RESTARTS, first_restarts=IK_RESTARTS)
     if not path.success:
         return path.reason
     ok, i = model.path_collision_free(path.q)

@@ -179,25 +179,9 @@ def plan_sweep(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence[
     path = straight_path(np.zeros(3), MAX_DISTANCE, SIM_STEP)
     fails = _Fails()
     ik_tries = 0
-    # the candidates in order of preference: direction, side, offset, start frame
-    sides = {}
-    cands = []
-    for phi in sweep_directions(p_WB, o.pose[:2]):
-        side = palm_side(p_WB, o.pose[:2], phi)
-        if side not in sides:
-            polys = _sweep_polygons(otype, side)
-            pts = np.vstack(polys)
-            sides[side] = (Pusher(polygons=polys, name="hand_sweep"), float(pts[:, 0].max()),
-                           0.5 * (float(pts[:, 1].min()) + float(pts[:, 1].max())))
-        _, x_lead, y_mid = sides[side]
-        for off in OFFSETS:
-            X_Ws0 = _start_frame(samples, verts, phi, x_lead, y_mid + off)
-            if max(np.hypot(*(X_Ws0[:2] - p_WB)),
-                   np.hypot(*(X_Ws0[:2] + MAX_DISTANCE * np.array([math.cos(phi), math.sin(phi)]) - p_WB))
-                   ) > MAX_REACH_XY + MAX_DISTANCE:
-                fails.add("reach")
-                continue
-            cands.append((float(phi), side, off, X_Ws0))
+    sides, cands, beyond = _memo(ctx, ("sweep_candidates", obj), _candidates, ctx, obj, p_WB)
+    for _ in range(beyond):
+        fails.add("reach")
     # the mean first, every candidate of a side in one batched simulation: most fail on it
     passed = set(range(len(cands)))
     if len(samples) > 1:
@@ -206,32 +190,34 @@ def plan_sweep(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence[
             mine = [i for i, c in enumerate(cands) if c[1] == side]
             if not mine:
                 continue
+
             means = np.array([se2.relative(cands[i][3], samples[:1])[0] for i in mine])
-            sims = _simulate(footprint, pusher, path, means, cases)  # (cases * len(mine), S + 1, 3)
+            # (cases * len(mine), S + 1, 3)
+            sims = _memo(ctx, ("sweep_means", obj, side), _simulate, footprint, pusher, path, means, cases)
             for j, i in enumerate(mine):
                 rows = sims[j::len(mine)]  # candidate i's mean under every case
-                if _shortest(ctx, obj, goal, cands[i][3], rows, verts, region, fails) is not None:
+                key = ("mean", i)
+                if _shortest(ctx, obj, goal, cands[i][3], rows, verts, region, fails, key=key) is not None:
                     passed.add(i)
     done_phi = None
     for i, (phi, side, off, X_Ws0) in enumerate(cands):
         if i not in passed or phi == done_phi:
             continue
         pusher = sides[side][0]
-        X_sO = se2.relative(X_Ws0, samples)
-        poses = _simulate(footprint, pusher, path, X_sO, cases)  # (M, S + 1, 3) in s
-        found = _shortest(ctx, obj, goal, X_Ws0, poses, verts, region, fails)
+        poses = _memo(ctx, ("sweep_poses", obj, i), _simulate, footprint, pusher, path,
+                      se2.relative(X_Ws0, samples), cases)  # (M, S + 1, 3) in s
+        found = _shortest(ctx, obj, goal, X_Ws0, poses, verts, region, fails, key=("all", i))
         if found is None:
             continue
         idx, nu = found
         simulated = se2.compose(X_Ws0, poses[:, idx])  # nu[-1] without the model margin
         distance = idx * SIM_STEP
-        planar = _planar_sweep(otype, side, X_Ws0, distance, nu)
-        z_range = (o.z, o.z + PUSH_HEIGHT + HAND_TOP)
-        disturbed = ctx.planar_hits(planar, z_range, exclude=[obj])
+        disturbed, fixed = _memo(ctx, ("sweep_hits", obj, i, idx), _hits, ctx, obj, side, X_Ws0, distance, nu)
+        disturbed = list(disturbed)
         if set(disturbed) & set(avoid):
             fails.add("avoid")
             continue
-        if ctx.hits_fixed(obj, nu[1:].reshape(-1, 3)):
+        if fixed:
             fails.add("fixed")
             continue
         if not _reachable(p_WB, X_Ws0, phi, distance):
@@ -241,12 +227,13 @@ def plan_sweep(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence[
             fails.add("ik")
             continue
         ik_tries += 1
-        arm = _arm(ctx, obj, X_Ws0, phi, distance, side)
+        arm = _memo(ctx, ("sweep_arm", obj, i, idx), _arm_and_hits, ctx, obj, X_Ws0, phi, distance, side)
         if isinstance(arm, str):
             fails.add(arm)
             continue
-        segments, q_all = arm
-        disturbed += ctx.arm_penetrated(q_all, exclude=[obj, *disturbed])
+        segments, q_all, arm_hits = arm
+        segments = list(segments)
+        disturbed += [n for n in arm_hits if n not in disturbed]
         if set(disturbed) & set(avoid):
             fails.add("arm_avoid")
             continue
@@ -312,18 +299,20 @@ def _simulate(footprint, pusher, path, X_sO: np.ndarray, cases) -> np.ndarray:
     return np.concatenate(out)
 
 
-def _shortest(ctx, obj, goal, X_Ws0, poses, verts, region, fails) -> tuple[int, np.ndarray] | None:
-    """The first of :data:`DISTANCES` whose final poses meet the goal: (path index, nu (k, M, 3) in W)."""
+def _shortest(ctx, obj, goal, X_Ws0, poses, verts, region, fails, key=None) -> tuple[int, np.ndarray] | None:
+    """The first of :data:`DISTANCES` whose final poses meet the goal: (path index, nu (k, M, 3) in W).
+    ``key``: the candidate's key, under which the goal-independent facts of each distance (on the
+    support or not, the final poses and their column cover) are kept for the search's other calls."""
     for D in DISTANCES:
         idx = round(D / SIM_STEP)
-        simulated = se2.compose(X_Ws0, poses[:, idx])
-        final = _with_model_margin(simulated, X_Ws0[2])
-        pts = se2.transform_points(simulated, verts).reshape(-1, 2)
-        if not shapely.contains_xy(region, pts[:, 0], pts[:, 1]).all():
+        args = (ctx, obj, X_Ws0, poses, idx, verts, region)
+        end = _memo(ctx, ("sweep_end", obj, key, idx), _end, *args) if key else _end(*args)
+        on_support, final, cover = end
+        if not on_support:
             fails.add("support")
             return None  # longer sweeps only go further off
         if isinstance(goal, AwayGoal):
-            ok = not goal.ngr.hits(ctx.object_cover(obj, final))
+            ok = not goal.ngr.hits(cover)
         elif isinstance(goal, PoseGoal):
             ok = goal.contains(final)
         else:
@@ -333,11 +322,66 @@ def _shortest(ctx, obj, goal, X_Ws0, poses, verts, region, fails) -> tuple[int, 
             # model's margin: where the object ends matters to the NGR, its way there only to what
             # it passes, and the simulation's steps are 2.5 cm apart (objects are wider)
             keep = np.unique(np.arange(0, idx, round(NU_STEP / SIM_STEP)))
-            width = len(final) // len(simulated)
+            width = len(final) // len(poses)
             steps = [np.tile(se2.compose(X_Ws0, poses[:, k]), (width, 1)) for k in keep]
             return idx, np.stack([*steps, final])
     fails.add("goal")
     return None
+
+
+def _end(ctx, obj, X_Ws0, poses, idx, verts, region):
+    """(every simulated final outline on the support, the final poses with the model's margin,
+    their column cover) after ``idx`` simulation steps."""
+    simulated = se2.compose(X_Ws0, poses[:, idx])
+    pts = se2.transform_points(simulated, verts).reshape(-1, 2)
+    if not shapely.contains_xy(region, pts[:, 0], pts[:, 1]).all():
+        return False, None, None
+    final = _with_model_margin(simulated, X_Ws0[2])
+    return True, final, ctx.object_cover(obj, final)
+
+
+def _memo(ctx, key, fn, *args):
+    """``fn(*args)``, kept in the context's memo under ``key``: what does not depend on the goal or
+    the avoided objects is computed once per plan, however often the search sweeps the object."""
+    if key not in ctx.memo:
+        ctx.memo[key] = fn(*args)
+    return ctx.memo[key]
+
+
+def _hits(ctx, obj: str, side: int, X_Ws0: np.ndarray, distance: float, nu: np.ndarray):
+    """(the movable objects the hand's planar sweep and the object over nu overlap, whether the
+    object over nu hits the furniture or an obstacle)."""
+    o = ctx.world.object(obj)
+    z_range = (o.z, o.z + PUSH_HEIGHT + HAND_TOP)
+    planar = _planar_sweep(o.type, side, X_Ws0, distance, nu)
+    return (tuple(ctx.planar_hits(planar, z_range, exclude=[obj])),
+            bool(ctx.hits_fixed(obj, nu[1:].reshape(-1, 3))))
+
+
+def _candidates(ctx, obj: str, p_WB: np.ndarray):
+    """The object's sweep candidates (direction, side, offset, start frame X_Ws0) in order of
+    preference, the hand's pusher per side, and how many were beyond the arm's reach."""
+    o = ctx.world.object(obj)
+    samples = ctx.samples[obj]
+    verts = _outline_vertices(o.type)
+    sides, cands, beyond = {}, [], 0
+    for phi in sweep_directions(p_WB, o.pose[:2]):
+        side = palm_side(p_WB, o.pose[:2], phi)
+        if side not in sides:
+            polys = _sweep_polygons(o.type, side)
+            pts = np.vstack(polys)
+            sides[side] = (Pusher(polygons=polys, name="hand_sweep"), float(pts[:, 0].max()),
+                           0.5 * (float(pts[:, 1].min()) + float(pts[:, 1].max())))
+        _, x_lead, y_mid = sides[side]
+        for off in OFFSETS:
+            X_Ws0 = _start_frame(samples, verts, phi, x_lead, y_mid + off)
+            if max(np.hypot(*(X_Ws0[:2] - p_WB)),
+                   np.hypot(*(X_Ws0[:2] + MAX_DISTANCE * np.array([math.cos(phi), math.sin(phi)]) - p_WB))
+                   ) > MAX_REACH_XY + MAX_DISTANCE:
+                beyond += 1
+                continue
+            cands.append((float(phi), side, off, X_Ws0))
+    return sides, cands, beyond
 
 
 def _with_model_margin(poses: np.ndarray, phi: float) -> np.ndarray:
@@ -356,6 +400,15 @@ def _reachable(p_WB, X_Ws0, phi, distance) -> bool:
     return max(np.hypot(*(X_Ws0[:2] - p_WB)), np.hypot(*(end - p_WB))) <= MAX_REACH_XY
 
 
+def _arm_and_hits(ctx, obj: str, X_Ws0: np.ndarray, phi: float, distance: float, side: int):
+    """:func:`_arm` and the movable objects its arm links (no hand) come near, or the failed stage."""
+    arm = _arm(ctx, obj, X_Ws0, phi, distance, side)
+    if isinstance(arm, str):
+        return arm
+    segments, q_all = arm
+    return tuple(segments), q_all, ctx.arm_penetrated(q_all, exclude=[obj])
+
+
 def _arm(ctx, obj: str, X_Ws0: np.ndarray, phi: float, distance: float, side: int):
     """(segments, every configuration) of approach, sweep and retreat, or the failed stage."""
     o = ctx.world.object(obj)
@@ -371,7 +424,7 @@ def _arm(ctx, obj: str, X_Ws0: np.ndarray, phi: float, distance: float, side: in
              [yaw, 0.3, -1.8, 2.3, 0.0, 0.75, 0.0])  # elbow up; upper arm rolled either way
     for seed in map(np.array, seeds):
         down = model.straight_path(above, [0.0, 0.0, -1.0], lift, step=IK_STEP, q_seed=seed,
-                                   max_joint_step=0.3, restarts=IK_RESTARTS)
+                                   max_joint_step=0.3, restarts=IK_RESTARTS, first_restarts=IK_RESTARTS)
         if not down.success:
             continue
         sweep = model.straight_path(X_WH0, u, distance, step=IK_STEP, q_seed=down.q[-1], max_joint_step=0.3,
