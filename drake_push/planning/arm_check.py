@@ -90,6 +90,11 @@ class WristReach:
         p_HC = X_WH.inverse() @ C.EvalPoseInWorld(ctx).translation()
         return cls(S.EvalPoseInWorld(ctx).translation().copy(), np.asarray(p_HC), min(r), max(r))
 
+    def reaches(self, X_WH) -> bool:
+        """Whether the hand pose X_WH (a RigidTransform, any orientation) passes the test."""
+        r = np.linalg.norm(X_WH.multiply(self.p_HC) - self.p_WS)
+        return bool(self.r_min - self.tol <= r <= self.r_max + self.tol)
+
     def reachable(self, p_W: np.ndarray, direction: np.ndarray, z: float) -> np.ndarray:
         """Whether palm-vertical push poses (:func:`push_hand_pose`) at planar positions
         p_W (..., 2), directions (...) and height z pass the test."""

@@ -34,6 +34,7 @@ from drake_push.core.uncertainty import object_samples
 from drake_push.core.world import WorldModel, place_many
 from drake_push.mechanics.pusher import Pusher
 from drake_push.mechanics.simulate import simulate_push, straight_path
+from drake_push.planning.arm_check import WristReach
 from drake_push.planning.goto import GoToPlanner
 from drake_push.planning.goto_mcr import MinConstraintGoTo
 from drake_push.planning.push_grasp import PRESHAPE_PROXIMALS, GraspPlanner
@@ -168,6 +169,7 @@ class RearrangementContext:
         self._footprints: dict[str, object] = {}
         self._fixed: list | None = None
         self._arm_shapes: RobotShapes | None = None
+        self._wrist: WristReach | None = None
         #: Results the search reuses across its branches (actions that do not depend on the NGR),
         #: by the action's own key.
         self.memo: dict = {}
@@ -186,6 +188,14 @@ class RearrangementContext:
         if preshape not in self._models:
             self._models[preshape] = RobotPlanningModel(self.fixed_world, preshape)
         return self._models[preshape]
+
+    @property
+    def wrist(self) -> WristReach:
+        """The exact necessary test of IK for a hand pose (the wrist centre within the elbow's
+        range of the shoulder), built once."""
+        if self._wrist is None:
+            self._wrist = WristReach.of(self.model(PUSH_PRESHAPE))
+        return self._wrist
 
     @property
     def grasp_preshapes(self) -> list[Preshape]:

@@ -178,6 +178,9 @@ def _try_placement(ctx, obj, goal, avoid, g: ActionPlan, pl: Placement, model, h
     X_WH = X_WO @ g.X_HO.inverse()
     down = carry_height(ctx, obj, pl.support)
     X_WH_above = RigidTransform(X_WH.rotation(), X_WH.translation() + np.array([0.0, 0.0, down]))
+    if not (ctx.wrist.reaches(X_WH_above) and ctx.wrist.reaches(X_WH)):
+        _add(timings, "place", ts)
+        return None, 1, "place: the hand pose is beyond the arm's reach"
     q_seed = lift[-1].copy()
     # seed: the lift's end turned about the base towards the placement
     q_seed[0] += _wrap(_bearing(ctx, X_WH.translation())
@@ -264,7 +267,17 @@ def _straight(ctx: RearrangementContext, model, X_WH: RigidTransform, up: float,
     """Joint waypoints of the hand moving ``distance`` vertically (``up`` = +1 or -1) from X_WH, free
     of the fixed world at the model's preshape and, with the held object, the held object free of it
     too (``skip_first``: the first waypoint is where the object still touches its support); or why
-    not."""
+    not. Kept per plan: the search tries the same grasps and placements in many branches."""
+    key = ("straight", id(model), X_WH.GetAsMatrix34().round(9).tobytes(), up, round(distance, 9),
+           np.asarray(q_seed).round(9).tobytes(), None if held is None else
+           (held.name, held.X_HO.GetAsMatrix34().round(9).tobytes()), skip_first)
+    if key not in ctx.memo:
+        ctx.memo[key] = _straight_path(ctx, model, X_WH, up, distance, q_seed, held, skip_first)
+    out = ctx.memo[key]
+    return out.copy() if isinstance(out, np.ndarray) else out
+
+
+def _straight_path(ctx, model, X_WH, up, distance, q_seed, held, skip_first) -> np.ndarray | str:
     path = model.straight_path(X_WH, np.array([0.0, 0.0, up]), distance, step=VERTICAL_STEP,
                                q_seed=q_seed, restarts=IK_RESTARTS, first_restarts=IK_RESTARTS)
     if not path.success:

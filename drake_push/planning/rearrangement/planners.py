@@ -1,7 +1,10 @@
 """The two rearrangement planners of thesis ch. 4, from the same search (:mod:`.reconfigure`):
 
 * **pushing**: PushGrasp for the goal object; Sweep, then PickUp (push-grasp, lift, GoTo,
-  place) to clear the others; GoTo between actions;
+  place) to clear the others; GoTo between actions. Where no push-grasp serves, the static grasp
+  (a push-grasp of no push) is its last resort, for the goal and in PickUp: a robot that can
+  push can still do all that pick-and-place does, so the pushing planner's actions include the
+  other's and it solves every problem that one solves, given the time;
 * **pick-and-place**: the static (uncertainty-TSR) grasp for the goal object; PickUp with the
   static grasp for the others; GoTo.
 
@@ -53,9 +56,10 @@ def _pickup(grasp, ctx, obj, goal, avoid, skip=0):
 def library(planner: str) -> ActionLibrary:
     """The action library of ``planner`` (one of :data:`PLANNERS`)."""
     if planner == "pushing":
-        return ActionLibrary("pushing", grasp=(("push_grasp", _push_grasp),),
+        return ActionLibrary("pushing", grasp=(("push_grasp", _push_grasp), ("static_grasp", _static_grasp)),
                              movers=(("sweep", _sweep),
-                                     ("pickup", functools.partial(_pickup, plan_push_grasp_action))))
+                                     ("pickup", functools.partial(_pickup, plan_push_grasp_action)),
+                                     ("pickup", functools.partial(_pickup, plan_static_grasp_action))))
     if planner == "pick_and_place":
         return ActionLibrary("pick_and_place", grasp=(("static_grasp", _static_grasp),),
                              movers=(("pickup", functools.partial(_pickup, plan_static_grasp_action)),))

@@ -3,7 +3,11 @@
 ``Reconfigure(o, G, NGR, move, avoid, r)``: for each action of the library (pushing actions before
 PickUp), plan it for ``o`` with goal ``G`` and the ``avoid`` objects untouchable, then a GoTo from
 its end to ``r`` (the start of the action planned before it, which executes after it) clear of the
-object where the action left it; the objects their volume penetrates join ``move``. When ``move``
+object where the action left it; the objects their volume penetrates join ``move``. Every kind's
+first plan is made before any is recursed on, and those adding the fewest objects to ``move`` are
+tried first (library order among equals; then each kind's alternatives): an action that disturbs
+nothing ends the search there, where the thesis' order would first clear what an earlier kind's
+plan disturbs. When ``move``
 is empty this action executes first: a GoTo from the initial arm configuration to its start
 completes the plan (objects that GoTo would penetrate join ``move`` instead). Otherwise the
 volume joins the NGR, ``o`` joins ``avoid``, and each object of ``move`` in turn is planned
@@ -73,6 +77,20 @@ class _Failure:
 
 
 @dc.dataclass
+class _Candidate:
+    """One planned action of a Reconfigure call: ``plan`` (the action, the GoTo after it or None,
+    the objects left to move) or None with the ``reason``; ``action_failed``: the action itself
+    found nothing (no more plans of its kind), not its GoTo or the avoid invariant."""
+
+    plan: tuple[ActionPlan, ActionPlan | None, list[str]] | None
+    reason: str
+    action_failed: bool = False
+    move: list[str] = dc.field(default_factory=list)
+    #: the GoTo from the initial configuration, where the action would execute first
+    first: ActionPlan | None = None
+
+
+@dc.dataclass
 class SearchResult:
     """The successful branch (execution order: (action, GoTo to the next) pairs, the first with the
     GoTo from the initial configuration prepended) or None, with the failure."""
@@ -100,58 +118,63 @@ class Reconfigure:
 
     def _reconfigure(self, o: str, G: Goal, ngr: Volume | None, move: list[str], avoid: list[str],
                      r: np.ndarray | None, depth: int, r_object: str | None = None):
-        ctx = self.ctx
         self.budget.used_nodes += 1
         reasons: list[str] = []
-        tries = [(kind, fn, k) for kind, fn in self.library.actions(G) for k in range(ALTERNATIVES)]
-        dead: set[str] = set()
-        for kind, action_fn, k in tries:
-            if kind in dead:
+        entries = list(self.library.actions(G))
+        planned: dict[tuple[int, int], _Candidate] = {}
+
+        def candidate(j: int, k: int) -> _Candidate:
+            if (j, k) not in planned:
+                kind, fn = entries[j]
+                planned[j, k] = self._candidate(kind, fn, k, o, G, move, avoid, r, r_object)
+            return planned[j, k]
+
+        # Plans are made kind by kind, first plans of every kind, then (unless one of those adds
+        # nothing to move) every kind's alternative; they are tried fewest added objects first
+        # (then by alternative and library order), then the alternatives not planned yet.
+        dead: dict[int, int] = {}  # entry -> the first alternative its kind has no plan for
+        for k in range(ALTERNATIVES):
+            for j in range(len(entries)):
+                if j in dead or self.stopped:
+                    continue
+                stop = self.budget.exhausted()
+                if stop:
+                    self.stopped = stop
+                    reasons.append(stop)
+                    continue
+                c = candidate(j, k)
+                if c.plan is None:
+                    if c.action_failed:
+                        dead[j] = k
+                    if k == 0 or not c.action_failed:
+                        reasons.append(c.reason)
+            if any(c.plan is not None and not set(c.move) - set(move) for c in planned.values()):
+                break
+        added = {jk: len(set(c.move) - set(move)) for jk, c in planned.items() if c.plan is not None}
+        tries = sorted(added, key=lambda jk: (added[jk], jk[1], jk[0]))
+        tries += [(j, k) for k in range(ALTERNATIVES) for j in range(len(entries)) if (j, k) not in planned]
+        for j, k in tries if not self.stopped else []:
+            if k >= dead.get(j, ALTERNATIVES):
                 continue
             stop = self.budget.exhausted()
             if stop:
                 self.stopped = stop
                 reasons.append(stop)
                 break
-            a = self._timed(kind, action_fn, ctx, o, G, avoid, skip=k)
-            if not a.success:
-                if k == 0:
-                    reasons.append(f"{kind}: {a.reason}")
-                dead.add(kind)  # no (more) plans of this kind
+            fresh = (j, k) not in planned
+            c = candidate(j, k)
+            if c.plan is None:
+                if c.action_failed:
+                    dead[j] = min(k, dead.get(j, k))
+                if fresh and not c.action_failed:
+                    reasons.append(c.reason)
                 continue
-            g = None
-            if r is not None:  # line 7: GoTo to the start of the next action, clear of o where it is left
-                # o where the action left it is an obstacle of the GoTo's collision checks: a box
-                # covering every final sample's outline (as simulated: without a sweep's margin for
-                # the model's error, which the NGR keeps), not voxels, which would overlap the hand
-                # that has just let go of it
-                held = HeldObject(o, a.X_HO) if a.in_hand else None
-                final = a.info.get("final_simulated", a.final_samples)
-                left = None if a.in_hand or not len(final) else {o: final}
-                g = self._timed("goto", plan_goto_action, ctx, a.q_end, r, avoid, held=held,
-                                near=[r_object] if r_object else [], moved=left)
-                if not g.success:
-                    reasons.append(f"{kind}: {g.reason}")
-                    continue
-            move_next = list(dict.fromkeys([*move, *a.penetrated, *(g.penetrated if g else [])]))
-            move_next = [n for n in move_next if n != o]
-            if any(n in avoid for n in move_next):  # the actions check avoidVol; this is the invariant
-                reasons.append(f"{kind}: penetrates an object already planned ({', '.join(move_next)})")
-                continue
+            kind = entries[j][0]
+            a, g, move_next = c.plan
             step = PlanningStep(object=o, goal=G, ngr=ngr, action=a, goto=g, depth=depth)
             here = [a] if g is None else [a, g]
-            if not move_next:
-                first = self._timed("goto", plan_goto_action, ctx, ctx.q_home, a.q_start, avoid)
-                if not first.success:
-                    reasons.append(f"{kind}: from the initial configuration: {first.reason}")
-                    continue
-                move_next = [n for n in first.penetrated if n != o]  # reaching o itself is fine
-                if not move_next:
-                    return [first, *here], [step]
-                if any(n in avoid for n in move_next):
-                    reasons.append(f"{kind}: the way from the initial configuration is blocked by "
-                                   f"{', '.join(move_next)}")
-                    continue
+            if c.first is not None and not move_next:
+                return [c.first, *here], [step]
             vol = a.full_volume() if g is None else a.full_volume().union(g.full_volume())
             ngr_next = vol if ngr is None else ngr.union(vol)
             avoid_next = [*avoid, o]
@@ -168,6 +191,43 @@ class Reconfigure:
                 break
         self.failure.note(o, depth, reasons)
         return None
+
+    def _candidate(self, kind: str, action_fn: Action, k: int, o: str, G: Goal, move: list[str],
+                   avoid: list[str], r: np.ndarray | None, r_object: str | None) -> _Candidate:
+        """The k-th plan of one action kind for ``o`` and, when a later action starts at ``r``, the
+        GoTo there (lines 4-8 of Algorithm 2), with the objects left to move; or why not."""
+        ctx = self.ctx
+        a = self._timed(kind, action_fn, ctx, o, G, avoid, skip=k)
+        if not a.success:
+            return _Candidate(None, f"{kind}: {a.reason}", action_failed=True)
+        g = None
+        if r is not None:  # line 7: GoTo to the start of the next action, clear of o where it is left
+            # o where the action left it is an obstacle of the GoTo's collision checks: a box
+            # covering every final sample's outline (as simulated: without a sweep's margin for
+            # the model's error, which the NGR keeps), not voxels, which would overlap the hand
+            # that has just let go of it
+            held = HeldObject(o, a.X_HO) if a.in_hand else None
+            final = a.info.get("final_simulated", a.final_samples)
+            left = None if a.in_hand or not len(final) else {o: final}
+            g = self._timed("goto", plan_goto_action, ctx, a.q_end, r, avoid, held=held,
+                            near=[r_object] if r_object else [], moved=left)
+            if not g.success:
+                return _Candidate(None, f"{kind}: {g.reason}", action_failed=False)
+        move_next = list(dict.fromkeys([*move, *a.penetrated, *(g.penetrated if g else [])]))
+        move_next = [n for n in move_next if n != o]
+        if any(n in avoid for n in move_next):  # the actions check avoidVol; this is the invariant
+            return _Candidate(None, f"{kind}: penetrates an object already planned ({', '.join(move_next)})",
+                              action_failed=False)
+        first = None
+        if not move_next:  # this action would execute first: the GoTo from the initial configuration
+            first = self._timed("goto", plan_goto_action, ctx, ctx.q_home, a.q_start, avoid)
+            if not first.success:
+                return _Candidate(None, f"{kind}: from the initial configuration: {first.reason}")
+            move_next = [n for n in first.penetrated if n != o]  # reaching o itself is fine
+            if any(n in avoid for n in move_next):
+                return _Candidate(None, f"{kind}: the way from the initial configuration is blocked by "
+                                        f"{', '.join(move_next)}")
+        return _Candidate((a, g, move_next), "", move=move_next, first=first)
 
     def _timed(self, kind: str, fn, *args, **kwargs) -> ActionPlan:
         """``fn(*args, **kwargs)``, its wall-clock seconds added to the context's ``kind`` (the

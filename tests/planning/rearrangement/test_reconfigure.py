@@ -91,3 +91,21 @@ def test_node_budget_stops_the_search(ctx):
                         movers=(("sweep", stub(ctx, touches, fails={"can", "shaker", "poptarts"})),))
     r = Reconfigure(ctx, lib, Budget(30, 2)).run("target", InHand())
     assert r.steps is None and r.stopped and "node budget" in r.stopped
+
+
+def test_an_action_that_disturbs_nothing_goes_first(ctx):
+    # the first grasp in library order pushes the can; the second disturbs nothing: it is taken,
+    # and the can is never planned for
+    calls = []
+    lib = ActionLibrary("t", grasp=(("push_grasp", stub(ctx, {"target": ["can"]}, calls=calls)),
+                                    ("static_grasp", stub(ctx, {}, calls=calls))),
+                        movers=(("sweep", stub(ctx, {}, calls=calls)),))
+    r = Reconfigure(ctx, lib, Budget(30, 50)).run("target", InHand())
+    assert r.steps is not None, r.failure.text()
+    assert {s.object for s in r.steps if s.action != "goto"} == {"target"}
+    assert [o for o, _, _ in calls] == ["target", "target"]  # both grasps planned, no blocker
+    # with only the disturbing grasp, the can is moved first
+    lib = ActionLibrary("t", grasp=(("push_grasp", stub(ctx, {"target": ["can"]})),),
+                        movers=(("sweep", stub(ctx, {})),))
+    r = Reconfigure(ctx, lib, Budget(30, 50)).run("target", InHand())
+    assert [s.object for s in r.steps if s.action != "goto"] == ["can", "target"]
