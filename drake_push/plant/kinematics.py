@@ -64,6 +64,9 @@ class PathResult:
 #: a few cm converges in 2-3 steps; damping keeps steps bounded near singular postures).
 TRACK_ITERATIONS = 6
 TRACK_DAMPING = 1e-3
+#: The largest joint step (rad) of one Newton step: a bigger one means a near-singular posture,
+#: where the minimum-norm step is not what SNOPT's stay-close answer would be.
+TRACK_MAX_STEP = 0.15
 #: A straight path's first waypoint is tracked from the seed when the seed's hand is this near it
 #: (m, rad): the path continues a motion (a lift from a grasp, a retreat from a release).
 TRACK_START = (0.02, 0.05)
@@ -175,17 +178,22 @@ class RobotPlanningModel:
             return None
         free = np.ones(7, dtype=bool)  # a joint that reaches its limit stays there (as SNOPT's would)
         R_target, p_target = X_WH.rotation(), X_WH.translation()
-        for _ in range(iterations + 1):
+        for i in range(iterations + 1):
             plant.SetPositions(ctx, self.full_q(q))
             X = frame.CalcPoseInWorld(ctx)
             e_p = p_target - X.translation()
             aa = (R_target @ X.rotation().inverse()).ToAngleAxis()
+            if i == 0 and np.all(np.abs(e_p) <= position_tol + 1e-9) and aa.angle() <= angle_tol + 1e-9:
+                return IkResult(True, q)  # already there within the tolerances (SNOPT's answer too)
             if np.linalg.norm(e_p) < 0.1 * position_tol and aa.angle() < 0.1 * angle_tol:
                 return IkResult(True, q)
             J = plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, frame, np.zeros(3),
                                                   plant.world_frame(), plant.world_frame())[:, cols[free]]
             e = np.concatenate([aa.axis() * aa.angle(), e_p])
-            q[free] += J.T @ np.linalg.solve(J @ J.T + TRACK_DAMPING**2 * np.eye(6), e)
+            dq = J.T @ np.linalg.solve(J @ J.T + TRACK_DAMPING**2 * np.eye(6), e)
+            if np.max(np.abs(dq)) > TRACK_MAX_STEP:  # near a singular posture: leave it to SNOPT
+                return None
+            q[free] += dq
             clipped = np.clip(q, WAM_POSITION_LOWER, WAM_POSITION_UPPER)
             free &= clipped == q
             q = clipped
