@@ -67,9 +67,6 @@ TRACK_DAMPING = 1e-3
 #: The largest joint step (rad) of one Newton step: a bigger one means a near-singular posture,
 #: where the minimum-norm step is not what SNOPT's stay-close answer would be.
 TRACK_MAX_STEP = 0.15
-#: A straight path's first waypoint is tracked from the seed when the seed's hand is this near it
-#: (m, rad): the path continues a motion (a lift from a grasp, a retreat from a release).
-TRACK_START = (0.02, 0.05)
 
 
 class RobotPlanningModel:
@@ -229,9 +226,9 @@ class RobotPlanningModel:
         the world ``direction``, orientation fixed. Each waypoint is seeded from the
         previous solution; a jump above ``max_joint_step`` (rad) counts as a failure.
         ``restarts``: :meth:`solve_ik`'s restarts per waypoint after the first (fewer fail faster);
-        ``first_restarts``: the first's, which picks the arm's posture for the whole path (a path
-        that starts where the seed's hand already is, within :data:`TRACK_START`, is tracked from
-        the seed instead)."""
+        ``first_restarts``: the first's, which picks the arm's posture for the whole path (SNOPT
+        from the seed: tracking it from the seed too chose other postures that later waypoints
+        could not continue)."""
         direction = np.asarray(direction, dtype=float)
         norm = np.linalg.norm(direction)
         if not (np.isfinite(direction).all() and norm > 0 and math.isfinite(distance) and distance >= 0):
@@ -240,15 +237,7 @@ class RobotPlanningModel:
         poses = [RigidTransform(X_WH_start.rotation(), X_WH_start.translation() + direction / norm * s)
                  for s in np.linspace(0.0, distance, n + 1)]
         qs: list[np.ndarray] = []
-        first = None
-        if q_seed is not None and min_distance is None:
-            X_seed = self.hand_pose(q_seed)
-            turn = (X_seed.rotation().inverse() @ poses[0].rotation()).ToAngleAxis().angle()
-            near = (np.linalg.norm(X_seed.translation() - poses[0].translation()) < TRACK_START[0]
-                    and turn < TRACK_START[1])
-            first = self.track(poses[0], q_seed) if near else None
-        if first is None:
-            first = self.solve_ik(poses[0], q_seed, min_distance=min_distance, restarts=first_restarts)
+        first = self.solve_ik(poses[0], q_seed, min_distance=min_distance, restarts=first_restarts)
         if not first.success:
             return PathResult(False, np.zeros((0, 7)), poses, f"start pose unreachable: {first.reason}", 0)
         qs.append(first.q)

@@ -424,7 +424,7 @@ def _arm(ctx, obj: str, X_Ws0: np.ndarray, phi: float, distance: float, side: in
              [yaw, 0.3, -1.8, 2.3, 0.0, 0.75, 0.0])  # elbow up; upper arm rolled either way
     for seed in map(np.array, seeds):
         down = model.straight_path(above, [0.0, 0.0, -1.0], lift, step=IK_STEP, q_seed=seed,
-                                   max_joint_step=0.3, restarts=IK_RESTARTS, first_restarts=IK_RESTARTS)
+                                   max_joint_step=0.3, restarts=IK_RESTARTS)
         if not down.success:
             continue
         sweep = model.straight_path(X_WH0, u, distance, step=IK_STEP, q_seed=down.q[-1], max_joint_step=0.3,
