@@ -11,7 +11,8 @@ on the random set. Planning seconds are wall-clock per plan, split by action kin
 (run r seeds the planners with r); means over the scenes and runs where *both* planners found a
 plan, as the thesis reports. (b) The figure scenes ``diagrams/rearrange_fig4_*.yaml``. (c) The
 random set (:func:`~drake_push.validation.rearrangement_scenes.random_set`): per planner, scenes
-solved, planning seconds median and 90th percentile over the solved scenes, objects moved.
+solved, planning seconds median and 90th percentile over the solved scenes, objects moved; and
+``goto_common``: the two GoTo variants' objects moved on the scenes both solve.
 """
 
 from __future__ import annotations
@@ -142,6 +143,12 @@ def random_summary(rows: list[dict]) -> dict:
             "planning_s_p90": float(np.percentile(secs, 90)) if secs else None,
             "objects_moved_mean": _mean(solved, "objects_moved"),
         }
+    # the GoTo variants compared on the same scenes: those both solve
+    both = [r for r in rows if all(p in r["planners"] and r["planners"][p]["found"]
+                                   for p in ("pushing", "pushing_mcr"))]
+    if both:
+        out["goto_common"] = {"scenes": len(both), **{
+            p: _mean([r["planners"][p] for r in both], "objects_moved") for p in ("pushing", "pushing_mcr")}}
     return out
 
 
