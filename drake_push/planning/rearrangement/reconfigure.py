@@ -135,12 +135,7 @@ class Reconfigure:
         dead: dict[int, int] = {}  # entry -> the first alternative its kind has no plan for
         for k in range(ALTERNATIVES):
             for j in range(len(entries)):
-                if j in dead or self.stopped:
-                    continue
-                stop = self.budget.exhausted()
-                if stop:
-                    self.stopped = stop
-                    reasons.append(stop)
+                if j in dead or self.stopped or self._out_of_budget(reasons):
                     continue
                 c = candidate(j, k)
                 if c.plan is None:
@@ -156,10 +151,7 @@ class Reconfigure:
         for j, k in tries if not self.stopped else []:
             if k >= dead.get(j, ALTERNATIVES):
                 continue
-            stop = self.budget.exhausted()
-            if stop:
-                self.stopped = stop
-                reasons.append(stop)
+            if self._out_of_budget(reasons):
                 break
             fresh = (j, k) not in planned
             c = candidate(j, k)
@@ -191,6 +183,14 @@ class Reconfigure:
                 break
         self.failure.note(o, depth, reasons)
         return None
+
+    def _out_of_budget(self, reasons: list[str]) -> bool:
+        """Whether the budget is spent (then the search stops, saying so in ``reasons``)."""
+        stop = self.budget.exhausted()
+        if stop:
+            self.stopped = stop
+            reasons.append(stop)
+        return bool(stop)
 
     def _candidate(self, kind: str, action_fn: Action, k: int, o: str, G: Goal, move: list[str],
                    avoid: list[str], r: np.ndarray | None, r_object: str | None) -> _Candidate:
