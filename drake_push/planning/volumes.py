@@ -709,8 +709,9 @@ class VolumeIndex:
     and the 26 around it (a volume is hit iff one of those 27 holds it: the mask dilated by one
     voxel, read at the point's voxel), a hand point the 2 x 2 x 2 block from ``lo = floor(f - 1/2)``
     (the mask ORed over that block, read at ``lo``, which may be -1). Bodies far from every volume
-    are skipped. Measured: 5-10 times cheaper than building the path's volume, which only a plan
-    that recurses needs (for the NGR).
+    are skipped. Measured (28 action and GoTo paths of a Table 4.1 scene, three robot shapes):
+    1.8 s against 3.0 s for building each path's volume and intersecting; and the volume itself is
+    then built only where a plan recurses and needs it for the NGR.
     """
 
     def __init__(self, grid: Grid, volumes: Mapping[str, Volume]) -> None:
