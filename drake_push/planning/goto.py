@@ -383,7 +383,8 @@ class GoToPlanner:
         result.volume_fn = lambda: shapes.volume(path, self.grid)
         result.penetrated = self.index.penetrated(shapes, path, exclude=[held.name] if held else [])
         result.timings["volume"] = time.perf_counter() - tv
-        hit = [n for n in result.penetrated if n in set(avoid) and n not in set(near)]
+        avoid, near = set(avoid), set(near)
+        hit = [n for n in result.penetrated if n in avoid and n not in near]
         if hit:
             result.success = False
             result.reason = f"the path's volume overlaps avoided object(s) {', '.join(hit)}"

@@ -202,9 +202,7 @@ class Grid:
         box = np.zeros(tuple(int(v) for v in m), dtype=bool)
         r = s - a
         box.reshape(-1)[(r[:, 0] * m[1] + r[:, 1]) * m[2] + r[:, 2]] = True
-        box[1:] |= box[:-1]
-        box[:, 1:] |= box[:, :-1]
-        box[:, :, 1:] |= box[:, :, :-1]
+        box = _grow(box, (-1,))  # corner lo marks lo and lo + 1 per axis
         # back to grid indices, cut at the grid
         g0, g1 = np.maximum(a - 1, 0), np.minimum(b - 1, n)
         if np.all(g1 > g0):
@@ -221,16 +219,31 @@ def _dilate(occ: np.ndarray) -> tuple[np.ndarray, np.ndarray] | bool:
     if any(len(v) == 0 for v in nz):
         return False
     sl = tuple(slice(max(v[0] - 1, 0), min(v[-1] + 2, occ.shape[a])) for a, v in enumerate(nz))
-    box = occ[sl]
-    for axis in range(3):
-        grown = box.copy()
-        head = [slice(None)] * 3
-        tail = [slice(None)] * 3
-        head[axis], tail[axis] = slice(1, None), slice(None, -1)
-        grown[tuple(head)] |= box[tuple(tail)]
-        grown[tuple(tail)] |= box[tuple(head)]
-        box[...] = grown
+    occ[sl] = _grow(occ[sl], (+1, -1))
     return np.array([x.start for x in sl]), np.array([x.stop for x in sl])
+
+
+def _grow(a: np.ndarray, steps: tuple[int, ...]) -> np.ndarray:
+    """``a`` (bool, or bit masks with trailing axes) grown along each of its first three axes: each
+    element ORed with its neighbours at the offsets ``steps`` (+1 / -1) along that axis, in turn, so
+    the result is ORed over the box of offsets. A new array."""
+    for axis in range(3):
+        grown = a.copy()
+        for step in steps:
+            _shift_or(grown, a, axis, step)
+        a = grown
+    return a
+
+
+def _shift_or(out: np.ndarray, src: np.ndarray, axis: int, step: int) -> None:
+    """``out[i] |= src[i + step]`` along ``axis`` where both are in range (step = +1 or -1)."""
+    a = [slice(None)] * src.ndim
+    b = [slice(None)] * src.ndim
+    if step > 0:
+        a[axis], b[axis] = slice(None, -1), slice(1, None)
+    else:
+        a[axis], b[axis] = slice(1, None), slice(None, -1)
+    out[tuple(a)] |= src[tuple(b)]
 
 
 @dc.dataclass
@@ -734,22 +747,11 @@ class VolumeIndex:
         self._bits = bits
         n = np.asarray(grid.shape)
         # arm: the mask dilated by one voxel (index = the point's voxel, in the grid)
-        near = bits.copy()
-        for axis in range(3):
-            grown = near.copy()
-            _shift_or(grown, near, axis, +1)
-            _shift_or(grown, near, axis, -1)
-            near = grown
-        self._near = near.reshape(-1, words)
+        self._near = _grow(bits, (+1, -1)).reshape(-1, words)
         # hand: the mask ORed over the block [lo, lo + 1] per axis, for lo in [-1, n - 1] (index lo + 1)
         padded = np.zeros((*(n + 2), words), dtype=np.uint64)
         padded[1:-1, 1:-1, 1:-1] = bits
-        cube = padded
-        for axis in range(3):
-            grown = cube.copy()
-            _shift_or(grown, cube, axis, +1)
-            cube = grown
-        self._cube = cube[:-1, :-1, :-1].reshape(-1, words)
+        self._cube = _grow(padded, (+1,))[:-1, :-1, :-1].reshape(-1, words)
         self._cube_shape = n + 1
         # the world box within which a covering point can hit a volume (a voxel beyond, for the dilations)
         self.empty = bool(np.any(lo >= hi))
@@ -834,17 +836,6 @@ class VolumeIndex:
         if vol.outside:
             mask |= self.spill
         return [n for n in self._names(mask) if n not in skip]
-
-
-def _shift_or(out: np.ndarray, src: np.ndarray, axis: int, step: int) -> None:
-    """``out[i] |= src[i + step]`` along ``axis`` where both are in range (step = +1 or -1)."""
-    a = [slice(None)] * src.ndim
-    b = [slice(None)] * src.ndim
-    if step > 0:
-        a[axis], b[axis] = slice(None, -1), slice(1, None)
-    else:
-        a[axis], b[axis] = slice(1, None), slice(None, -1)
-    out[tuple(a)] |= src[tuple(b)]
 
 
 def object_volumes(world: WorldModel, grid: Grid, movable_only: bool = True,

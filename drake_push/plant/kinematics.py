@@ -92,6 +92,9 @@ class RobotPlanningModel:
         self._q_hand = self.plant.GetPositions(self._plant_context, self.robot.hand).copy()
         self._checker: SceneGraphCollisionChecker | None = None
         self._snopt = SnoptSolver()
+        marker = np.zeros(self.plant.num_velocities())
+        self.plant.SetVelocitiesInArray(self.robot.arm, np.ones(7), marker)
+        self._arm_v = np.flatnonzero(marker)  # the arm's columns of the hand's Jacobian
 
     # configuration vectors: the plant's q is [arm (7), hand]
     def full_q(self, q_arm: np.ndarray) -> np.ndarray:
@@ -169,7 +172,7 @@ class RobotPlanningModel:
         tenth of the tolerances and the joint limits; None where they do not converge (then use
         :meth:`solve_ik`)."""
         plant, ctx, frame = self.plant, self._plant_context, self.robot.hand_frame
-        cols = self._arm_velocity_indices()
+        cols = self._arm_v
         q = np.asarray(q_near, dtype=float).copy()
         if np.any(q < WAM_POSITION_LOWER) or np.any(q > WAM_POSITION_UPPER):
             return None
@@ -198,13 +201,6 @@ class RobotPlanningModel:
                 return None
         return None
 
-    def _arm_velocity_indices(self) -> np.ndarray:
-        if getattr(self, "_arm_v", None) is None:
-            marker = np.zeros(self.plant.num_velocities())
-            self.plant.SetVelocitiesInArray(self.robot.arm, np.ones(7), marker)
-            self._arm_v = np.flatnonzero(marker)
-        return self._arm_v
-
     def _arm_indices(self) -> np.ndarray:
         marker = np.zeros(self.plant.num_positions())
         self.plant.SetPositionsInArray(self.robot.arm, np.ones(7), marker)
@@ -226,9 +222,8 @@ class RobotPlanningModel:
         the world ``direction``, orientation fixed. Each waypoint is seeded from the
         previous solution; a jump above ``max_joint_step`` (rad) counts as a failure.
         ``restarts``: :meth:`solve_ik`'s restarts per waypoint after the first (fewer fail faster);
-        ``first_restarts``: the first's, which picks the arm's posture for the whole path (SNOPT
-        from the seed: tracking it from the seed too chose other postures that later waypoints
-        could not continue)."""
+        ``first_restarts``: the first's (always SNOPT from the seed), which picks the arm's posture
+        for the whole path; the others are tracked (:meth:`track`), SNOPT where that fails."""
         direction = np.asarray(direction, dtype=float)
         norm = np.linalg.norm(direction)
         if not (np.isfinite(direction).all() and norm > 0 and math.isfinite(distance) and distance >= 0):

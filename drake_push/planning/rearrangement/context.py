@@ -318,6 +318,13 @@ class RearrangementContext:
         under = retreat_height(0.0, PUSH_HEIGHT, o.support.clearance)
         return min(max(MIN_APPROACH_LIFT, over), under)
 
+    def memoised(self, key, fn, *args):
+        """``fn(*args)``, kept in :attr:`memo` under ``key``: what does not depend on the NGR or the
+        avoided objects is computed once per plan, however often the search comes back to it."""
+        if key not in self.memo:
+            self.memo[key] = fn(*args)
+        return self.memo[key]
+
     def timed(self, kind: str, seconds: float) -> None:
         """Adds ``seconds`` of planning to the action kind ``kind``."""
         self.timings[kind] += float(seconds)

@@ -146,10 +146,9 @@ def plan_grasp_action(ctx: RearrangementContext, obj: str, avoid: Sequence[str],
     objects untouchable; an :class:`ActionPlan` or a failure with the planner's reason. ``skip``:
     how many valid grasps to pass over (each in another direction; Reconfigure's alternatives)."""
     kind = "push_grasp" if push else "static_grasp"
-    key = (kind, obj, tuple(sorted(avoid)), skip)
-    if key not in ctx.memo:  # a grasp does not depend on the NGR: branches of the search share it
-        ctx.memo[key] = _plan_grasp(ctx, obj, avoid, push, skip, kind)
-    return ctx.memo[key]
+    # a grasp does not depend on the NGR: branches of the search share it
+    return ctx.memoised((kind, obj, tuple(sorted(avoid)), skip), _plan_grasp,
+                        ctx, obj, avoid, push, skip, kind)
 
 
 def _plan_grasp(ctx: RearrangementContext, obj: str, avoid: Sequence[str], push: bool, skip: int, kind: str

@@ -271,9 +271,7 @@ def _straight(ctx: RearrangementContext, model, X_WH: RigidTransform, up: float,
     key = ("straight", id(model), X_WH.GetAsMatrix34().round(9).tobytes(), up, round(distance, 9),
            np.asarray(q_seed).round(9).tobytes(), None if held is None else
            (held.name, held.X_HO.GetAsMatrix34().round(9).tobytes()), skip_first)
-    if key not in ctx.memo:
-        ctx.memo[key] = _straight_path(ctx, model, X_WH, up, distance, q_seed, held, skip_first)
-    out = ctx.memo[key]
+    out = ctx.memoised(key, _straight_path, ctx, model, X_WH, up, distance, q_seed, held, skip_first)
     return out.copy() if isinstance(out, np.ndarray) else out
 
 

@@ -78,16 +78,18 @@ class _Failure:
 
 @dc.dataclass
 class _Candidate:
-    """One planned action of a Reconfigure call: ``plan`` (the action, the GoTo after it or None,
-    the objects left to move) or None with the ``reason``; ``action_failed``: the action itself
-    found nothing (no more plans of its kind), not its GoTo or the avoid invariant."""
+    """One planned action of a Reconfigure call: the ``action``, the GoTo after it (None where no
+    later action starts), the objects then left to ``move`` and, where it would execute first, the
+    GoTo from the initial configuration (``first``); or no action, with the ``reason``.
+    ``action_failed``: the action itself found nothing (no more plans of its kind), not its GoTos or
+    the avoid invariant."""
 
-    plan: tuple[ActionPlan, ActionPlan | None, list[str]] | None
-    reason: str
-    action_failed: bool = False
+    action: ActionPlan | None = None
+    goto: ActionPlan | None = None
     move: list[str] = dc.field(default_factory=list)
-    #: the GoTo from the initial configuration, where the action would execute first
     first: ActionPlan | None = None
+    reason: str = ""
+    action_failed: bool = False
 
 
 @dc.dataclass
@@ -132,20 +134,21 @@ class Reconfigure:
         # Plans are made kind by kind, first plans of every kind, then (unless one of those adds
         # nothing to move) every kind's alternative; they are tried fewest added objects first
         # (then by alternative and library order), then the alternatives not planned yet.
+        pending = set(move)
         dead: dict[int, int] = {}  # entry -> the first alternative its kind has no plan for
         for k in range(ALTERNATIVES):
             for j in range(len(entries)):
                 if j in dead or self.stopped or self._out_of_budget(reasons):
                     continue
                 c = candidate(j, k)
-                if c.plan is None:
+                if c.action is None:
                     if c.action_failed:
                         dead[j] = k
                     if k == 0 or not c.action_failed:
                         reasons.append(c.reason)
-            if any(c.plan is not None and not set(c.move) - set(move) for c in planned.values()):
+            if any(c.action is not None and not set(c.move) - pending for c in planned.values()):
                 break
-        added = {jk: len(set(c.move) - set(move)) for jk, c in planned.items() if c.plan is not None}
+        added = {jk: len(set(c.move) - pending) for jk, c in planned.items() if c.action is not None}
         tries = sorted(added, key=lambda jk: (added[jk], jk[1], jk[0]))
         tries += [(j, k) for k in range(ALTERNATIVES) for j in range(len(entries)) if (j, k) not in planned]
         for j, k in tries if not self.stopped else []:
@@ -155,14 +158,14 @@ class Reconfigure:
                 break
             fresh = (j, k) not in planned
             c = candidate(j, k)
-            if c.plan is None:
+            if c.action is None:
                 if c.action_failed:
-                    dead[j] = min(k, dead.get(j, k))
-                if fresh and not c.action_failed:
+                    dead[j] = k  # below any alternative already known to have no plan
+                elif fresh:
                     reasons.append(c.reason)
                 continue
             kind = entries[j][0]
-            a, g, move_next = c.plan
+            a, g, move_next = c.action, c.goto, c.move
             step = PlanningStep(object=o, goal=G, ngr=ngr, action=a, goto=g, depth=depth)
             here = [a] if g is None else [a, g]
             if c.first is not None and not move_next:
@@ -199,7 +202,7 @@ class Reconfigure:
         ctx = self.ctx
         a = self._timed(kind, action_fn, ctx, o, G, avoid, skip=k)
         if not a.success:
-            return _Candidate(None, f"{kind}: {a.reason}", action_failed=True)
+            return _Candidate(reason=f"{kind}: {a.reason}", action_failed=True)
         g = None
         if r is not None:  # line 7: GoTo to the start of the next action, clear of o where it is left
             # o where the action left it is an obstacle of the GoTo's collision checks: a box
@@ -212,22 +215,21 @@ class Reconfigure:
             g = self._timed("goto", plan_goto_action, ctx, a.q_end, r, avoid, held=held,
                             near=[r_object] if r_object else [], moved=left)
             if not g.success:
-                return _Candidate(None, f"{kind}: {g.reason}", action_failed=False)
+                return _Candidate(reason=f"{kind}: {g.reason}")
         move_next = list(dict.fromkeys([*move, *a.penetrated, *(g.penetrated if g else [])]))
         move_next = [n for n in move_next if n != o]
         if any(n in avoid for n in move_next):  # the actions check avoidVol; this is the invariant
-            return _Candidate(None, f"{kind}: penetrates an object already planned ({', '.join(move_next)})",
-                              action_failed=False)
+            return _Candidate(reason=f"{kind}: penetrates an object already planned ({', '.join(move_next)})")
         first = None
         if not move_next:  # this action would execute first: the GoTo from the initial configuration
             first = self._timed("goto", plan_goto_action, ctx, ctx.q_home, a.q_start, avoid)
             if not first.success:
-                return _Candidate(None, f"{kind}: from the initial configuration: {first.reason}")
+                return _Candidate(reason=f"{kind}: from the initial configuration: {first.reason}")
             move_next = [n for n in first.penetrated if n != o]  # reaching o itself is fine
             if any(n in avoid for n in move_next):
-                return _Candidate(None, f"{kind}: the way from the initial configuration is blocked by "
-                                        f"{', '.join(move_next)}")
-        return _Candidate((a, g, move_next), "", move=move_next, first=first)
+                return _Candidate(reason=f"{kind}: the way from the initial configuration is blocked by "
+                                         f"{', '.join(move_next)}")
+        return _Candidate(action=a, goto=g, move=move_next, first=first)
 
     def _timed(self, kind: str, fn, *args, **kwargs) -> ActionPlan:
         """``fn(*args, **kwargs)``, its wall-clock seconds added to the context's ``kind`` (the

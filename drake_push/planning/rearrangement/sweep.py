@@ -179,7 +179,7 @@ def plan_sweep(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence[
     path = straight_path(np.zeros(3), MAX_DISTANCE, SIM_STEP)
     fails = _Fails()
     ik_tries = 0
-    sides, cands, beyond = _memo(ctx, ("sweep_candidates", obj), _candidates, ctx, obj, p_WB)
+    sides, cands, beyond = ctx.memoised(("sweep_candidates", obj), _candidates, ctx, obj, p_WB)
     for _ in range(beyond):
         fails.add("reach")
     # the mean first, every candidate of a side in one batched simulation: most fail on it
@@ -191,9 +191,9 @@ def plan_sweep(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence[
             if not mine:
                 continue
 
-            means = np.array([se2.relative(cands[i][3], samples[:1])[0] for i in mine])
             # (cases * len(mine), S + 1, 3)
-            sims = _memo(ctx, ("sweep_means", obj, side), _simulate, footprint, pusher, path, means, cases)
+            sims = ctx.memoised(("sweep_means", obj, side), _simulate_means, footprint, pusher, path,
+                                [cands[i][3] for i in mine], samples[0], cases)
             for j, i in enumerate(mine):
                 rows = sims[j::len(mine)]  # candidate i's mean under every case
                 key = ("mean", i)
@@ -204,7 +204,7 @@ def plan_sweep(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence[
         if i not in passed or phi == done_phi:
             continue
         pusher = sides[side][0]
-        poses = _memo(ctx, ("sweep_poses", obj, i), _simulate, footprint, pusher, path,
+        poses = ctx.memoised(("sweep_poses", obj, i), _simulate, footprint, pusher, path,
                       se2.relative(X_Ws0, samples), cases)  # (M, S + 1, 3) in s
         found = _shortest(ctx, obj, goal, X_Ws0, poses, verts, region, fails, key=("all", i))
         if found is None:
@@ -212,7 +212,8 @@ def plan_sweep(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence[
         idx, nu = found
         simulated = se2.compose(X_Ws0, poses[:, idx])  # nu[-1] without the model margin
         distance = idx * SIM_STEP
-        disturbed, fixed = _memo(ctx, ("sweep_hits", obj, i, idx), _hits, ctx, obj, side, X_Ws0, distance, nu)
+        disturbed, fixed = ctx.memoised(("sweep_hits", obj, i, idx), _hits,
+                                        ctx, obj, side, X_Ws0, distance, nu)
         disturbed = list(disturbed)
         if set(disturbed) & set(avoid):
             fails.add("avoid")
@@ -227,7 +228,7 @@ def plan_sweep(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence[
             fails.add("ik")
             continue
         ik_tries += 1
-        arm = _memo(ctx, ("sweep_arm", obj, i, idx), _arm_and_hits, ctx, obj, X_Ws0, phi, distance, side)
+        arm = ctx.memoised(("sweep_arm", obj, i, idx), _arm_and_hits, ctx, obj, X_Ws0, phi, distance, side)
         if isinstance(arm, str):
             fails.add(arm)
             continue
@@ -287,6 +288,13 @@ def _start_frame(samples: np.ndarray, verts: np.ndarray, phi: float, x_lead: flo
     return np.array([p[0], p[1], phi])
 
 
+def _simulate_means(footprint, pusher, path, starts: list[np.ndarray], mean: np.ndarray, cases) -> np.ndarray:
+    """The samples' ``mean`` pose swept from each of the ``starts`` (X_Ws0) under every case, in
+    one batch: (cases * len(starts), S + 1, 3), case-major."""
+    means = np.array([se2.relative(X_Ws0, mean[None])[0] for X_Ws0 in starts])
+    return _simulate(footprint, pusher, path, means, cases)
+
+
 def _simulate(footprint, pusher, path, X_sO: np.ndarray, cases) -> np.ndarray:
     """Every sample under every (pressure, mu_c) case: poses (n * cases, S + 1, 3) in s."""
     out = []
@@ -299,15 +307,14 @@ def _simulate(footprint, pusher, path, X_sO: np.ndarray, cases) -> np.ndarray:
     return np.concatenate(out)
 
 
-def _shortest(ctx, obj, goal, X_Ws0, poses, verts, region, fails, key=None) -> tuple[int, np.ndarray] | None:
+def _shortest(ctx, obj, goal, X_Ws0, poses, verts, region, fails, key) -> tuple[int, np.ndarray] | None:
     """The first of :data:`DISTANCES` whose final poses meet the goal: (path index, nu (k, M, 3) in W).
     ``key``: the candidate's key, under which the goal-independent facts of each distance (on the
     support or not, the final poses and their column cover) are kept for the search's other calls."""
     for D in DISTANCES:
         idx = round(D / SIM_STEP)
-        args = (ctx, obj, X_Ws0, poses, idx, verts, region)
-        end = _memo(ctx, ("sweep_end", obj, key, idx), _end, *args) if key else _end(*args)
-        on_support, final, cover = end
+        on_support, final, cover = ctx.memoised(("sweep_end", obj, key, idx), _end, ctx, obj, X_Ws0, poses,
+                                                idx, verts, region)
         if not on_support:
             fails.add("support")
             return None  # longer sweeps only go further off
@@ -338,14 +345,6 @@ def _end(ctx, obj, X_Ws0, poses, idx, verts, region):
         return False, None, None
     final = _with_model_margin(simulated, X_Ws0[2])
     return True, final, ctx.object_cover(obj, final)
-
-
-def _memo(ctx, key, fn, *args):
-    """``fn(*args)``, kept in the context's memo under ``key``: what does not depend on the goal or
-    the avoided objects is computed once per plan, however often the search sweeps the object."""
-    if key not in ctx.memo:
-        ctx.memo[key] = fn(*args)
-    return ctx.memo[key]
 
 
 def _hits(ctx, obj: str, side: int, X_Ws0: np.ndarray, distance: float, nu: np.ndarray):
