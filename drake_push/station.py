@@ -42,6 +42,7 @@ from drake_push.core.robot_facts import HAND_ACTUATED_JOINT_NAMES
 from drake_push.core.world import Camera, WorldModel
 from drake_push.plant.contents import add_plant_contents
 from drake_push.plant.robot import WamBh280
+from drake_push.scenario.physics import check_physics_step
 from drake_push.systems.gravity_compensation import GravityCompensation
 from drake_push.systems.plant_positions import PlantPositionsAssembler
 
@@ -114,7 +115,8 @@ def add_station(
         plant = SharedPointerSystem.AddToBuilder(builder, MultibodyPlant(0.0))
         scene_graph = builder.AddNamedSystem("scene_graph", SceneGraph())
         plant.RegisterAsSourceForSceneGraph(scene_graph)
-    else:
+    else:  # a step too large for the scene is refused here too (a kinematic scenario run in physics)
+        check_physics_step(world, world.scenario.name or "<scenario>")
         plant, scene_graph = AddMultibodyPlant(sim.plant, builder)
     robot = add_plant_contents(plant, world)
     object_names = [o.name for o in world.objects.values() if o.movable]

@@ -27,6 +27,7 @@ def _table(r: dict) -> str:
         f"contact      {', '.join(r['contacts_at_end']) or 'none'} at the end of the push",
         f"simulated    {r['sim_seconds']:.2f} s of motion, {r['mode']} (wall {r['wall_s']:.1f} s)",
         f"outcome      {_push_outcome(r)}",
+        f"target       {_target_line(r)}",
         "moved        " + _moved(r),
         f"replay       {r['html']}  (open it in a browser; works offline)",
     ])
@@ -39,6 +40,18 @@ def _push_outcome(r: dict) -> str:
         touched = sorted({b for pair in contacts for b in pair.split("-") if not b.startswith("bh_")})
         return f"pushed until contact with {', '.join(touched) or 'the hand'}; the hand stops there"
     return "pushed the full distance without touching anything"
+
+
+def _target_line(r: dict) -> str:
+    """The push's success as the simulation measured it (physics) or as replayed (kinematic)."""
+    planned, name = r.get("target_planned_mm", 0.0), r.get("target") or "target"
+    if r["mode"] != "physics":
+        return (f"{name}: not simulated (kinematic mode replays the plan; object_mode: physics"
+                f" pushes it {planned:.0f} mm past first contact)")
+    if r["success"]:
+        moved = r["object_displacement_mm"].get(name, 0.0)
+        return f"{name}: moved {moved:.0f} mm, as planned ({planned:.0f} mm past first contact)"
+    return f"{name}: FAILED: {r['reason']}"
 
 
 def _moved(r: dict) -> str:
@@ -85,9 +98,10 @@ def _run(args: argparse.Namespace) -> int:
     scenario = args.scenario or DEFAULT_SCENARIO
     html = output_path(args.html, "--html")
     result = run_any_demo(scenario, html)
-    emit(result if isinstance(result, dict) else dc.asdict(result), args.json, _table)
+    out = result if isinstance(result, dict) else dc.asdict(result)
+    emit(out, args.json, _table)
     sys.stdout.flush()
-    return 0
+    return 1 if out.get("success") is False else 0  # a run that did not do what was planned
 
 
 COMMANDS = [Command(name="demo", help="run a scenario and write a Meshcat replay",

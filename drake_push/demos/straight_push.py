@@ -47,6 +47,9 @@ class DemoResult:
     mode: str
     #: How far each movable object ended from where it started (mm), as simulated.
     object_displacement_mm: dict[str, float]
+    #: The pushed object, and how far the plan pushes it (mm): the hand's travel past first contact.
+    target: str = ""
+    target_planned_mm: float = 0.0
 
 
 def run_demo(world: WorldModel, html_path: str | Path, meshcat=None, *, source: str | Path | None = None
@@ -74,13 +77,33 @@ def run_demo(world: WorldModel, html_path: str | Path, meshcat=None, *, source: 
     start_arm(simulator, station, WAM_HOME)
     out = run_recorded(simulator, meshcat, motion.t_end, html_path)
     moved = _displacements_mm(station, simulator.get_context())
+    planned_mm = round(max(push.distance - push.standoff, 0.0) * 1000, 2)
+    success, reason = push_outcome(moved.get(push.target, 0.0), planned_mm, mode)
     return DemoResult(
-        scenario=str(source if source is not None else where), html=str(out), success=True, reason="",
+        scenario=str(source if source is not None else where), html=str(out), success=success, reason=reason,
         sim_seconds=float(motion.t_end), planning_s=plan.planning_s, wall_s=time.perf_counter() - start,
         path_steps=len(plan.q_arm),
         contacts_at_end=sorted({f"{a}-{b}" for a, b in plan.contacts_at_end}),
-        objects=len(world.objects), mode=mode, object_displacement_mm=moved,
+        objects=len(world.objects), mode=mode, object_displacement_mm=moved, target=push.target,
+        target_planned_mm=planned_mm,
     )
+
+
+#: Fraction of the planned push the target must travel in physics mode for the push to count as done.
+MOVED_FRACTION = 0.5
+
+
+def push_outcome(moved_mm: float, planned_mm: float, mode: str) -> tuple[bool, str]:
+    """Whether the simulated push did what was planned, and why not: in physics mode the target
+    must travel at least :data:`MOVED_FRACTION` of the hand's travel past first contact, so that
+    "success" cannot mean that nothing happened. Kinematic mode simulates no object motion: the
+    plan's replay is the outcome."""
+    if mode != "physics" or planned_mm <= 0.0:
+        return True, ""
+    if moved_mm >= MOVED_FRACTION * planned_mm:
+        return True, ""
+    return False, (f"the target moved {moved_mm:.0f} mm of the {planned_mm:.0f} mm the hand pushes it"
+                   f" (less than {MOVED_FRACTION:.0%}): the push did not move it as planned")
 
 
 def _displacements_mm(station, root_context) -> dict[str, float]:

@@ -22,6 +22,7 @@ from drake_push.core.world import (
     place,
     pose3_to_transform,
 )
+from drake_push.scenario.physics import check_physics_step
 from drake_push.scenario.schema import Scenario, SceneCamera, load_scenario
 
 
@@ -80,6 +81,8 @@ def build_world(scenario: Scenario, where: str = "<scenario>") -> WorldModel:
         initial_arm_q=np.asarray(q0, dtype=float) if q0 is not None else None,
         camera=resolve_camera(scenario.camera) if scenario.camera is not None else None,
     )
+    if scenario.simulation.object_mode == "physics":
+        check_physics_step(world, where)
     if scenario.task.rearrange is not None:  # the goal pose's geometry needs the world
         from drake_push.scenario.rearrangement import check_rearrange_task  # planning's goal types: only here
 

@@ -45,12 +45,16 @@ def test_demo_cli_prints_one_json_object(tmp_path):
 
 
 def test_physics_demo_pushes_the_target(tmp_path):
+    import pytest
+
     from drake_push import DIAGRAMS_DIR
     from drake_push.demos.straight_push import run_demo
     from drake_push.scenario.resolve import load_world
 
     result = run_demo(load_world(DIAGRAMS_DIR / "table_push_physics.yaml"), tmp_path / "physics.html")
     assert result.mode == "physics"
+    assert result.success and result.reason == "" and result.target == "target"
+    assert result.target_planned_mm == pytest.approx(100.0)  # 0.2 m distance - 0.1 m standoff
     moved = result.object_displacement_mm
     # The palm travels 100 mm past first contact: the bottle goes most of that way ...
     assert 60 < moved["target"] < 140, moved
