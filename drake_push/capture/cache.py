@@ -88,12 +88,17 @@ def path_for(kind: str, key: dict) -> Path:
     return cache_dir() / kind / f"{key_hash(key)[:32]}.npz"
 
 
-def read(kind: str, key: dict, expect: Mapping[str, int] | None = None,
+#: What an array of an entry must be: its number of dimensions, or its shape, each axis a length or
+#: a name that must stand for the same length in every array of the entry (``("ny", "nt", 3)``).
+Expect = Mapping[str, int | tuple[int | str, ...]]
+
+
+def read(kind: str, key: dict, expect: Expect | None = None,
          ) -> tuple[dict[str, np.ndarray] | None, CacheStatus]:
     """The arrays stored for ``key``, or None and why (miss, corrupt, stale).
 
-    ``expect`` maps array names that must be present to their number of dimensions; an entry
-    without them is corrupt.
+    ``expect`` maps array names that must be present to their number of dimensions or shape
+    (:data:`Expect`); an entry without them, or with another shape, is corrupt.
     """
     path = path_for(kind, key)
     try:
@@ -123,13 +128,29 @@ def read(kind: str, key: dict, expect: Mapping[str, int] | None = None,
         return None, CacheStatus("corrupt", path, "checksum mismatch")
     if meta.get("key_hash") != key_hash(key):
         return None, CacheStatus("stale", path, "key changed")
-    for name, ndim in (expect or {}).items():
-        if name not in arrays:
-            return None, CacheStatus("corrupt", path, f"no array {name!r}")
-        if arrays[name].ndim != ndim:
-            return None, CacheStatus("corrupt", path, f"array {name!r} has {arrays[name].ndim} "
-                                     f"dimensions, not {ndim}")
+    problem = shape_problem(arrays, expect or {})
+    if problem is not None:
+        return None, CacheStatus("corrupt", path, problem)
     return arrays, CacheStatus("hit", path)
+
+
+def shape_problem(arrays: Mapping[str, np.ndarray], expect: Expect) -> str | None:
+    """Why ``arrays`` do not match ``expect`` (:data:`Expect`), or None when they do."""
+    sizes: dict[str, int] = {}
+    for name, want in expect.items():
+        if name not in arrays:
+            return f"no array {name!r}"
+        shape = arrays[name].shape
+        ndim = want if isinstance(want, int) else len(want)
+        if len(shape) != ndim:
+            return f"array {name!r} has {len(shape)} dimensions, not {ndim}"
+        if isinstance(want, int):
+            continue
+        for axis, (n, w) in enumerate(zip(shape, want, strict=True)):
+            expected = sizes.setdefault(w, n) if isinstance(w, str) else w
+            if n != expected:
+                return f"array {name!r} has shape {shape}: axis {axis} is not {expected}"
+    return None
 
 
 def unusable_reason(kind: str) -> str | None:
@@ -170,7 +191,7 @@ def write(kind: str, key: dict, arrays: dict[str, np.ndarray]) -> Path:
 
 
 def load_or_build(kind: str, key: dict, build: Callable[[], dict[str, np.ndarray]],
-                  use_cache: bool = True, expect: Mapping[str, int] | None = None,
+                  use_cache: bool = True, expect: Expect | None = None,
                   ) -> tuple[dict[str, np.ndarray], CacheStatus]:
     """The cached arrays for ``key``, building (and storing) them on a miss, corrupt or stale file.
 

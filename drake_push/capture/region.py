@@ -311,8 +311,16 @@ def capture_region(spec: RegionSpec, use_cache: bool = True) -> CaptureRegion:
     hand = _hand(spec)
     key = cache_key(spec, otype, hand)
     kind = "capture" if spec.kind == "push" else "sweep"
-    arrays, status = cache.load_or_build(kind, key, lambda: _build(spec, otype, hand).to_arrays(), use_cache)
+    arrays, status = cache.load_or_build(kind, key, lambda: _build(spec, otype, hand).to_arrays(), use_cache,
+                                         expect=ARRAY_SHAPES)
     return CaptureRegion.from_arrays(spec, arrays, status.state)
+
+
+#: The stored arrays and their shapes (ny offsets, nt angles, nc parameter cases): an entry with
+#: another shape is rebuilt.
+ARRAY_SHAPES = {"y": ("ny",), "theta": ("nt",), "period": (), "x_contact": ("ny", "nt"),
+                "s_star": ("ny", "nt"), "outcome": ("ny", "nt"), "params_mu": ("nc",),
+                "params_pressure": ("nc",), "build_s": (), "envelope": ("ny", "nt", 3)}
 
 
 def build_capture_region(spec: RegionSpec) -> CaptureRegion:

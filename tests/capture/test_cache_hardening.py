@@ -163,3 +163,35 @@ def test_the_cli_prints_a_cache_warning_as_one_line(tmp_cache, monkeypatch, caps
         assert cli.main([]) == 0
     err = capsys.readouterr().err
     assert err.startswith("drake-push: warning: cache not used (") and err.count("\n") == 1, err
+
+
+# ----------------------------------------------------------------------------- shapes of entries
+@pytest.mark.parametrize("arrays, detail", [
+    ({"a": np.zeros(3), "b": np.zeros((3, 2))}, None),
+    ({"a": np.zeros(3), "b": np.zeros((4, 2))}, "array 'b' has shape (4, 2): axis 0 is not 3"),
+    ({"a": np.zeros(3), "b": np.zeros((3, 5))}, "array 'b' has shape (3, 5): axis 1 is not 2"),
+    ({"a": np.zeros((3, 1)), "b": np.zeros((3, 2))}, "array 'a' has 2 dimensions, not 1"),
+    ({"b": np.zeros((3, 2))}, "no array 'a'"),
+])
+def test_shapes_bind_named_axes_across_arrays(arrays, detail):
+    assert cache.shape_problem(arrays, {"a": ("n",), "b": ("n", 2)}) == detail
+
+
+def test_a_capture_region_entry_of_the_wrong_shape_is_rebuilt(tmp_cache):
+    from drake_push.capture.region import ARRAY_SHAPES, RegionSpec, capture_region
+
+    spec = RegionSpec("soda_can", 0.0, 0.5, (-0.06, 0.06), d_max=0.1, dy=0.02, params="appendix_a",
+                      chunk=0.1)
+    first = capture_region(spec)
+    path = next((tmp_cache / "capture").glob("*.npz"))
+    with np.load(path) as data:
+        arrays = {k: data[k] for k in data.files}
+    meta = json.loads(str(arrays.pop("__meta__")))
+    assert cache.shape_problem(arrays, ARRAY_SHAPES) is None
+    arrays["s_star"] = arrays["s_star"][:-1]  # one row short, the checksum recomputed to match
+    meta["checksum"] = cache._checksum(arrays)
+    np.savez(path, __meta__=np.array(json.dumps(meta)), **arrays)
+    again = capture_region(spec)
+    assert again.cache_state == "corrupt"
+    np.testing.assert_array_equal(again.s_star, first.s_star)
+    assert capture_region(spec).cache_state == "hit"
