@@ -28,11 +28,11 @@ from drake_push.bench.settings import N_SCENES
 from drake_push.capture.region import PUSH_HEIGHT
 from drake_push.capture.trajectory_db import TrajectorySpec, trajectory_db
 from drake_push.core.errors import InputError
-from drake_push.core.paths import figure_path
 from drake_push.planning.clutter_grasp import PLANNERS, PRESHAPE, ClutterScene
 from drake_push.runner import run_cases
 from drake_push.scenario.resolve import load_world
 from drake_push.validation.scenes import OBSTACLE_TYPES, TARGET_TYPES, write_scene
+from drake_push.viz.figures import save_figure
 
 TOP_COMPLEX = 60
 
@@ -168,9 +168,7 @@ def figure(rows: list[dict], path: str | Path) -> Path:
     b.set_title("planning time (cf. thesis Fig. 3.7); missing: no grasp")
     b.legend()
     fig.tight_layout()
-    path = figure_path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110, format=path.suffix[1:])
+    path = save_figure(fig, path, dpi=110)
     plt.close(fig)
     return path
 

@@ -52,11 +52,11 @@ from pathlib import Path
 import numpy as np
 from scipy.stats import t
 
-from drake_push.core.paths import figure_path
 from drake_push.core.uncertainty import sigma_level
 from drake_push.estimation.observation import SensorNoise
 from drake_push.estimation.trial import EstimationConfig, TrialConfig, build_models, run_trial
 from drake_push.runner import run_cases
+from drake_push.viz.figures import save_figure
 
 FILTERS = ("pf", "mpf")
 
@@ -253,7 +253,5 @@ def plot(out: dict, path: str | Path) -> None:
         ax.legend()
     fig.suptitle(f"{cfg['runs']} runs per set-up, {cfg['particles']} particles; mean and 95% CI")
     fig.tight_layout()
-    path = figure_path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120, format=path.suffix[1:])
+    path = save_figure(fig, path, dpi=120)
     plt.close(fig)

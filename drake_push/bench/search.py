@@ -30,12 +30,12 @@ import shapely
 
 from drake_push.core.errors import InputError
 from drake_push.core.objects import furniture_type, object_type
-from drake_push.core.paths import figure_path
 from drake_push.core.world import place
 from drake_push.planning.search.geometry import CandidateGrid, look_at_camera, search_problem
 from drake_push.planning.search.planners import solve
 from drake_push.scenario.resolve import build_world
 from drake_push.scenario.schema import FurnitureConfig, ObjectConfig, PlanarPose, Scenario
+from drake_push.viz.figures import save_figure
 
 TABLE_Z = 0.73  # top of the library's table
 
@@ -261,7 +261,5 @@ def plot(out: dict, path: str | Path) -> None:
                 title="largest component size")
     axes[2].legend()
     fig.tight_layout()
-    path = figure_path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120, format=path.suffix[1:])
+    path = save_figure(fig, path, dpi=120)
     plt.close(fig)

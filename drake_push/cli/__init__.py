@@ -21,6 +21,7 @@ Layer 5, the top: nothing imports it.
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib
 import os
 import signal
@@ -120,6 +121,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             # another exception, e.g. a TypeError from pybind11's overload resolution; the flag
             # says that an interrupt caused it.
             print("drake-push: interrupted", file=sys.stderr)
+            if argv is None:  # the process's own command line: end now
+                _skip_final_collection()
             return 130
         if isinstance(exc, BrokenPipeError):
             _silence_stdout()
@@ -128,6 +131,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         warnings.showwarning = show
         _restore_signal_handlers(previous)
+
+
+def _skip_final_collection() -> None:
+    """Let the process end at once: the interpreter's final garbage collection of Drake's objects
+    (and Dask's client) takes 1 to 3 s after an interrupt; frozen objects are not collected, while
+    the exit handlers (multiprocessing's clean-up) still run."""
+    gc.freeze()
 
 
 def _main(argv: Sequence[str] | None) -> int:

@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import argparse
 
-from drake_push.cli.common import Command, add_json_flag, add_seed, emit
-from drake_push.core.errors import InputError
+from drake_push.cli.common import Command, add_json_flag, add_seed, emit, float_in, int_in
+from drake_push.core.paths import output_path
+
+#: Most bootstrap replicates a calibration takes (each is one more fit).
+MAX_BOOTSTRAP = 10_000
 
 
 def _pushes_args(p: argparse.ArgumentParser) -> None:
@@ -15,10 +18,10 @@ def _pushes_args(p: argparse.ArgumentParser) -> None:
                    help="the object type (models/objects.yaml) whose outline was pushed")
     p.add_argument("-o", "--output", default=None, metavar="YAML",
                    help="write the calibrated parameters and intervals here")
-    p.add_argument("--radius", type=float, default=None,
-                   help="probe radius (m), if the file has none")
-    p.add_argument("--bootstrap", type=int, default=30,
-                   help="bootstrap replicates for the intervals (default %(default)s)")
+    p.add_argument("--radius", type=float_in(0.0, 0.1, "m", lo_open=True), default=None,
+                   help="probe radius (m, up to 0.1), if the file has none")
+    p.add_argument("--bootstrap", type=int_in(0, MAX_BOOTSTRAP), default=30,
+                   help=f"bootstrap replicates for the intervals, 0 to {MAX_BOOTSTRAP} (default %(default)s)")
     p.add_argument("--fix-mu", action="store_true",
                    help="keep the file's mu (or 0.25) instead of fitting the pusher friction")
     add_seed(p)
@@ -48,16 +51,14 @@ def _pushes_run(args: argparse.Namespace) -> int:
         save_calibration,
     )
 
-    if args.bootstrap < 0:
-        raise InputError(f"--bootstrap must be >= 0, got {args.bootstrap}")
+    output = output_path(args.output, "-o") if args.output else None
     footprint = object_type(args.object).footprint()
     pushes = load_pushes(args.file, args.radius)
     cal = calibrate(footprint, pushes, bootstrap=args.bootstrap, seed=args.seed,
                     fit_mu=not args.fix_mu)
     doc = calibration_document(cal, args.object, str(args.file))
-    if args.output:
-        save_calibration(args.output, doc)
-        doc["written"] = args.output
+    if output is not None:
+        doc["written"] = str(save_calibration(output, doc))
     emit(doc, args.json, _table)
     return 0
 

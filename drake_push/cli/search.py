@@ -20,7 +20,7 @@ import json
 
 from drake_push.cli.common import Command, add_json_flag, add_seed, emit, float_in, int_in
 from drake_push.core.errors import InputError
-from drake_push.core.paths import output_path, write_text_atomically
+from drake_push.core.paths import camera_image_dir, output_dir, output_path, write_text_atomically
 from drake_push.viz.tables import format_table
 
 
@@ -137,6 +137,8 @@ def _run_scene(args: argparse.Namespace) -> int:
     names = _algorithm_names(args.algorithm)
     problem_out = output_path(args.problem_out, "--problem-out") if args.problem_out else None
     html = output_path(args.html, "--html") if args.html else None
+    if html is not None:
+        output_dir(camera_image_dir(html), "--html's camera images")
     world = load_world(args.scenario)
     scenario = world.scenario
     camera = world.camera

@@ -128,10 +128,10 @@ def _mcube_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--limit-surface", choices=("ellipsoid", "exact"), default="ellipsoid",
                    help="the model's ellipsoidal limit surface (default) or the exact one of "
                    "the same uniform pressure (slower; separates the ellipsoid's error)")
-    p.add_argument("--calibrate", type=float, default=None, metavar="FRACTION",
+    p.add_argument("--calibrate", type=float_in(0.0, 1.0, lo_open=True), default=None, metavar="FRACTION",
                    help="calibrate the model on a seeded random FRACTION of each group's records "
                    "and report errors (ours and Zhou's) on the others only")
-    p.add_argument("--bootstrap", type=int, default=None,
+    p.add_argument("--bootstrap", type=int_in(0, 10_000), default=None,
                    help="with --calibrate: bootstrap replicates for the parameter intervals "
                    "(default 30)")
     p.add_argument("--plot", default=None, help="with --calibrate: also compute the test error at "
@@ -184,8 +184,9 @@ def _mcube_run(args: argparse.Namespace) -> int:
         return 0
     if args.limit_surface != "ellipsoid":
         raise InputError("--calibrate calibrates the ellipsoidal model; drop --limit-surface")
+    plot = output_path(args.plot, "--plot", figure=True) if args.plot else None
     boot = CV_BOOTSTRAP if args.bootstrap is None else args.bootstrap
-    emit(cross_validate(args.directory, args.calibrate, args.seed, args.limit, boot, args.plot),
+    emit(cross_validate(args.directory, args.calibrate, args.seed, args.limit, boot, plot),
          args.json, _calibration_table)
     return 0
 

@@ -104,20 +104,32 @@ def replace_atomically(tmp: str | Path, path: str | Path) -> None:
 
 
 def write_text_atomically(path: str | Path, text: str) -> Path:
-    """Write ``text`` (UTF-8) to ``path`` through a temporary file beside it and
-    :func:`replace_atomically`; creates the missing parent directories."""
+    """Write ``text`` (UTF-8) to ``path`` as :func:`write_bytes_atomically` does."""
+    return write_bytes_atomically(path, text.encode("utf-8"))
+
+
+def write_bytes_atomically(path: str | Path, data: bytes) -> Path:
+    """Write ``data`` to ``path`` through a temporary file beside it and :func:`replace_atomically`;
+    creates the missing parent directories."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
         os.chmod(tmp, 0o644)
         replace_atomically(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+def camera_image_dir(html: str | Path) -> Path:
+    """The folder beside a replay where a run writes its camera images: ``out/demo.html`` ->
+    ``out/demo_camera`` (check it with :func:`output_dir` before the run)."""
+    html = Path(html)
+    return html.parent / f"{html.with_suffix('').name}_camera"
 
 
 #: Environment variable naming the MCube push directory (``shapes.json`` + ``records/*.npz``).

@@ -43,6 +43,7 @@ from __future__ import annotations
 import contextlib
 import copy
 import dataclasses as dc
+import io
 import math
 import time
 from pathlib import Path
@@ -57,6 +58,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from drake_push.core import se2
 from drake_push.core.errors import InputError
+from drake_push.core.paths import camera_image_dir, output_dir, write_bytes_atomically
 from drake_push.core.robot_facts import (
     PUSH_PRESHAPE,
     WAM_HOME,
@@ -515,11 +517,12 @@ def _robot_q(plant, robot, q_arm: np.ndarray, pre: Preshape) -> np.ndarray:
 
 
 def _save_png(image: np.ndarray, path: Path) -> str:
+    """Write ``image`` as a PNG atomically (nothing but a regular file is replaced)."""
     from PIL import Image  # Pillow only when an image is saved
 
-    path.parent.mkdir(parents=True, exist_ok=True)
-    Image.fromarray(image).save(path)
-    return str(path)
+    data = io.BytesIO()
+    Image.fromarray(image).save(data, format="PNG")
+    return str(write_bytes_atomically(path, data.getvalue()))
 
 
 # ------------------------------------------------------------------ the demo
@@ -538,6 +541,7 @@ def run_search_demo(world: WorldModel, html: str | Path, meshcat=None, *, algori
     """
     start = time.perf_counter()
     where = scenario_name(world, source)
+    image_dir = output_dir(camera_image_dir(html), "--html's camera images") if images else None
     camera = world.camera
     target_name = world.scenario.task.search_target
     if camera is None:
@@ -614,8 +618,6 @@ def run_search_demo(world: WorldModel, html: str | Path, meshcat=None, *, algori
         raise InputError(f"{where}: the camera cannot see {target_name!r} even with nothing in the way")
     target_label = _label_of(station, target_name)
     labels_of = {_label_of(station, n): n for n in station.object_names if n != target_name}
-    image_dir = Path(html).with_suffix("")
-    image_dir = image_dir.parent / f"{image_dir.name}_camera"
 
     context = diagram.CreateDefaultContext()
     held_context = held.GetMyMutableContextFromRoot(context)

@@ -41,6 +41,7 @@ from shapely.geometry import LineString, Point
 from drake_push.core import se2
 from drake_push.core.errors import InputError
 from drake_push.core.footprint import Footprint
+from drake_push.core.paths import write_text_atomically
 from drake_push.mechanics.exact_probe import probe_push_exact
 from drake_push.mechanics.limit_surface import limit_surface
 from drake_push.mechanics.pusher import Pusher
@@ -467,9 +468,9 @@ def calibration_document(cal: Calibration, object_name: str, source: str) -> dic
                      "centroid in the object frame", **cal.to_dict()}
 
 
-def save_calibration(path: str | Path, document: dict) -> None:
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    Path(path).write_text(yaml.safe_dump(document, sort_keys=False))
+def save_calibration(path: str | Path, document: dict) -> Path:
+    """Write ``document`` as YAML, atomically (nothing but a regular file is replaced); the path."""
+    return write_text_atomically(path, yaml.safe_dump(document, sort_keys=False))
 
 
 def load_calibration(path: str | Path) -> Calibration:

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from drake_push.viz.figures import save_figure
+
 
 def plot_curve(curve: list[dict], path: str | Path) -> str:
     """Test errors (position, orientation) of the calibrated model against the
@@ -32,7 +34,6 @@ def plot_curve(curve: list[dict], path: str | Path) -> str:
     axes[0].legend(fontsize=8)
     fig.suptitle("MCube: calibrated push model on held-out records")
     fig.tight_layout()
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
+    path = save_figure(fig, path, dpi=120)
     plt.close(fig)
     return str(path)

@@ -13,9 +13,9 @@ from drake_push.capture.geometry import theta_period
 from drake_push.capture.region import DEFAULT_PROXIMAL, region_for, region_outline
 from drake_push.core.errors import InputError
 from drake_push.core.objects import object_type
-from drake_push.core.paths import figure_path
 from drake_push.core.robot_facts import Preshape
 from drake_push.plant.hand import hand_footprint
+from drake_push.viz.figures import save_figure
 
 
 def plot_capture(object_name: str, distances: list[float], path: str | Path, box: str = "poptart_box",
@@ -79,9 +79,7 @@ def plot_capture(object_name: str, distances: list[float], path: str | Path, box
     ax_d.set_zlabel("theta [deg]")
     ax_d.set_title(f"(d) {box}: 3-D capture region, D = {d3:g} m")
     fig.tight_layout()
-    path = figure_path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110, format=path.suffix[1:])
+    path = save_figure(fig, path, dpi=110)
     plt.close(fig)
     return {"figure": str(path), "object": object_name, "box": box, "distances": sorted(distances),
             "region_build_s": {object_name: region.build_s, box: box_region.build_s},
@@ -112,8 +110,6 @@ def plot_validation(region, trials, pred, ok, distance, path) -> str:
     ax.set_ylabel("y_h [m]")
     ax.legend(fontsize=8, loc="upper right")
     ax.set_title(f"{region.spec.object_name}, push {distance:g} m, in Drake's contact simulation")
-    path = figure_path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110, format=path.suffix[1:])
+    path = save_figure(fig, path, dpi=110)
     plt.close(fig)
     return str(path)

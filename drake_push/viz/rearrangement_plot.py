@@ -8,6 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
+from drake_push.viz.figures import save_figure
+
 KINDS = ("goto_s", "pickup_s", "sweep_s", "pushgrasp_s")
 
 
@@ -63,7 +65,6 @@ def plot_bench(out: dict, rows: list[dict], path: str | Path, thesis: dict) -> s
     ax.set_title("objects moved per plan")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    path = save_figure(fig, path, dpi=110)
     plt.close(fig)
     return str(path)

@@ -17,6 +17,7 @@ from shapely import affinity
 
 from drake_push.core.paths import figure_path
 from drake_push.core.world import WorldModel
+from drake_push.viz.figures import save_figure
 
 #: Uncertainty drawn at this many standard deviations.
 N_SIGMA = 2.0
@@ -116,7 +117,7 @@ def plot_scenario(world: WorldModel, path: str | Path, title: str | None = None)
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=110, format=path.suffix[1:], bbox_inches="tight")
+    path = save_figure(fig, path, dpi=110, bbox_inches="tight")
     plt.close(fig)
     return {"figure": str(path), "supports": len(world.supports), "objects": len(world.objects),
             "obstacles": len(world.obstacles), "task": drawn_task}

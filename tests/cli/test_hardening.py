@@ -20,6 +20,7 @@ from drake_push.core.paths import figure_path, output_path, replace_atomically, 
 FIG5_4 = str(DIAGRAMS_DIR / "search" / "fig5_4_accessibility.json")
 SEARCH_SCENE = str(DIAGRAMS_DIR / "search" / "table_search.yaml")
 ROOT = Path(__file__).resolve().parents[2]
+CALIBRATION_PUSHES = str(ROOT / "tests" / "data" / "poptart_box_pushes.csv")
 
 
 def strict_loads(text: str):
@@ -108,6 +109,15 @@ def test_validate_mcube_with_a_non_finite_pose_is_one_line(tmp_path, capsys, bad
     (["plot", "capture", "juice_bottle", "--distances", "0.1", "-1"],
      "argument --distances: must be in (0, 1] m"),
     (["plot", "capture", "juice_bottle", "--distances", "nan"], "argument --distances: must be in (0, 1] m"),
+    (["calibrate", "pushes", "f.csv", "--object", "poptart_box", "--bootstrap", "-1"],
+     "argument --bootstrap: must be in [0, 10000], got '-1'"),
+    (["calibrate", "pushes", "f.csv", "--object", "poptart_box", "--radius", "nan"],
+     "argument --radius: must be in (0, 0.1] m"),
+    (["calibrate", "pushes", "f.csv", "--object", "poptart_box", "--seed", "-1"], "argument --seed"),
+    (["validate", "mcube", "somewhere", "--calibrate", "0"], "argument --calibrate: must be in (0, 1]"),
+    (["validate", "mcube", "somewhere", "--calibrate", "inf"], "argument --calibrate: must be in (0, 1]"),
+    (["validate", "mcube", "somewhere", "--calibrate", "0.3", "--bootstrap", "-2"],
+     "argument --bootstrap: must be in [0, 10000]"),
     (["search", "solve"], "the following arguments are required: problem"),
     (["frobnicate"], "argument COMMAND: invalid choice: 'frobnicate'"),
     (["search", "solve", FIG5_4, "--no-such-flag"], "unrecognized arguments: --no-such-flag"),
@@ -192,6 +202,15 @@ def test_atomic_writes_replace_only_regular_files(tmp_path):
      "--scenes-dir {tmp}/file: exists and is not a directory"),
     (["bench", "push-grasp", "--scenes-dir", "{tmp}/file/x"], "is not a directory"),
     (["validate", "clutter", "--scenes-dir", "{tmp}/file"], "exists and is not a directory"),
+    (["calibrate", "pushes", CALIBRATION_PUSHES, "--object", "poptart_box", "-o", "{tmp}"],
+     "-o {tmp}: is a directory"),
+    (["calibrate", "pushes", CALIBRATION_PUSHES, "--object", "poptart_box", "-o", "/dev/full"],
+     "-o /dev/full: exists and is not a regular file"),
+    (["calibrate", "pushes", CALIBRATION_PUSHES, "--object", "poptart_box", "-o", "{tmp}/file/c.yaml"],
+     "is not a directory"),
+    (["validate", "mcube", "{tmp}", "--calibrate", "0.3", "--plot", "{tmp}"], "--plot {tmp}: is a directory"),
+    (["validate", "mcube", "{tmp}", "--calibrate", "0.3", "--plot", "{tmp}/c.jpg"], "a figure is written as"),
+    (["validate", "mcube", "{tmp}", "--calibrate", "0.3", "--plot", "/dev/full"], "not a regular file"),
 ])
 def test_output_paths_are_checked_before_the_run(tmp_path, capsys, argv, expected):
     (tmp_path / "file").write_text("keep")
@@ -236,3 +255,51 @@ def test_cli_subprocess_one_line_exit_2(tmp_path, name, content, command, expect
     assert expected in lines[0] and "Traceback" not in proc.stderr
     assert "root:x" not in proc.stderr and len(lines[0]) < 300
     assert proc.stdout == ""
+
+
+@pytest.mark.parametrize("argv", [
+    ["search", "scene", SEARCH_SCENE, "--html", "{tmp}/x.html"],
+    ["demo", str(DIAGRAMS_DIR / "search_fridge.yaml"), "--html", "{tmp}/x.html"],
+])
+def test_camera_image_folder_beside_the_replay_is_checked_before_the_run(tmp_path, capsys, argv):
+    (tmp_path / "x_camera").write_text("keep")
+    assert main([a.replace("{tmp}", str(tmp_path)) for a in argv]) == 2
+    assert f"camera images {tmp_path}/x_camera: exists and is not a directory" in one_error_line(capsys)
+    assert (tmp_path / "x_camera").read_text() == "keep"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["x_camera"]
+
+
+def test_figures_are_written_atomically_at_the_path_reported(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from drake_push.viz.figures import save_figure
+
+    fig = plt.figure()
+    try:
+        assert save_figure(fig, tmp_path / "fig") == tmp_path / "fig.png"  # -o DIR writes DIR.png: says so
+        assert (tmp_path / "fig.png").read_bytes().startswith(b"\x89PNG")
+        assert save_figure(fig, tmp_path / "fig.svg").read_text().lstrip().startswith("<?xml")
+        os.mkfifo(tmp_path / "pipe.png")
+        with pytest.raises(InputError, match="not a regular file"):
+            save_figure(fig, tmp_path / "pipe.png")
+    finally:
+        plt.close(fig)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["fig.png", "fig.svg", "pipe.png"]
+
+
+def test_camera_images_replace_only_regular_files(tmp_path):
+    from drake_push.core.paths import camera_image_dir
+    from drake_push.demos.search import _save_png
+
+    assert camera_image_dir(tmp_path / "out" / "demo.html") == tmp_path / "out" / "demo_camera"
+    image = np.zeros((4, 4, 3), np.uint8)
+    os.mkfifo(tmp_path / "look_00.png")
+    with pytest.raises(InputError, match="not a regular file"):
+        _save_png(image, tmp_path / "look_00.png")
+    assert (tmp_path / "look_00.png").is_fifo() and len(list(tmp_path.iterdir())) == 1
+    (tmp_path / "look_01.png").write_text("old")
+    _save_png(image, tmp_path / "look_01.png")
+    assert (tmp_path / "look_01.png").read_bytes().startswith(b"\x89PNG")

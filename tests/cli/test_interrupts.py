@@ -130,3 +130,41 @@ def test_closed_stdout_pipe_exits_quietly():
         os.close(write_end)
     assert proc.returncode == 141, proc.stderr
     assert proc.stderr == ""
+
+
+def test_sigint_during_a_dask_run_cancels_and_exits_130(tmp_path):
+    """``--dask`` against a scheduler of the test's own on 127.0.0.1 (one worker process): SIGINT
+    while cases are queued exits 130 within two seconds, writes nothing, and leaves no task behind."""
+    distributed = pytest.importorskip("dask.distributed")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                  scheduler_port=0, dashboard_address=None, silence_logs=50) as cluster:
+        scheduler = cluster.scheduler
+        plot = tmp_path / "fig.png"
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "drake_push.cli", "bench", "search", "--quick", "--dask",
+             cluster.scheduler_address, "--json", "--plot", str(plot)],
+            cwd=tmp_path, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        try:
+            deadline = time.monotonic() + 60
+            while not scheduler.tasks:  # the cases are submitted
+                assert proc.poll() is None, proc.communicate()
+                assert time.monotonic() < deadline, "no case reached the scheduler"
+                time.sleep(0.05)
+            time.sleep(0.3)
+            assert proc.poll() is None, "the run ended before the interrupt"
+            sent = time.monotonic()
+            proc.send_signal(signal.SIGINT)
+            out, err = proc.communicate(timeout=10)
+            elapsed = time.monotonic() - sent
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.communicate()
+        assert proc.returncode == 130, err
+        assert elapsed < 2.0, elapsed
+        assert err.strip().splitlines() == ["drake-push: interrupted"], err
+        assert out == "" and list(tmp_path.iterdir()) == []
+        deadline = time.monotonic() + 5
+        while scheduler.tasks and time.monotonic() < deadline:  # cancelled, not left queued
+            time.sleep(0.05)
+        assert not scheduler.tasks, f"{len(scheduler.tasks)} tasks left on the scheduler"
