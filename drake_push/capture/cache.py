@@ -18,6 +18,7 @@ Location: ``$DRAKE_PUSH_CACHE`` if set, else ``~/.cache/drake-push``.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import os
@@ -88,9 +89,18 @@ def path_for(kind: str, key: dict) -> Path:
     return cache_dir() / kind / f"{key_hash(key)[:32]}.npz"
 
 
-#: What an array of an entry must be: its number of dimensions, or its shape, each axis a length or
-#: a name that must stand for the same length in every array of the entry (``("ny", "nt", 3)``).
-Expect = Mapping[str, int | tuple[int | str, ...]]
+@dataclasses.dataclass(frozen=True)
+class Array:
+    """What an array of an entry must be: its shape, each axis a length or a name that stands for
+    the same length in every array of the entry (``("ny", "nt", 3)``), and its dtype kinds
+    (numpy's ``dtype.kind``: numbers by default, ``"U"`` for strings)."""
+
+    shape: tuple[int | str, ...]
+    kinds: str = "biuf"
+
+
+#: Each expected array: an :class:`Array`, a shape (numbers), or just its number of dimensions.
+Expect = Mapping[str, "int | tuple[int | str, ...] | Array"]
 
 
 def read(kind: str, key: dict, expect: Expect | None = None,
@@ -140,13 +150,16 @@ def shape_problem(arrays: Mapping[str, np.ndarray], expect: Expect) -> str | Non
     for name, want in expect.items():
         if name not in arrays:
             return f"no array {name!r}"
-        shape = arrays[name].shape
-        ndim = want if isinstance(want, int) else len(want)
+        spec = want if isinstance(want, Array) else Array(want if isinstance(want, tuple) else ())
+        shape, kind = arrays[name].shape, arrays[name].dtype.kind
+        if kind not in spec.kinds:
+            return f"array {name!r} has dtype {arrays[name].dtype}"
+        ndim = want if isinstance(want, int) else len(spec.shape)
         if len(shape) != ndim:
             return f"array {name!r} has {len(shape)} dimensions, not {ndim}"
         if isinstance(want, int):
             continue
-        for axis, (n, w) in enumerate(zip(shape, want, strict=True)):
+        for axis, (n, w) in enumerate(zip(shape, spec.shape, strict=True)):
             expected = sizes.setdefault(w, n) if isinstance(w, str) else w
             if n != expected:
                 return f"array {name!r} has shape {shape}: axis {axis} is not {expected}"

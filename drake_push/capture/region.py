@@ -320,7 +320,7 @@ def capture_region(spec: RegionSpec, use_cache: bool = True) -> CaptureRegion:
 #: another shape is rebuilt.
 ARRAY_SHAPES = {"y": ("ny",), "theta": ("nt",), "period": (), "x_contact": ("ny", "nt"),
                 "s_star": ("ny", "nt"), "outcome": ("ny", "nt"), "params_mu": ("nc",),
-                "params_pressure": ("nc",), "build_s": (), "envelope": ("ny", "nt", 3)}
+                "params_pressure": cache.Array(("nc",), "U"), "build_s": (), "envelope": ("ny", "nt", 3)}
 
 
 def build_capture_region(spec: RegionSpec) -> CaptureRegion:
