@@ -21,6 +21,7 @@ scales (goal: under 1 s).
 from __future__ import annotations
 
 import dataclasses as dc
+import itertools
 import math
 import time
 from pathlib import Path
@@ -31,8 +32,10 @@ import shapely
 from drake_push.core.errors import InputError
 from drake_push.core.objects import furniture_type, object_type
 from drake_push.core.world import place
+from drake_push.planning.search.components import components_plan
 from drake_push.planning.search.geometry import CandidateGrid, look_at_camera, search_problem
 from drake_push.planning.search.planners import solve
+from drake_push.planning.search.problem import SearchProblem, expected_time
 from drake_push.scenario.resolve import build_world
 from drake_push.scenario.schema import FurnitureConfig, ObjectConfig, PlanarPose, Scenario
 from drake_push.viz.figures import save_figure
@@ -263,3 +266,42 @@ def plot(out: dict, path: str | Path) -> None:
     fig.tight_layout()
     path = save_figure(fig, path, dpi=120)
     plt.close(fig)
+
+
+#: Object counts of ``bench components`` (the issue's 1,000 to 10,000).
+COMPONENT_SIZES = (1000, 2000, 5000, 10000)
+
+
+#: Every this-many-th object of :func:`independent_problem` hides a volume of its own: the problem's
+#: occluder table (distinct occluder sets x objects) stays within its bound at 10,000 objects.
+HIDING_EVERY = 4
+
+
+def independent_problem(n: int, seed: int = 0) -> SearchProblem:
+    """``n`` objects, none blocking another, every :data:`HIDING_EVERY`-th hiding one volume of its
+    own, the others nothing (times 1-10 s, volumes 0.1-5): ``n`` independent components, the case
+    whose merge grew as n^2."""
+    rng = np.random.default_rng(seed)
+    t, v = rng.uniform(1, 10, n), rng.uniform(0.1, 5, n)
+    return SearchProblem.build({f"o{i}": (float(t[i]), []) for i in range(n)},
+                               [([f"o{i}"], float(v[i])) for i in range(0, n, HIDING_EVERY)])
+
+
+def components_growth(sizes: tuple[int, ...] = COMPONENT_SIZES, seed: int = 0) -> dict:
+    """CC's planning time on :func:`independent_problem` of each size, and its growth: the slope of
+    log(time) against log(n) between consecutive sizes (1: linear, 2: quadratic) and overall."""
+    rows = []
+    for n in sizes:
+        problem = independent_problem(n, seed)
+        start = time.perf_counter()
+        result = components_plan(problem)
+        seconds = time.perf_counter() - start
+        rows.append({"n": n, "plan_s": seconds, "ms_per_1000": 1e6 * seconds / n,
+                     "components": len(result.component_sizes),
+                     "expected_time": expected_time(problem, result.order)})
+    for a, b in itertools.pairwise(rows):
+        b["exponent_from_previous"] = math.log(b["plan_s"] / a["plan_s"]) / math.log(b["n"] / a["n"])
+    first, last = rows[0], rows[-1]
+    overall = (math.log(last["plan_s"] / first["plan_s"]) / math.log(last["n"] / first["n"])
+               if len(rows) > 1 else None)
+    return {"seed": seed, "sizes": rows, "exponent": overall}

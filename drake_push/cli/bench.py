@@ -10,7 +10,7 @@ from drake_push.bench.settings import CLUTTER, N_SCENES, QUICK_SCENES, SCENES, S
 from drake_push.cli.common import Command, add_json_flag, add_runner_options, add_seed, emit, int_in
 from drake_push.core.errors import InputError
 from drake_push.core.paths import output_dir, output_path
-from drake_push.viz.tables import format_fields, format_goals, format_table
+from drake_push.viz.tables import format_fields, format_goals, format_table, format_value
 
 
 def _clutter_bench_args(p: argparse.ArgumentParser) -> None:
@@ -293,6 +293,23 @@ def _search_table(out: dict) -> str:
     return "\n\n".join([format_table(rows), format_table(summary), shelf])
 
 
+def _components_args(parser: argparse.ArgumentParser) -> None:
+    from drake_push.bench.search import COMPONENT_SIZES  # loaded on use: keeps the CLI start-up fast
+    parser.add_argument("--sizes", type=int_in(2, 10_000), nargs="+", default=list(COMPONENT_SIZES),
+                        help="object counts, 2 to 10000 (default %(default)s)")
+    add_seed(parser)
+    add_json_flag(parser)
+
+
+def _components_run(args: argparse.Namespace) -> int:
+    from drake_push.bench.search import components_growth  # loaded on use: keeps the CLI start-up fast
+    out = components_growth(tuple(sorted(set(args.sizes))), args.seed)
+    emit(out, args.json, lambda o: "\n".join([format_table(o["sizes"]),
+                                              f"growth exponent {format_value(o['exponent'])}"
+                                              " (1: linear, 2: quadratic)"]))
+    return 0
+
+
 def _rearrangement_args(parser: argparse.ArgumentParser) -> None:
     add_json_flag(parser)
     add_seed(parser)
@@ -365,6 +382,9 @@ COMMANDS = [
     Command(name="search", group="bench",
             help="object search: greedy / A* / CC / random on random table scenes",
             add_arguments=_search_args, run=_search_run),
+    Command(name="components", group="bench",
+            help="object search: CC's planning time on n independent objects and its growth in n",
+            add_arguments=_components_args, run=_components_run),
     Command(name="rearrangement", group="bench",
             help="thesis ch. 4: pushing vs pick-and-place rearrangement (Table 4.1, figures, random set)",
             add_arguments=_rearrangement_args, run=_rearrangement_run),

@@ -80,7 +80,7 @@ def test_a_mutated_entry_is_a_valid_entry_or_rebuilt(data):
             if status.state != "hit":
                 for name, value in _build().items():
                     np.testing.assert_array_equal(got[name], value)
-            again, status = cache.load_or_build("fuzz", KEY, lambda: 1 / 0, expect=EXPECT)
+            _, status = cache.load_or_build("fuzz", KEY, lambda: 1 / 0, expect=EXPECT)
             assert status.state == "hit", status  # the rebuilt entry was stored
         finally:
             del os.environ["DRAKE_PUSH_CACHE"]

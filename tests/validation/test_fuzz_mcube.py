@@ -23,7 +23,8 @@ NAMES = sorted(_arrays())
 #: Replacement arrays: other dtypes, shapes and values, including what no loader should accept.
 ARRAYS = st.one_of(
     st.sampled_from([np.zeros((4, 3)), np.zeros((4, 2)), np.zeros(4), np.zeros((0, 3)), np.zeros((4, 3, 1)),
-                     np.zeros((5, 3)), np.full((4, 3), np.nan), np.full((4, 3), np.inf), np.full((4, 3), 1e308),
+                     np.zeros((5, 3)), np.full((4, 3), np.nan), np.full((4, 3), np.inf),
+                     np.full((4, 3), 1e308),
                      np.zeros((4, 3), complex), np.zeros((4, 3), bool), np.full((4, 3), "x"),
                      np.float64(0.25), np.float64(-1.0), np.float64(np.nan), np.int64(-5), np.int64(2**62),
                      np.str_("el"), np.str_("é" * 300), np.array(["a", "b"]), np.zeros((2**10, 3)),
