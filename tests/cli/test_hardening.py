@@ -6,6 +6,7 @@ import os
 import resource
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -303,3 +304,59 @@ def test_camera_images_replace_only_regular_files(tmp_path):
     (tmp_path / "look_01.png").write_text("old")
     _save_png(image, tmp_path / "look_01.png")
     assert (tmp_path / "look_01.png").read_bytes().startswith(b"\x89PNG")
+
+
+def _leaf_commands():
+    """(words, parser) of every command, from the CLI's own parser."""
+    import argparse
+
+    from drake_push.cli import build_parser
+
+    todo = [([], build_parser())]
+    while todo:
+        words, parser = todo.pop()
+        subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+        if not subs:
+            yield words, parser
+        for action in subs:
+            todo += [([*words, name], sub) for name, sub in action.choices.items()]
+
+
+SEEDED = sorted(" ".join(w) for w, p in _leaf_commands()
+                if any("--seed" in a.option_strings for a in p._actions))
+
+
+def test_every_seeded_command_is_listed():
+    assert len(SEEDED) >= 8 and {"search solve", "bench mpf", "calibrate pushes"} <= set(SEEDED)
+
+
+@pytest.mark.parametrize("command", SEEDED)
+@pytest.mark.parametrize("seed", ["-1", "4294967296", "1.5", "nan"])
+def test_every_seeded_command_refuses_a_bad_seed_before_work(capsys, command, seed):
+    words = command.split()
+    parser = dict((" ".join(w), p) for w, p in _leaf_commands())[command]
+    positionals = ["x" for a in parser._actions if not a.option_strings and a.nargs not in ("?", "*")]
+    extra = ["--object", "poptart_box"] if command == "calibrate pushes" else []
+    assert main([*words, *positionals, *extra, "--seed", seed]) == 2
+    assert "argument --seed: must be" in one_error_line(capsys)
+
+
+def test_an_interrupt_masked_as_another_exception_still_exits_130(monkeypatch, capsys):
+    """Python called from C++ (Drake's bindings) can turn the KeyboardInterrupt into, e.g., a
+    TypeError from pybind11's overload resolution: the signal handler's flag says what happened."""
+    import signal
+
+    import drake_push.cli as cli
+
+    def masked(argv):
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(1)
+        except KeyboardInterrupt:
+            raise TypeError("__init__(): incompatible constructor arguments") from None
+        return 0
+
+    monkeypatch.setattr(cli, "_main", masked)
+    assert cli.main(["demo"]) == 130
+    assert capsys.readouterr().err == "drake-push: interrupted\n"
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the handlers restored
