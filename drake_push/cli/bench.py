@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import argparse
 import dataclasses as dc
-import math
 
 from drake_push.bench.settings import CLUTTER, N_SCENES, QUICK_SCENES, SCENES, SCENES_PER_CATEGORY, SIZES
-from drake_push.cli.common import Command, add_json_flag, add_runner_options, add_seed, emit, int_in
+from drake_push.cli.common import Command, add_json_flag, add_runner_options, add_seed, emit, float_in, int_in
 from drake_push.core.errors import InputError
 from drake_push.core.paths import output_dir, output_path
 from drake_push.viz.tables import format_fields, format_goals, format_table, format_value
@@ -154,8 +153,8 @@ def _mpf_args(parser: argparse.ArgumentParser) -> None:
                         help="runs per set-up (default 200)")
     parser.add_argument("--particles", type=int_in(10, 1_000_000), default=None,
                         help="particles per filter (default 500)")
-    parser.add_argument("--contact-distance", type=float, default=None,
-                        help="m within which a patch reads contact (default 0.0005)")
+    parser.add_argument("--contact-distance", type=float_in(0.0, 0.05, "m", lo_open=True), default=None,
+                        help="m within which a patch reads contact, up to 0.05 (default 0.0005)")
     parser.add_argument("--sensor-error", type=float, default=None,
                         help="false-positive and false-negative rate per patch and reading (default 0)")
     parser.add_argument("-o", "--plot", default=None, metavar="PNG",
@@ -179,8 +178,6 @@ def _mpf_run(args: argparse.Namespace) -> int:
             raise InputError(f"--particles must be >= 10, got {args.particles}")
         cfg = dc.replace(cfg, particles=args.particles)
     if args.contact_distance is not None:
-        if not (math.isfinite(args.contact_distance) and args.contact_distance > 0):
-            raise InputError(f"--contact-distance must be > 0 m, got {args.contact_distance}")
         cfg = dc.replace(cfg, contact_distance=args.contact_distance)
     if args.sensor_error is not None:
         if not (0 <= args.sensor_error < 0.5):

@@ -107,6 +107,8 @@ def test_validate_mcube_with_a_non_finite_pose_is_one_line(tmp_path, capsys, bad
     (["bench", "mpf", "--seed", "-1"], "argument --seed"),
     (["bench", "mpf", "--particles", "1000000000"], "argument --particles: must be in [10, 1000000]"),
     (["bench", "clutter", "--scenes", "0"], "argument --scenes: must be in [1, 100000]"),
+    (["bench", "mpf", "--contact-distance", "1e300"], "argument --contact-distance: must be in (0, 0.05] m"),
+    (["bench", "components", "--sizes", "100000"], "argument --sizes: must be in [2, 10000]"),
     (["plot", "capture", "juice_bottle", "--distances", "0.1", "-1"],
      "argument --distances: must be in (0, 1] m"),
     (["plot", "capture", "juice_bottle", "--distances", "nan"], "argument --distances: must be in (0, 1] m"),
