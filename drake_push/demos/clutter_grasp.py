@@ -34,5 +34,7 @@ def run_clutter_demo(world: WorldModel, html: str | Path, meshcat=None, *,
     return {"scenario": str(source if source is not None else where), "html": res.get("html"), "mode": mode,
             "approach_deg": math.degrees(ev.direction), "offset_m": ev.offset,
             "push_distance_m": ev.push_distance, "moved": list(ev.moved),
+            # what moved in the run (simulated in physics, predicted in kinematic mode)
+            "moved_mm": res.get("moved_mm", {}),
             "planning_s": grasp.planning_s, "evaluations": grasp.evaluations,
             "target_grasped": res.get("target_grasped"), "wall_s": time.perf_counter() - start}

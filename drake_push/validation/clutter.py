@@ -133,8 +133,21 @@ def simulate_execution(scene, execution: Execution, meshcat=None, html: str | Pa
             out.update(_grasp_outcome(scene, execution, station, context))
         simulator.AdvanceTo(execution.motion.t_end)
         out["sim_wall_s"] = time.perf_counter() - start
+    out["moved_mm"] = _moved_mm(world, station, context, execution)
     if replay.path is not None:
         out["html"] = str(replay.path)
+    return out
+
+
+def _moved_mm(world, station, context, execution: Execution) -> dict[str, float]:
+    """How far each movable object ended from its start (mm): as simulated in physics mode, as
+    predicted (the replayed poses) in kinematic mode."""
+    pc = station.plant.GetMyContextFromRoot(context)
+    out = {}
+    for name in station.object_names:
+        end = (_object_planar(station.plant, pc, name) if station.mode == "physics"
+               else execution.object_poses[name][-1])
+        out[name] = round(1000 * float(np.hypot(*(end[:2] - world.objects[name].pose[:2]))), 1)
     return out
 
 

@@ -249,10 +249,17 @@ def test_execution_in_drake_physics(dbs):
                                "{name: can, type: soda_can, pose: {x: 0.80, y: 0.13}}"]), dbs, reach=REACH)
     grasp = plan(scene, "clutter")
     assert grasp.success, grasp.reason
-    out = simulate_execution(scene, execution_of(scene, grasp), mode="physics", time_step=2e-3)
+    ex = execution_of(scene, grasp)
+    out = simulate_execution(scene, ex, mode="physics", time_step=2e-3)
     assert out["target_grasped"], out
     assert out["hand_err_mm"] < 10.0
     assert set(out["obstacle_err_mm"]) == {"can"} and out["obstacle_err_mm"]["can"] < 15.0
+    # what moved, as simulated, against what the plan predicts (the can is shoved aside)
+    assert set(out["moved_mm"]) == {"target", "can"}
+    for name, moved in out["moved_mm"].items():
+        predicted = 1000 * np.hypot(*(ex.object_poses[name][-1][:2] - scene.world.objects[name].pose[:2]))
+        assert abs(moved - predicted) < 15.0, (name, moved, predicted)
+    assert out["moved_mm"]["can"] > 10.0
 
 
 def test_stacked_lookups_match_each_database(dbs):
