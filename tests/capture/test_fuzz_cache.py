@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 from drake_push.capture import cache
 from drake_push.core.errors import CacheWarning
 from tests.scenario.test_fuzz_loaders import WEIRD
-from tests.validation.test_fuzz_mcube import ARRAYS
+from tests.validation.test_fuzz_mcube import ARRAYS, mutate_bytes
 
 FUZZ = settings(max_examples=60, deadline=None, derandomize=True,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
@@ -43,16 +43,8 @@ def test_a_mutated_entry_is_a_valid_entry_or_rebuilt(data):
             arrays = _build()
             kind = data.draw(st.sampled_from(["truncate", "flip", "bytes", "array", "delete", "meta",
                                               "meta_text", "npy", "directory"]))
-            blob = bytearray(path.read_bytes())
-            if kind == "truncate":
-                path.write_bytes(bytes(blob[: data.draw(st.integers(0, len(blob) - 1))]))
-            elif kind == "flip":
-                for _ in range(data.draw(st.integers(1, 8))):
-                    i = data.draw(st.integers(0, len(blob) - 1))
-                    blob[i] ^= data.draw(st.integers(1, 255))
-                path.write_bytes(bytes(blob))
-            elif kind == "bytes":
-                path.write_bytes(data.draw(st.binary(max_size=4096)))
+            if kind in ("truncate", "flip", "bytes"):
+                path.write_bytes(mutate_bytes(data, path.read_bytes(), kind))
             elif kind in ("array", "delete"):  # another array under a checksum that matches it
                 name = data.draw(st.sampled_from(sorted(arrays)))
                 if kind == "array":

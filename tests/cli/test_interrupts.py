@@ -53,6 +53,27 @@ def _alive(pid: int) -> bool:
     return state != "Z"
 
 
+def _interrupt_when(proc: subprocess.Popen, working, what: str, sig=signal.SIGINT) -> tuple[str, str, float]:
+    """Wait (up to 60 s) until ``working()``, then send ``sig``; stdout, stderr and the seconds from
+    the signal to the exit. The process is killed if it outlives the test."""
+    try:
+        deadline = time.monotonic() + 60
+        while not working():
+            assert proc.poll() is None, proc.communicate()
+            assert time.monotonic() < deadline, what
+            time.sleep(0.05)
+        time.sleep(0.3)
+        assert proc.poll() is None, "the run ended before the interrupt"
+        sent = time.monotonic()
+        proc.send_signal(sig)
+        out, err = proc.communicate(timeout=10)
+        return out, err, time.monotonic() - sent
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+
+
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_signal_during_workers_stops_them_and_exits_130(tmp_path, sig):
     plot = tmp_path / "fig.png"
@@ -60,23 +81,13 @@ def test_signal_during_workers_stops_them_and_exits_130(tmp_path, sig):
         [sys.executable, "-m", "drake_push.cli", "bench", "search", "--quick", "--workers", "2",
          "--json", "--plot", str(plot)],
         cwd=tmp_path, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        # Working: the forkserver and at least two workers under it (the forkserver's children).
-        deadline = time.monotonic() + 60
-        while len(_descendants(proc.pid)) < 3:
-            assert proc.poll() is None, proc.communicate()
-            assert time.monotonic() < deadline, "the workers never started"
-            time.sleep(0.05)
-        time.sleep(0.3)
-        workers = _descendants(proc.pid)
-        sent = time.monotonic()
-        proc.send_signal(sig)
-        out, err = proc.communicate(timeout=10)
-        elapsed = time.monotonic() - sent
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.communicate()
+    workers: set[int] = set()
+
+    def working() -> bool:  # the forkserver and at least two workers under it (its children)
+        workers.update(_descendants(proc.pid))
+        return len(workers) >= 3
+
+    out, err, elapsed = _interrupt_when(proc, working, "the workers never started", sig)
     assert proc.returncode == 130, err
     assert elapsed < 3.0, elapsed
     assert err.strip().splitlines() == ["drake-push: interrupted"], err
@@ -144,22 +155,8 @@ def test_sigint_during_a_dask_run_cancels_and_exits_130(tmp_path):
             [sys.executable, "-m", "drake_push.cli", "bench", "search", "--quick", "--dask",
              cluster.scheduler_address, "--json", "--plot", str(plot)],
             cwd=tmp_path, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        try:
-            deadline = time.monotonic() + 60
-            while not scheduler.tasks:  # the cases are submitted
-                assert proc.poll() is None, proc.communicate()
-                assert time.monotonic() < deadline, "no case reached the scheduler"
-                time.sleep(0.05)
-            time.sleep(0.3)
-            assert proc.poll() is None, "the run ended before the interrupt"
-            sent = time.monotonic()
-            proc.send_signal(signal.SIGINT)
-            out, err = proc.communicate(timeout=10)
-            elapsed = time.monotonic() - sent
-        finally:
-            if proc.poll() is None:
-                proc.kill()
-                proc.communicate()
+        out, err, elapsed = _interrupt_when(proc, lambda: bool(scheduler.tasks),
+                                            "no case reached the scheduler")
         assert proc.returncode == 130, err
         assert elapsed < 2.0, elapsed
         assert err.strip().splitlines() == ["drake-push: interrupted"], err

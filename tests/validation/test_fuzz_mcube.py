@@ -34,6 +34,18 @@ ARRAYS = st.one_of(
 )
 
 
+def mutate_bytes(data, blob: bytes, kind: str) -> bytes:
+    """``blob`` truncated, with 1 to 8 bytes flipped, or replaced by other bytes (``kind``)."""
+    if kind == "truncate":
+        return blob[: data.draw(st.integers(0, len(blob) - 1))]
+    if kind == "flip":
+        out = bytearray(blob)
+        for _ in range(data.draw(st.integers(1, 8))):
+            out[data.draw(st.integers(0, len(out) - 1))] ^= data.draw(st.integers(1, 255))
+        return bytes(out)
+    return data.draw(st.binary(max_size=2048))
+
+
 def _loads_or_one_line(directory: Path) -> None:
     try:
         load(directory)
@@ -64,24 +76,17 @@ def test_record_array_mutations(data):
 def test_record_file_mutations(data):
     with tempfile.TemporaryDirectory() as tmp:
         directory, record = _dir(Path(tmp))
-        blob = bytearray(record.read_bytes())
+        blob = record.read_bytes()
         kind = data.draw(st.sampled_from(["truncate", "flip", "random", "empty", "directory", "npy",
                                           "second"]))
-        if kind == "truncate":
-            record.write_bytes(bytes(blob[: data.draw(st.integers(0, len(blob) - 1))]))
-        elif kind == "flip":
-            for _ in range(data.draw(st.integers(1, 8))):
-                i = data.draw(st.integers(0, len(blob) - 1))
-                blob[i] ^= data.draw(st.integers(1, 255))
-            record.write_bytes(bytes(blob))
-        elif kind == "random":
-            record.write_bytes(data.draw(st.binary(max_size=2048)))
+        if kind in ("truncate", "flip", "random"):
+            record.write_bytes(mutate_bytes(data, blob, kind))
         elif kind == "empty":
             record.write_bytes(b"")
         elif kind == "directory":
             record.unlink()
             record.mkdir()
-            (record / "x.npz").write_bytes(bytes(blob))
+            (record / "x.npz").write_bytes(blob)
         elif kind == "npy":
             with open(record, "wb") as f:
                 np.save(f, data.draw(ARRAYS))
