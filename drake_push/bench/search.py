@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 import shapely
 
+from drake_push.bench.settings import COMPONENT_SIZES
 from drake_push.core.errors import InputError
 from drake_push.core.objects import furniture_type, object_type
 from drake_push.core.world import place
@@ -266,10 +267,6 @@ def plot(out: dict, path: str | Path) -> None:
     fig.tight_layout()
     path = save_figure(fig, path, dpi=120)
     plt.close(fig)
-
-
-#: Object counts of ``bench components`` (the issue's 1,000 to 10,000).
-COMPONENT_SIZES = (1000, 2000, 5000, 10000)
 
 
 #: Every this-many-th object of :func:`independent_problem` hides a volume of its own: the problem's

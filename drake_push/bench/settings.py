@@ -14,3 +14,6 @@ SIZES = (4, 6, 8, 10, 12)
 SCENES = 400
 
 QUICK_SCENES = 12
+
+#: Object counts of ``bench components`` (the issue's 1,000 to 10,000 independent objects).
+COMPONENT_SIZES = (1000, 2000, 5000, 10000)

@@ -5,7 +5,15 @@ from __future__ import annotations
 import argparse
 import dataclasses as dc
 
-from drake_push.bench.settings import CLUTTER, N_SCENES, QUICK_SCENES, SCENES, SCENES_PER_CATEGORY, SIZES
+from drake_push.bench.settings import (
+    CLUTTER,
+    COMPONENT_SIZES,
+    N_SCENES,
+    QUICK_SCENES,
+    SCENES,
+    SCENES_PER_CATEGORY,
+    SIZES,
+)
 from drake_push.cli.common import Command, add_json_flag, add_runner_options, add_seed, emit, float_in, int_in
 from drake_push.core.errors import InputError
 from drake_push.core.paths import output_dir, output_path
@@ -291,7 +299,6 @@ def _search_table(out: dict) -> str:
 
 
 def _components_args(parser: argparse.ArgumentParser) -> None:
-    from drake_push.bench.search import COMPONENT_SIZES  # loaded on use: keeps the CLI start-up fast
     parser.add_argument("--sizes", type=int_in(2, 10_000), nargs="+", default=list(COMPONENT_SIZES),
                         help="object counts, 2 to 10000 (default %(default)s)")
     add_seed(parser)

@@ -128,7 +128,7 @@ def _mcube_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--limit-surface", choices=("ellipsoid", "exact"), default="ellipsoid",
                    help="the model's ellipsoidal limit surface (default) or the exact one of "
                    "the same uniform pressure (slower; separates the ellipsoid's error)")
-    p.add_argument("--calibrate", type=float_in(0.0, 1.0, lo_open=True), default=None, metavar="FRACTION",
+    p.add_argument("--calibrate", type=float, default=None, metavar="FRACTION",  # (0, 1): checked first
                    help="calibrate the model on a seeded random FRACTION of each group's records "
                    "and report errors (ours and Zhou's) on the others only")
     p.add_argument("--bootstrap", type=int_in(0, 10_000), default=None,
