@@ -126,3 +126,33 @@ def test_scenario_camera_renders_the_scene(world):
     labels = set(np.unique(diagram.GetOutputPort("camera_label_image").Eval(context).data).tolist())
     for name in station.object_names:
         assert int(station.plant.GetBodyByName(name).index()) in labels, name
+
+
+def test_physics_objects_rest_without_turning():
+    """Objects rest on pressure patches (compliant hydroelastic on rigid furniture): under point
+    contact a box on the table touches at one point and creeps in yaw (0.6 deg in the first
+    second here, 4 deg by the third), which the rearrangement validation read as disturbances."""
+    text = textwrap.dedent("""\
+        robot: {base: {xyz: [0, 0, 0.6]}}
+        furniture:
+          - {name: table, type: table, pose: {x: 0.85, y: 0.0, theta_deg: 0}}
+        objects:
+          - {name: box, type: large_box, pose: {x: 0.7, y: -0.25, theta_deg: 0}}
+          - {name: can, type: soda_can, pose: {x: 0.8, y: 0.1, theta_deg: 0}}
+        simulation: {object_mode: physics}
+        """)
+    world = build_world(loads_scenario(text, "rest.yaml"), "rest.yaml")
+    diagram, station = make_station(world)
+    plant = station.plant
+    context = diagram.CreateDefaultContext()
+    plant_context = plant.GetMyContextFromRoot(context)
+    q_arm = plant.GetPositions(plant_context, station.robot.arm)
+    diagram.GetInputPort("arm_desired_state").FixValue(context, np.concatenate([q_arm, 0 * q_arm]))
+    n_hand = plant.get_desired_state_input_port(station.robot.hand).size()
+    diagram.GetInputPort("hand_desired_state").FixValue(context, np.zeros(n_hand))
+    Simulator(diagram, context).AdvanceTo(1.0)
+    for name, xy in (("box", [0.7, -0.25]), ("can", [0.8, 0.1])):
+        X_WO = plant.GetBodyByName(name).EvalPoseInWorld(plant_context)
+        np.testing.assert_allclose(X_WO.translation()[:2], xy, atol=1e-3)
+        yaw = np.arctan2(X_WO.rotation().matrix()[1, 0], X_WO.rotation().matrix()[0, 0])
+        assert abs(np.degrees(yaw)) < 0.1, (name, np.degrees(yaw))

@@ -282,6 +282,38 @@ def _geometry_xml(kind: str, size) -> str:
 
 
 @dc.dataclass(frozen=True)
+class Hydroelastic:
+    """Hydroelastic proximity properties for a body's collision geometry (Drake's SDFormat tags).
+
+    Physics mode gives the objects compliant and the furniture rigid hydroelastic geometry, so an
+    object's base presses on its support over a pressure patch: friction over a patch resists
+    turning (the limit surface's torque). Under point contact a box or can on a table touches at
+    one point, has no torsional friction, and creeps in yaw while it rests."""
+
+    compliant: bool
+    #: Pa; stiff enough that a 3 kg object sinks well under a millimetre.
+    modulus: float = 1e6
+    #: m; the tessellation of curved compliant shapes (and of rigid cylinders).
+    resolution: float = 0.01
+    #: s/m, Hunt-Crossley.
+    dissipation: float = 1.0
+
+    def xml(self) -> str:
+        if self.compliant:
+            return ("<drake:compliant_hydroelastic/>"
+                    f"<drake:hydroelastic_modulus>{self.modulus:g}</drake:hydroelastic_modulus>"
+                    f"<drake:mesh_resolution_hint>{self.resolution:g}</drake:mesh_resolution_hint>"
+                    f"<drake:hunt_crossley_dissipation>{self.dissipation:g}</drake:hunt_crossley_dissipation>")
+        return ("<drake:rigid_hydroelastic/>"
+                f"<drake:mesh_resolution_hint>{self.resolution:g}</drake:mesh_resolution_hint>")
+
+
+#: The objects' and the furniture's (and obstacles', pedestal's) contact in physics mode.
+OBJECT_HYDROELASTIC = Hydroelastic(compliant=True)
+FURNITURE_HYDROELASTIC = Hydroelastic(compliant=False, resolution=0.02)
+
+
+@dc.dataclass(frozen=True)
 class SdfShape:
     """One primitive of a rigid body: ``kind`` box (size x, y, z) or cylinder (radius, length)."""
 
@@ -299,15 +331,17 @@ def single_body_sdf(
     mass: float = 1.0,
     com=(0.0, 0.0, 0.0),
     inertia: np.ndarray | None = None,
+    hydroelastic: Hydroelastic | None = None,
 ) -> str:
     """An SDFormat model with one body ``<model_name>`` (its frame = the model frame) made of
-    ``shapes``, each a collision (friction ``mu`` if given) and a matching visual."""
+    ``shapes``, each a collision (friction ``mu`` and ``hydroelastic`` properties if given) and a
+    matching visual."""
     inertia = np.eye(3) * 0.01 * mass if inertia is None else inertia
-    friction = "" if mu is None else (
-        "<drake:proximity_properties>"
-        f"<drake:mu_dynamic>{mu:g}</drake:mu_dynamic><drake:mu_static>{mu:g}</drake:mu_static>"
-        "</drake:proximity_properties>"
-    )
+    props = "" if mu is None else (
+        f"<drake:mu_dynamic>{mu:g}</drake:mu_dynamic><drake:mu_static>{mu:g}</drake:mu_static>")
+    if hydroelastic is not None:
+        props += hydroelastic.xml()
+    friction = f"<drake:proximity_properties>{props}</drake:proximity_properties>" if props else ""
     parts = []
     for shape in shapes:
         pose = " ".join(f"{v:g}" for v in shape.center) + " 0 0 0"
@@ -333,7 +367,7 @@ def single_body_sdf(
 """
 
 
-def object_sdf(t: ObjectType, model_name: str) -> str:
+def object_sdf(t: ObjectType, model_name: str, hydroelastic: Hydroelastic | None = None) -> str:
     """An SDFormat model of one object: a single body ``<model_name>`` with one
     collision and one visual primitive per part, its frame = the object frame O."""
     shapes = [
@@ -342,10 +376,12 @@ def object_sdf(t: ObjectType, model_name: str) -> str:
                  (p.xy[0], p.xy[1], 0.5 * (p.z[0] + p.z[1])))
         for i, p in enumerate(t.parts)
     ]
-    return single_body_sdf(model_name, shapes, t.rgba, t.mu_support, t.mass, t.center_of_mass, t.inertia())
+    return single_body_sdf(model_name, shapes, t.rgba, t.mu_support, t.mass, t.center_of_mass, t.inertia(),
+                           hydroelastic)
 
 
-def furniture_sdf(t: FurnitureType, model_name: str, mu: float = 0.4) -> str:
+def furniture_sdf(t: FurnitureType, model_name: str, mu: float = 0.4,
+                  hydroelastic: Hydroelastic | None = None) -> str:
     """An SDFormat model of a furniture piece: one body of boxes, frame = F (to be welded)."""
     shapes = [SdfShape(b.name, "box", tuple(b.size), tuple(b.center)) for b in t.boxes]
-    return single_body_sdf(model_name, shapes, t.rgba, mu, mass=10.0)
+    return single_body_sdf(model_name, shapes, t.rgba, mu, mass=10.0, hydroelastic=hydroelastic)
