@@ -20,7 +20,10 @@ Unknown parameters: s_star is the largest over a grid of (pressure kind,
 mu_c) (the intersection of the regions). For a cylinder, thesis appendix A
 says rim pressure and the highest mu_c give a region contained in every other
 one; ``params="appendix_a"`` uses that single case (a test checks it against
-the intersection). Rotationally symmetric objects get a 2-D region (one theta),
+the intersection). A calibrated object (``RegionSpec.calibration``, from its
+type's ``calibration:`` file) runs over the corners of its calibrated centre of
+friction, c and mu_c intervals instead (:meth:`CalibratedParameters.cases`).
+Rotationally symmetric objects get a 2-D region (one theta),
 a box one over theta in [0, pi), others over [0, 2 pi).
 
 The simulator is stepped in chunks; a sample leaves the batch once it is
@@ -47,6 +50,7 @@ from drake_push.capture.geometry import (
 )
 from drake_push.capture.grasp import GRASP_MARGIN, GraspZone
 from drake_push.core import se2
+from drake_push.core.calibrated import CalibratedParameters
 from drake_push.core.errors import InputError
 from drake_push.core.geometry import ccw
 from drake_push.core.objects import ObjectType, object_type
@@ -97,6 +101,8 @@ class RegionSpec:
     #: "appendix_a" (cylinders: rim + highest mu_c), "grid" (all pressure kinds x mu_c
     #: in {low, high}), or an explicit tuple of (pressure, mu_c) pairs.
     params: str | tuple = "grid"
+    #: A calibrated object's parameters (replace ``params``): their values are in the cache key.
+    calibration: CalibratedParameters | None = None
 
 
 @dc.dataclass
@@ -110,16 +116,27 @@ class CaptureRegion:
     x_contact: np.ndarray  # (ny, nt) m; -inf where the hand misses the object
     s_star: np.ndarray  # (ny, nt) m; inf where no push up to d_max captures
     outcome: np.ndarray  # (ny, nt) int8 of OUTCOMES (for the worst parameter case)
-    params: list[tuple[str, float]]
+    params: list[tuple[str, float]]  # (pressure, mu_c) per case; "calibrated" with case_c / case_centre
     #: (ny, nt, 3): over the push from first contact and every parameter case, the
     #: smallest and largest y and the largest x of O relative to the hand (m).
     envelope: np.ndarray = dc.field(default_factory=lambda: np.zeros((0, 0, 3)))
     build_s: float = 0.0
     cache_state: str = ""
+    #: Calibrated cases only: each case's c (m) and centre of friction in O (m), (n_cases,), (n_cases, 2).
+    case_c: np.ndarray | None = None
+    case_centre: np.ndarray | None = None
 
     @property
     def d_max(self) -> float:
         return self.spec.d_max
+
+    def case_model(self, k: int) -> dict:
+        """The ``simulate_push`` keyword arguments (mu_c, pressure, c, centre) of case ``k``."""
+        pressure, mu = self.params[k]
+        if self.case_c is None:
+            return {"mu_c": mu, "pressure": pressure}
+        return {"mu_c": mu, "pressure": "uniform", "c": float(self.case_c[k]),
+                "centre": np.asarray(self.case_centre[k], dtype=float)}
 
     @property
     def round(self) -> bool:
@@ -236,17 +253,21 @@ class CaptureRegion:
         return self.min_push_distance(X_hO) <= D
 
     def to_arrays(self) -> dict[str, np.ndarray]:
-        return {"y": self.y, "theta": self.theta, "period": np.array(self.period),
-                "x_contact": self.x_contact, "s_star": self.s_star, "outcome": self.outcome,
-                "params_mu": np.array([m for _, m in self.params]),
-                "params_pressure": np.array([p for p, _ in self.params]),
-                "build_s": np.array(self.build_s), "envelope": self.envelope}
+        out = {"y": self.y, "theta": self.theta, "period": np.array(self.period),
+               "x_contact": self.x_contact, "s_star": self.s_star, "outcome": self.outcome,
+               "params_mu": np.array([m for _, m in self.params]),
+               "params_pressure": np.array([p for p, _ in self.params]),
+               "build_s": np.array(self.build_s), "envelope": self.envelope}
+        if self.case_c is not None:
+            out |= {"case_c": self.case_c, "case_centre": self.case_centre}
+        return out
 
     @classmethod
     def from_arrays(cls, spec: RegionSpec, a: dict[str, np.ndarray], cache_state: str = "") -> CaptureRegion:
         params = [(str(p), float(m)) for p, m in zip(a["params_pressure"], a["params_mu"], strict=True)]
         return cls(spec, a["y"], a["theta"], float(a["period"]), a["x_contact"], a["s_star"],
-                   a["outcome"], params, a["envelope"], float(a["build_s"]), cache_state)
+                   a["outcome"], params, a["envelope"], float(a["build_s"]), cache_state,
+                   a.get("case_c"), a.get("case_centre"))
 
 
 def _right_chain(hull: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -272,6 +293,7 @@ def _chain_x(chain: tuple[np.ndarray, np.ndarray], y: np.ndarray) -> np.ndarray:
 
 
 def parameter_cases(otype: ObjectType, params: str | tuple) -> list[tuple[str, float]]:
+    """The (pressure kind, mu_c) cases of an uncalibrated object (see :class:`RegionSpec`)."""
     lo, hi = otype.mu_c
     if params == "appendix_a":
         if theta_period(otype) != 0.0:
@@ -290,9 +312,18 @@ def _hand(spec: RegionSpec):
     return polys
 
 
+def spec_key(spec) -> dict:
+    """A region or database spec as a cache key: every field, the calibration's values
+    included (left out when None, so that uncalibrated keys are those of before)."""
+    out = dc.asdict(spec)
+    if out.get("calibration", 0) is None:
+        del out["calibration"]
+    return out
+
+
 def cache_key(spec: RegionSpec, otype: ObjectType, hand_polygons) -> dict:
     return {
-        "spec": dc.asdict(spec),
+        "spec": spec_key(spec),
         "object": {"parts": [dc.asdict(p) for p in otype.parts], "pressure": otype.pressure,
                    "mu_c": otype.mu_c},
         "hand": [np.round(p, 9) for p in hand_polygons],
@@ -338,7 +369,13 @@ def _build(spec: RegionSpec, otype: ObjectType, hand_polygons) -> CaptureRegion:
     if period and not math.isclose(len(theta) * spec.dtheta, period, rel_tol=1e-9):
         raise InputError(f"capture region: dtheta must divide the period {period:.4f} rad")
     xc = np.column_stack([x_contact(hand_polygons, parts, y, t) for t in theta])
-    cases = parameter_cases(otype, spec.params)
+    if spec.calibration is None:
+        cases = parameter_cases(otype, spec.params)
+        models = [(p, None, None, m) for p, m in cases]
+    else:
+        models = [("uniform", centre, c, m)
+                  for centre, c, m in spec.calibration.cases(period, footprint.centroid)]
+        cases = [("calibrated", m) for *_, m in models]
     zone = GraspZone.from_hand(hand_polygons, spec.margin) if spec.kind == "push" else None
     if spec.kind == "push":
         criterion = _grasp_criterion(zone, otype)
@@ -352,11 +389,13 @@ def _build(spec: RegionSpec, otype: ObjectType, hand_polygons) -> CaptureRegion:
     s_star = np.full((len(cases), *xc.shape), np.inf)
     outcome = np.full((len(cases), *xc.shape), MISSED, dtype=np.int8)
     env = np.zeros((len(cases), *xc.shape, 3))
-    for pressure in sorted({p for p, _ in cases}):
-        idx = [k for k, (p, _) in enumerate(cases) if p == pressure]
-        mus = np.repeat([cases[k][1] for k in idx], len(X0))
-        s, o, e = simulate_captures(footprint, pusher, np.tile(X0, (len(idx), 1)), mus, pressure, criterion,
-                                    spec, R, period == 0)
+    for group in sorted({m[:2] for m in models}, key=repr):  # one batch per pressure and centre
+        idx = [k for k, m in enumerate(models) if m[:2] == group]
+        mus = np.repeat([models[k][3] for k in idx], len(X0))
+        cs = None if group[1] is None else np.repeat([models[k][2] for k in idx], len(X0))
+        s, o, e = simulate_captures(footprint, pusher, np.tile(X0, (len(idx), 1)), mus, group[0], criterion,
+                                    spec, R, period == 0, c=cs,
+                                    centre=None if group[1] is None else np.asarray(group[1]))
         for n, k in enumerate(idx):
             part = slice(n * len(X0), (n + 1) * len(X0))
             s_star[k][hit], outcome[k][hit], env[k][hit] = s[part], o[part], e[part]
@@ -364,6 +403,9 @@ def _build(spec: RegionSpec, otype: ObjectType, hand_polygons) -> CaptureRegion:
     out = np.take_along_axis(outcome, worst[None], axis=0)[0]
     envelope = np.stack([env[..., 0].min(0), env[..., 1].max(0), env[..., 2].max(0)], -1)
     region = CaptureRegion(spec, y, theta, period, xc, s_star.max(axis=0), out, cases, envelope)
+    if spec.calibration is not None:
+        region.case_c = np.array([m[2] for m in models])
+        region.case_centre = np.array([m[1] for m in models])
     region.build_s = time.perf_counter() - start
     return region
 
@@ -389,14 +431,15 @@ def _sweep_criterion(hand_polygons, otype: ObjectType):
 
 
 def simulate_captures(footprint, pusher, X0: np.ndarray, mu: np.ndarray, pressure: str, criterion,
-                      spec: RegionSpec, R: float, round_object: bool, c: np.ndarray | None = None
-                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                      spec: RegionSpec, R: float, round_object: bool, c: np.ndarray | None = None,
+                      centre: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Push every pose X0 (M, 3) (in h, hand starting at the origin) up to spec.d_max.
 
-    ``c`` (M,): per-sample limit-surface c overriding ``pressure``'s (whose centre
-    of friction is used). Returns s_star (M,) (push distance after which ``criterion`` holds to the end;
-    inf if it does not hold at the end), outcome codes (M,), and the envelope
-    (M, 3): smallest and largest y and largest x of O relative to the hand.
+    ``c`` (M,): per-sample limit-surface c overriding ``pressure``'s; ``centre`` (2,):
+    the centre of friction in O (default: ``pressure``'s). Returns s_star (M,) (push
+    distance after which ``criterion`` holds to the end; inf if it does not hold at the
+    end), outcome codes (M,), and the envelope (M, 3): smallest and largest y and largest
+    x of O relative to the hand.
     """
     M = len(X0)
     s_star = np.full(M, np.inf)
@@ -412,7 +455,7 @@ def simulate_captures(footprint, pusher, X0: np.ndarray, mu: np.ndarray, pressur
         L = min(spec.chunk, spec.d_max - s)
         path = straight_path(np.array([s, 0.0, 0.0]), L, spec.step)
         r = simulate_push(footprint, pusher, path, X[active], mu_c=mu[active], pressure=pressure,
-                          c=None if c is None else c[active], max_step=spec.step)
+                          c=None if c is None else c[active], centre=centre, max_step=spec.step)
         rel = r.poses.copy()
         rel[..., 0] -= path[None, :, 0]
         ok = criterion(rel, r.n_contacts)
@@ -454,21 +497,34 @@ def simulate_captures(footprint, pusher, X0: np.ndarray, mu: np.ndarray, pressur
     return s_star, outcome, env
 
 
-def grasp_region_spec(object_name: str, preshape: Preshape, push_height: float = PUSH_HEIGHT,
+def grasp_region_spec(obj: str | ObjectType, preshape: Preshape, push_height: float = PUSH_HEIGHT,
                       d_max: float = D_MAX) -> RegionSpec:
     """The spec of the capture region the grasp planners use for an object at a preshape (and so
     the one ``plot capture`` and ``validate capture`` show): the object's height band at the push
-    height, the default grid, appendix A's single parameter case for round objects."""
-    otype = object_type(object_name)
+    height, the default grid, appendix A's single parameter case for round objects; the
+    calibrated intervals' corners for a calibrated object (``obj``: a type name, or a type, e.g.
+    a scenario object's, whose ``calibration`` may differ from the catalogue's)."""
+    otype = object_type(obj) if isinstance(obj, str) else obj
     band = (-push_height, otype.height - push_height)
     params = "appendix_a" if theta_period(otype) == 0.0 else "grid"
-    return RegionSpec(otype.name, preshape.spread, preshape.proximal, band, d_max=d_max, params=params)
+    return RegionSpec(otype.name, preshape.spread, preshape.proximal, band, d_max=d_max, params=params,
+                      calibration=otype.calibrated())
 
 
-def region_for(object_name: str, proximal: float = DEFAULT_PROXIMAL, d_max: float = D_MAX,
+def region_for(obj: str | ObjectType, proximal: float = DEFAULT_PROXIMAL, d_max: float = D_MAX,
                push_height: float = PUSH_HEIGHT) -> CaptureRegion:
     """The capture region the planners use for an object at the preshape (0, ``proximal``)."""
-    return capture_region(grasp_region_spec(object_name, Preshape(0.0, proximal), push_height, d_max))
+    return capture_region(grasp_region_spec(obj, Preshape(0.0, proximal), push_height, d_max))
+
+
+def region_area(region: CaptureRegion, distance: float) -> float:
+    """Area (m^2) of the region's (x, y) slice for a push of ``distance``, averaged over its
+    thetas: how much initial position uncertainty one push of that length captures."""
+    areas = []
+    for j in range(len(region.theta)):
+        _, lo, hi = region_outline(region, distance, j)
+        areas.append(float(np.sum(hi - lo)) * region.spec.dy)
+    return float(np.mean(areas))
 
 
 def region_outline(region, distance: float, theta_index: int = 0):

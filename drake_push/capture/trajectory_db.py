@@ -8,7 +8,11 @@ theta (``dtheta``, 10 deg, over the object's symmetry period), the object
 starting ``START_GAP`` ahead of its first-contact position ``x_contact(y, theta)``.
 Each trajectory covers a push of ``length`` (0.5 m) and is stored every ``ds``
 (5 mm) of hand travel, once per pressure distribution (periphery and centre)
-at mu_c = 0.6, in the frame h0 of the hand at the start of the push.
+at mu_c = 0.6, in the frame h0 of the hand at the start of the push. A calibrated
+object (``TrajectorySpec.calibration``) has the same two variants from its
+calibration instead: the ends of its c interval (the spread that periphery and
+centre pressure bracket), at its calibrated centre of friction and the top of
+its mu_c interval.
 
 Linearity of the push (nothing moves before the hand touches the object, and
 the quasi-static motion depends only on the relative pose) turns this one long
@@ -43,8 +47,9 @@ from drake_push.capture.geometry import (
     x_contact,
 )
 from drake_push.capture.grasp import GRASP_MARGIN, GraspZone
-from drake_push.capture.region import PUSH_HEIGHT
+from drake_push.capture.region import PUSH_HEIGHT, spec_key
 from drake_push.core import se2
+from drake_push.core.calibrated import CalibratedParameters
 from drake_push.core.errors import InputError
 from drake_push.core.objects import ObjectType, object_type
 from drake_push.core.robot_facts import Preshape
@@ -77,6 +82,18 @@ class TrajectorySpec:
     pressures: tuple[str, ...] = ("rim", "centre")
     mu_c: float = 0.6
     margin: float = GRASP_MARGIN  # grasp-zone margin of the grasp criterion
+    #: A calibrated object's parameters (replace ``pressures`` and ``mu_c``; in the cache key).
+    calibration: CalibratedParameters | None = None
+
+    def variants(self) -> list[tuple[str, dict]]:
+        """(label, ``simulate_push`` keyword arguments) of each stored variant."""
+        cal = self.calibration
+        if cal is None:
+            return [(p, {"pressure": p, "mu_c": self.mu_c}) for p in self.pressures]
+        centre = np.asarray(cal.centre, dtype=float)
+        return [(f"calibrated c={1000 * c:.3g} mm", {"pressure": "uniform", "mu_c": cal.mu_range[1],
+                                                   "c": c, "centre": centre})
+                for c in (cal.c_range[1], cal.c_range[0])]
 
     @property
     def band(self) -> tuple[float, float]:
@@ -115,7 +132,8 @@ class TrajectoryDB:
 
     @property
     def pressures(self) -> tuple[str, ...]:
-        return self.spec.pressures
+        """The variants' labels (pressure kinds; for a calibrated object, its c values)."""
+        return tuple(label for label, _ in self.spec.variants())
 
     @property
     def s(self) -> np.ndarray:
@@ -245,7 +263,7 @@ def contact_extent(hand, parts, y: np.ndarray, theta: float) -> tuple[np.ndarray
 
 def cache_key(spec: TrajectorySpec, otype: ObjectType, hand) -> dict:
     return {
-        "spec": dc.asdict(spec),
+        "spec": spec_key(spec),
         "object": {"parts": [dc.asdict(p) for p in otype.parts]},
         "hand": [np.round(p, 9) for p in hand],
         "code": cache.source_digest(simulate, lcp, collision, contact, limit_surface, geometry, grasp),
@@ -313,12 +331,13 @@ def _build(spec: TrajectorySpec, otype: ObjectType, hand) -> TrajectoryDB:
     zone = GraspZone.from_hand(hand, spec.margin)
     com = otype.center_of_mass[:2]
     K = round(spec.length / spec.ds) + 1
-    poses = np.zeros((len(spec.pressures), len(X0), K, 3), dtype=np.float32)
-    grasp_s = np.full((len(spec.pressures), len(X0)), np.inf)
-    jam_s = np.full((len(spec.pressures), len(X0)), np.inf)
+    variants = spec.variants()
+    poses = np.zeros((len(variants), len(X0), K, 3), dtype=np.float32)
+    grasp_s = np.full((len(variants), len(X0)), np.inf)
+    jam_s = np.full((len(variants), len(X0)), np.inf)
     s = np.arange(K) * spec.ds
-    for p, pressure in enumerate(spec.pressures):
-        traj, jam = simulate_alone(otype, pusher, X0, pressure, spec, R)
+    for p, (_, model) in enumerate(variants):
+        traj, jam = simulate_alone(otype, pusher, X0, model, spec, R)
         poses[p] = traj
         jam_s[p] = jam
         rel = traj.copy()
@@ -334,10 +353,11 @@ def _build(spec: TrajectorySpec, otype: ObjectType, hand) -> TrajectoryDB:
     return db
 
 
-def simulate_alone(otype: ObjectType, pusher, X0: np.ndarray, pressure: str, spec: TrajectorySpec,
+def simulate_alone(otype: ObjectType, pusher, X0: np.ndarray, model: dict, spec: TrajectorySpec,
                    R: float) -> tuple[np.ndarray, np.ndarray]:
     """Push every pose X0 (M, 3) in h (hand starting at the origin) for ``spec.length`` with
-    ``pressure`` and ``spec.mu_c``; poses (M, K, 3) every ``spec.ds`` and the jam travel (M,)."""
+    the variant ``model`` (``simulate_push`` keywords: pressure, mu_c, maybe c and centre);
+    poses (M, K, 3) every ``spec.ds`` and the jam travel (M,)."""
     footprint = otype.footprint()
     M = len(X0)
     K = round(spec.length / spec.ds) + 1
@@ -355,8 +375,7 @@ def simulate_alone(otype: ObjectType, pusher, X0: np.ndarray, pressure: str, spe
         n = min(per_chunk, K - 1 - k)
         s0 = k * spec.ds
         path = straight_path(np.array([s0, 0.0, 0.0]), n * spec.ds, spec.step)
-        r = simulate_push(footprint, pusher, path, X[active], mu_c=spec.mu_c, pressure=pressure,
-                          max_step=spec.step)
+        r = simulate_push(footprint, pusher, path, X[active], max_step=spec.step, **model)
         stored = r.poses[:, ::every]  # (A, n + 1, 3)
         out[active, k + 1:k + n + 1] = stored[:, 1:]
         X[active] = r.final_poses

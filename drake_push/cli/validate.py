@@ -15,6 +15,9 @@ def _capture_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--object", default="juice_bottle")
     parser.add_argument("--distance", type=float, default=0.1, help="push distance (m, default %(default)s)")
     parser.add_argument("--plot", default=None, help="write a Fig. 2.5a-like figure here")
+    parser.add_argument("--calibration", default=None, metavar="YAML",
+                        help="a 'calibrate pushes' file of the object: its calibrated region, mu_c drawn "
+                             "in its calibrated interval")
     add_json_flag(parser)
     add_seed(parser)
     add_runner_options(parser)
@@ -26,7 +29,7 @@ def _capture_run(args: argparse.Namespace) -> int:
         raise InputError(f"--distance must be in (0, 1] m, got {args.distance}")
     plot = output_path(args.plot, "--plot", figure=True) if args.plot else None
     out = validate_capture(args.object, args.distance, seed=args.seed, workers=args.workers, dask=args.dask,
-                           plot=plot)
+                           plot=plot, calibration=args.calibration)
     emit(out, args.json, format_fields)
     return 0
 

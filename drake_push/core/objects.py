@@ -22,6 +22,7 @@ from shapely.geometry.base import BaseGeometry
 
 from drake_push import MODELS_DIR
 from drake_push.core import footprint as fp
+from drake_push.core.calibrated import CalibratedParameters, load_calibrated
 from drake_push.core.errors import InputError
 
 PRESSURE_KINDS = ("uniform", "rim", "centre")
@@ -84,7 +85,21 @@ class ObjectType:
     graspable: bool = True
     liftable: bool = True
     rgba: list[float] = dc.field(default_factory=lambda: [0.5, 0.5, 0.5, 1.0])
+    #: A ``drake-push calibrate pushes`` file (relative to the catalogue's folder): its centre of
+    #: friction, c and mu_c intervals replace ``pressure`` and ``mu_c`` in the planners.
+    calibration: str | None = None
     name: str = ""  # filled from the catalogue key
+
+    def calibrated(self) -> CalibratedParameters | None:
+        """The calibrated parameters of :attr:`calibration` (None: uncalibrated)."""
+        if self.calibration is None:
+            return None
+        return load_calibrated(self.calibration, self.name, self.footprint())
+
+    def with_calibration(self, path: str | Path, where: str = "calibration") -> "ObjectType":
+        """A copy of this type calibrated by the file ``path`` (checked now: InputError)."""
+        load_calibrated(path, self.name, self.footprint(), where)
+        return dc.replace(self, calibration=str(Path(path).resolve()))
 
     @property
     def height(self) -> float:
@@ -194,7 +209,10 @@ def object_types(path: Path = MODELS_DIR / "objects.yaml") -> dict[str, ObjectTy
     types = _load(_ObjectCatalog, path).object_types
     for name, t in types.items():
         t.name = name
-        _validate_object_type(t, f"{path.name}: object_types.{name}")
+        where = f"{path.name}: object_types.{name}"
+        _validate_object_type(t, where)
+        if t.calibration is not None:
+            types[name] = t.with_calibration(Path(path).parent / t.calibration, f"{where}.calibration")
     return types
 
 

@@ -39,6 +39,7 @@ from scipy.optimize import least_squares
 from shapely.geometry import LineString, Point
 
 from drake_push.core import se2
+from drake_push.core.calibrated import MU_RANGE
 from drake_push.core.errors import InputError
 from drake_push.core.footprint import Footprint
 from drake_push.mechanics.exact_probe import probe_push_exact
@@ -51,8 +52,8 @@ from drake_push.mechanics.simulate import simulate_push
 STEP = 1e-3
 #: Fewest pushes :func:`calibrate` accepts (4 parameters; fewer leaves them undetermined).
 MIN_PUSHES = 5
-#: Bounds of the calibrated pusher-object friction.
-MU_BOUNDS = (0.02, 1.5)
+#: Bounds of the calibrated pusher-object friction (the range a calibration file is checked against).
+MU_BOUNDS = MU_RANGE
 #: Smallest calibrated c, as a fraction of the uniform pressure's c.
 C_MIN_RATIO = 0.2
 #: The centre of friction stays inside this fraction of the largest centred box

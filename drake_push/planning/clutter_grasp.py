@@ -149,6 +149,12 @@ def _database(spec: TrajectorySpec, use_cache: bool) -> TrajectoryDB:
     return _LOADED[spec]
 
 
+def _db_name(otype) -> str:
+    """The key of an object type's database in ``ClutterScene.dbs``: its name, and its
+    calibration file where it has one (two calibrations of one type are two databases)."""
+    return otype.name if otype.calibration is None else f"{otype.name}@{otype.calibration}"
+
+
 class ClutterScene:
     """What evaluating grasps in one world needs, prepared once (setup, not planning time):
     pose samples, outlines, trajectory databases, immovable geometry in the hand's band,
@@ -182,10 +188,11 @@ class ClutterScene:
         self.shapes = [Shape2D.of_type(o.type) for o in self.objects]
         self.dbs: dict[str, TrajectoryDB] = dict(dbs or {})
         for o in self.objects:
-            if o.type.name not in self.dbs:
-                spec = TrajectorySpec(o.type.name, preshape.spread, preshape.proximal, push_height)
-                self.dbs[o.type.name] = _database(spec, use_cache)
-        self.db = [self.dbs[o.type.name] for o in self.objects]
+            if _db_name(o.type) not in self.dbs:
+                spec = TrajectorySpec(o.type.name, preshape.spread, preshape.proximal, push_height,
+                                      calibration=o.type.calibrated())
+                self.dbs[_db_name(o.type)] = _database(spec, use_cache)
+        self.db = [self.dbs[_db_name(o.type)] for o in self.objects]
         self.table = StackedDatabases(self.db)
         self._obj = np.repeat(np.arange(len(self.objects)), n_samples)  # object of each flat sample
         # immovable boxes that reach into the hand's height band above the target's support

@@ -16,9 +16,10 @@ class StackedDatabases:
 
     def __init__(self, dbs: list[TrajectoryDB]) -> None:
         first = dbs[0]
-        if any(d.spec.ds != first.spec.ds or d.pressures != first.pressures
+        if any(d.spec.ds != first.spec.ds or len(d.pressures) != len(first.pressures)
                or d.poses.shape[2] != first.poses.shape[2] for d in dbs):
-            raise InputError("clutter scene: the objects' databases need the same ds, length and pressures")
+            raise InputError("clutter scene: the objects' databases need the same ds, length and "
+                             "number of variants")
         self.ds, self.K, self.pressures = first.spec.ds, first.poses.shape[2], first.pressures
         unique: dict[int, int] = {}
         grids, cell_off, row_off, n_cells, n_rows = [], [], [], 0, 0

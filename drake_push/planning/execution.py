@@ -40,7 +40,8 @@ def execute_plans(planner: GraspPlanner, scene: GraspScene, plans: list[GraspPla
                   fresh: list[np.ndarray], rng: np.random.Generator, step: float = 2e-3) -> list[Execution]:
     """Run each successful plan's hand motion in the batched quasi-static simulator against
     fresh goal poses ``fresh[i]`` (m_i, 3) in W, each with its own hand-object friction
-    (uniform in the object's mu_c range) and pressure kind (one of its kinds). A sample
+    (uniform in the object's mu_c range) and pressure kind (one of its kinds; a calibrated
+    object: mu_c and c uniform in its calibrated intervals, its calibrated centre). A sample
     succeeds when the grasp criterion holds at the end of the hand's motion, the hand
     did not start on it, and its conservative sweep misses every obstacle.
     Plans of the same preshape are simulated in one batch."""
@@ -49,6 +50,8 @@ def execute_plans(planner: GraspPlanner, scene: GraspScene, plans: list[GraspPla
     parts = object_convex_parts(otype)
     R = footprint.bounding_radius
     c_of = {k: limit_surface(footprint, k).c for k in otype.pressure}
+    cal = otype.calibrated()
+    mu_range = otype.mu_c if cal is None else cal.mu_range
     results: list[Execution | None] = [None] * len(plans)
     by_preshape: dict[Preshape, list[int]] = collections.defaultdict(list)
     for i, plan in enumerate(plans):
@@ -68,9 +71,12 @@ def execute_plans(planner: GraspPlanner, scene: GraspScene, plans: list[GraspPla
             start_bad.append(X_hO[:, 0] < xc)
             X0.append(np.column_stack([np.where(np.isfinite(xc), xc + START_GAP, X_hO[:, 0]), X_hO[:, 1:]]))
             free.append(np.where(np.isfinite(xc), gap, np.inf))
-            kinds = rng.choice(otype.pressure, size=m)
-            c.append(np.array([c_of[k] for k in kinds]))
-            mu.append(rng.uniform(otype.mu_c[0], otype.mu_c[1], size=m))
+            if cal is None:
+                kinds = rng.choice(otype.pressure, size=m)
+                c.append(np.array([c_of[k] for k in kinds]))
+            else:
+                c.append(rng.uniform(*cal.c_range, size=m))
+            mu.append(rng.uniform(mu_range[0], mu_range[1], size=m))
             owner.append(np.full(m, i))
         X0, mu, c, owner = np.vstack(X0), np.concatenate(mu), np.concatenate(c), np.concatenate(owner)
         free, start_bad = np.concatenate(free), np.concatenate(start_bad)
@@ -80,7 +86,7 @@ def execute_plans(planner: GraspPlanner, scene: GraspScene, plans: list[GraspPla
         zone = GraspZone.from_hand(polys)
         s_star, _, env = simulate_captures(footprint, Pusher(polygons=polys), X0, mu, "uniform",
                                            _grasp_criterion(zone, otype), spec, R, theta_period(otype) == 0.0,
-                                           c=c)
+                                           c=c, centre=None if cal is None else np.asarray(cal.centre))
         for i in idx:
             sel = owner == i
             plan = plans[i]

@@ -105,7 +105,7 @@ class GraspPlanner:
             raise InputError(f"{target}: object type {obj.type.name!r} is not graspable")
         self.push_height = push_height
         self.preshapes = [Preshape(0.0, p) for p in proximals]
-        specs = {p: grasp_region_spec(obj.type.name, p, push_height, region_d_max) for p in self.preshapes}
+        specs = {p: grasp_region_spec(obj.type, p, push_height, region_d_max) for p in self.preshapes}
         band = self.band = next(iter(specs.values())).band
         self.regions: dict[Preshape, CaptureRegion] = {
             p: capture_region(spec, use_cache=use_cache) for p, spec in specs.items()}

@@ -25,8 +25,9 @@ from drake_push.core.world import (
 from drake_push.scenario.schema import Scenario, SceneCamera, load_scenario
 
 
-def build_world(scenario: Scenario, where: str = "<scenario>") -> WorldModel:
-    """Resolve ``scenario`` and check that its start state is physically valid."""
+def build_world(scenario: Scenario, where: str = "<scenario>", base: Path | None = None) -> WorldModel:
+    """Resolve ``scenario`` and check that its start state is physically valid (``base``: the
+    folder relative paths, e.g. objects' ``calibration``, are in; default the working folder)."""
     supports: dict[str, Support] = {}
     boxes: list[Box] = []
     furniture: list[Furniture] = []
@@ -57,6 +58,9 @@ def build_world(scenario: Scenario, where: str = "<scenario>") -> WorldModel:
             otype = object_type(o.type)
         except InputError as exc:
             raise InputError(f"{where}: objects[{i}].type: {exc}") from None
+        if o.calibration is not None:
+            path = Path(o.calibration) if base is None else base / o.calibration
+            otype = otype.with_calibration(path, f"{where}: objects[{i}].calibration")
         pose = np.array([o.pose.x, o.pose.y, math.radians(o.pose.theta_deg)])
         support = _find_support(o.support, pose, supports, f"{where}: {field}")
         if o.z is not None and abs(o.z - support.z) > TOUCH_TOL:
@@ -131,4 +135,4 @@ def _find_support(name: str | None, pose: np.ndarray, supports: dict[str, Suppor
 
 def load_world(path) -> WorldModel:
     """Load a scenario file and resolve it (every error is an InputError naming the file)."""
-    return build_world(load_scenario(path), Path(path).name)
+    return build_world(load_scenario(path), Path(path).name, Path(path).parent)

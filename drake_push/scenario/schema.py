@@ -78,6 +78,9 @@ class ObjectConfig:
     z: float | None = None
     uncertainty: Uncertainty = dc.field(default_factory=Uncertainty)
     movable: bool = True
+    #: A ``drake-push calibrate pushes`` file (relative to the scenario's folder) replacing the
+    #: object type's pressure kinds, mu_c range (and its own calibration) in the planners.
+    calibration: str | None = None
 
 
 @dc.dataclass

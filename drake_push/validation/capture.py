@@ -11,6 +11,11 @@ the object's); the support friction is the object's ``mu_support``; the
 pressure distribution is whatever Drake's contact produces. A trial succeeds
 when, at the end of the push, the grasp criterion holds (centre of mass in the
 grasp zone) and the object is still upright.
+
+A calibrated object (``calibration``: a ``drake-push calibrate pushes`` file, e.g.
+from Drake probe pushes, ``validation.probe_pushes``) is checked with its
+calibrated region and mu_c drawn inside its calibrated interval; the result
+also gives the region's area next to the uncalibrated one's.
 """
 
 from __future__ import annotations
@@ -37,8 +42,8 @@ from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_push.capture.grasp import GraspZone
-from drake_push.capture.region import DEFAULT_PROXIMAL, PUSH_HEIGHT, region_for
-from drake_push.core.objects import object_sdf, object_type
+from drake_push.capture.region import DEFAULT_PROXIMAL, PUSH_HEIGHT, region_area, region_for
+from drake_push.core.objects import ObjectType, object_sdf, object_type
 from drake_push.core.robot_facts import BH_URL, HAND_FRAME_NAME, Preshape, hand_positions
 from drake_push.plant.hand import hand_footprint
 from drake_push.plant.kinematics import push_hand_pose
@@ -155,36 +160,54 @@ def _fixed_frame(plant, X_WF):
     return FixedOffsetFrame("push_start", plant.world_frame(), X_WF)
 
 
-def validation_trials(object_name: str, distance: float, proximal: float, seed: int,
+def mu_c_range(otype: ObjectType) -> tuple[float, float]:
+    """The hand-object friction range trials draw from: the calibrated interval, else the type's."""
+    cal = otype.calibrated()
+    return tuple(otype.mu_c) if cal is None else cal.mu_range
+
+
+def validation_trials(obj: str | ObjectType, distance: float, proximal: float, seed: int,
                       xs: np.ndarray, ys: np.ndarray, push_height: float = PUSH_HEIGHT):
-    otype = object_type(object_name)
+    otype = object_type(obj) if isinstance(obj, str) else obj
+    mu_range = mu_c_range(otype)
     rng = np.random.default_rng(seed)
     trials = []
     for x in xs:
         for y in ys:
-            trials.append(Trial(object_name, 0.0, proximal, push_height, float(x), float(y), 0.0, distance,
-                                float(rng.uniform(*otype.mu_c))))
+            trials.append(Trial(otype.name, 0.0, proximal, push_height, float(x), float(y), 0.0, distance,
+                                float(rng.uniform(*mu_range))))
     return trials
 
 
 def validate_capture(object_name: str = "juice_bottle", distance: float = 0.1,
                      proximal: float = DEFAULT_PROXIMAL, seed: int = 0, workers: int = 1,
                      dask: str | None = None, x_range=(0.12, 0.17), y_half: float = 0.15,
-                     plot: str | None = None) -> dict:
+                     plot: str | None = None, calibration: str | None = None) -> dict:
+    """Capture-region predictions against Drake pushes on a grid of start positions in h;
+    ``calibration``: a calibration file of the object (see the module docstring)."""
     t0 = time.perf_counter()
-    region = region_for(object_name, proximal)
+    otype = object_type(object_name)
+    if calibration is not None:
+        otype = otype.with_calibration(calibration, "--calibration")
+    region = region_for(otype, proximal)
     xs = np.round(np.arange(x_range[0], x_range[1] + 1e-9, 0.01), 4)
     ys = np.round(np.arange(-y_half, y_half + 1e-9, 0.01), 4)
-    trials = validation_trials(object_name, distance, proximal, seed, xs, ys)
+    trials = validation_trials(otype, distance, proximal, seed, xs, ys)
     pred = region.contains(np.array([[t.x, t.y, t.theta] for t in trials]), distance)
     results = run_cases(run_trial, trials, workers=workers, dask_address=dask, desc="Drake pushes")
     ok = np.array([r["grasped"] for r in results])
     out = {"trials": len(trials), "inside": int(pred.sum()), "inside_failed": int((pred & ~ok).sum()),
            "outside": int((~pred).sum()), "outside_succeeded": int((~pred & ok).sum()),
            "object": object_name, "push_distance": distance, "aperture_proximal": proximal,
-           "mu_c_range": object_type(object_name).mu_c, "wall_s": time.perf_counter() - t0}
+           "mu_c_range": list(mu_c_range(otype)), "region_area_cm2": 1e4 * region_area(region, distance),
+           "parameter_cases": len(region.params)}
+    if calibration is not None:
+        out["calibration"] = str(calibration)
+        out["uncalibrated_region_area_cm2"] = 1e4 * region_area(region_for(object_name, proximal), distance)
+        out["uncalibrated_mu_c_range"] = list(object_type(object_name).mu_c)
     out["failed_inside_at"] = [[t.x, t.y, t.mu_c]
                                for t, p, g in zip(trials, pred, ok, strict=True) if p and not g]
     if plot:
         out["figure"] = plot_validation(region, trials, pred, ok, distance, plot)
+    out["wall_s"] = time.perf_counter() - t0
     return out
