@@ -85,7 +85,10 @@ def load_calibrated(path: str | Path, object_name: str, footprint: Footprint,
     ``footprint``): InputError (one line, naming ``where`` and the file) on a missing
     or malformed file, another object's calibration, or values out of range."""
     p = Path(path)
-    text = read_text(p, "calibration", MAX_BYTES)
+    try:
+        text = read_text(p, "calibration", MAX_BYTES)
+    except InputError as exc:
+        raise InputError(f"{where}: {exc}") from None
     at = f"{where}: {p.name}"
     try:
         doc = yaml.safe_load(text)

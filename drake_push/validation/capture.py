@@ -201,10 +201,14 @@ def validate_capture(object_name: str = "juice_bottle", distance: float = 0.1,
            "object": object_name, "push_distance": distance, "aperture_proximal": proximal,
            "mu_c_range": list(mu_c_range(otype)), "region_area_cm2": 1e4 * region_area(region, distance),
            "parameter_cases": len(region.params)}
-    if calibration is not None:
-        out["calibration"] = str(calibration)
-        out["uncalibrated_region_area_cm2"] = 1e4 * region_area(region_for(object_name, proximal), distance)
-        out["uncalibrated_mu_c_range"] = list(object_type(object_name).mu_c)
+    if calibration is not None:  # the type's own region, judged on the same Drake pushes
+        plain = region_for(object_name, proximal)
+        pred0 = plain.contains(np.array([[t.x, t.y, t.theta] for t in trials]), distance)
+        out |= {"calibration": str(calibration),
+                "uncalibrated_mu_c_range": list(object_type(object_name).mu_c),
+                "uncalibrated_region_area_cm2": 1e4 * region_area(plain, distance),
+                "uncalibrated_inside": int(pred0.sum()),
+                "uncalibrated_inside_failed": int((pred0 & ~ok).sum())}
     out["failed_inside_at"] = [[t.x, t.y, t.mu_c]
                                for t, p, g in zip(trials, pred, ok, strict=True) if p and not g]
     if plot:
