@@ -517,6 +517,19 @@ def region_for(obj: str | ObjectType, proximal: float = DEFAULT_PROXIMAL, d_max:
     return capture_region(grasp_region_spec(obj, Preshape(0.0, proximal), push_height, d_max))
 
 
+def push_needed(region: CaptureRegion, X_hO: np.ndarray, step: float = 0.005) -> float:
+    """The shortest push that captures every pose of the set X_hO (N, 3) in h, over where along
+    the push direction the hand starts (the set moved along x in ``step``s; inf if no start
+    captures them all): what a planner facing that pose uncertainty has to push."""
+    X = np.asarray(X_hO, dtype=float).reshape(-1, 3)
+    best = math.inf
+    for dx in np.arange(0.0, region.d_max + 0.3, step):
+        d = region.min_push_distance(X + np.array([dx, 0.0, 0.0]))
+        if np.isfinite(d).all():
+            best = min(best, float(d.max()))
+    return best
+
+
 def region_area(region: CaptureRegion, distance: float) -> float:
     """Area (m^2) of the region's (x, y) slice for a push of ``distance``, averaged over its
     thetas: how much initial position uncertainty one push of that length captures."""

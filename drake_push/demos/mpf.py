@@ -101,8 +101,8 @@ def run_mpf_demo(world: WorldModel, html: str | Path, meshcat=None, filter_name:
             PiecewisePolynomial.FirstOrderHold(hand_t, hand_path.T)))
         mu = float(np.mean(models.motion.mu_range))  # the filter knows only the range
         pusher = builder.AddNamedSystem("quasi_static_pusher", QuasiStaticPusher(
-            [PushedObject(target.name, models.motion.footprint, tuple(target.pose), mu_c=mu,
-                          pressure="uniform", z=target.z)], pusher=models.motion.pusher))
+            [PushedObject.of_type(target.name, target.type, tuple(target.pose), mu, z=target.z,
+                                  footprint=models.motion.footprint)], pusher=models.motion.pusher))
         builder.Connect(hand_source.get_output_port(), pusher.GetInputPort("hand_pose"))
         builder.Connect(pusher.GetOutputPort("object_poses"), station.object_poses_input)
 

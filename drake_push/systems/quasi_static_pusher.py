@@ -13,6 +13,7 @@ from pydrake.systems.framework import BasicVector, Context, DiscreteValues, Leaf
 from drake_push.core import se2
 from drake_push.core.errors import InputError
 from drake_push.core.footprint import Footprint
+from drake_push.core.objects import ObjectType
 from drake_push.mechanics.calibration import Calibration
 from drake_push.mechanics.limit_surface import Pressure, limit_surface
 from drake_push.mechanics.pusher import Pusher
@@ -43,6 +44,18 @@ class PushedObject:
         (``mechanics.calibration``, e.g. from ``drake-push calibrate pushes``)."""
         return cls(name, footprint, X_WO, mu_c=calibration.mu_c, z=z, c=calibration.c,
                    centre=(float(calibration.centre[0]), float(calibration.centre[1])))
+
+    @classmethod
+    def of_type(cls, name: str, otype: ObjectType, X_WO: tuple[float, float, float], mu_c: float,
+                pressure: Pressure = "uniform", z: float = 0.0, footprint: Footprint | None = None,
+                ) -> PushedObject:
+        """An object of type ``otype``: its calibrated centre of friction, c and mu_c where it
+        has a calibration (``calibration:``), else ``mu_c`` and ``pressure``."""
+        fp = otype.footprint() if footprint is None else footprint
+        cal = otype.calibrated()
+        if cal is None:
+            return cls(name, fp, X_WO, mu_c=mu_c, pressure=pressure, z=z)
+        return cls(name, fp, X_WO, mu_c=cal.mu_c, z=z, c=cal.c, centre=cal.centre)
 
 
 class QuasiStaticPusher(LeafSystem):

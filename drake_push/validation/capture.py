@@ -42,9 +42,10 @@ from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_push.capture.grasp import GraspZone
-from drake_push.capture.region import DEFAULT_PROXIMAL, PUSH_HEIGHT, region_area, region_for
+from drake_push.capture.region import DEFAULT_PROXIMAL, PUSH_HEIGHT, push_needed, region_area, region_for
 from drake_push.core.objects import ObjectType, object_sdf, object_type
 from drake_push.core.robot_facts import BH_URL, HAND_FRAME_NAME, Preshape, hand_positions
+from drake_push.core.uncertainty import Gaussian, sigma_level
 from drake_push.plant.hand import hand_footprint
 from drake_push.plant.kinematics import push_hand_pose
 from drake_push.plant.robot import make_parser
@@ -160,6 +161,13 @@ def _fixed_frame(plant, X_WF):
     return FixedOffsetFrame("push_start", plant.world_frame(), X_WF)
 
 
+def sigma_push_needed(region, level: int = 3, seed: int = 0) -> float:
+    """The push that captures the samples of the thesis' uncertainty ``level`` (sigma3: 0.02 m,
+    0.175 rad, 50 samples) centred on the hand's axis (m; inf: none does)."""
+    s = sigma_level(level)
+    return push_needed(region, Gaussian((0.0, 0.0, 0.0), s.sigma_xy, s.sigma_theta).sample(s.samples, seed))
+
+
 def mu_c_range(otype: ObjectType) -> tuple[float, float]:
     """The hand-object friction range trials draw from: the calibrated interval, else the type's."""
     cal = otype.calibrated()
@@ -200,13 +208,14 @@ def validate_capture(object_name: str = "juice_bottle", distance: float = 0.1,
            "outside": int((~pred).sum()), "outside_succeeded": int((~pred & ok).sum()),
            "object": object_name, "push_distance": distance, "aperture_proximal": proximal,
            "mu_c_range": list(mu_c_range(otype)), "region_area_cm2": 1e4 * region_area(region, distance),
-           "parameter_cases": len(region.params)}
+           "parameter_cases": len(region.params), "sigma3_push_m": sigma_push_needed(region)}
     if calibration is not None:  # the type's own region, judged on the same Drake pushes
         plain = region_for(object_name, proximal)
         pred0 = plain.contains(np.array([[t.x, t.y, t.theta] for t in trials]), distance)
         out |= {"calibration": str(calibration),
                 "uncalibrated_mu_c_range": list(object_type(object_name).mu_c),
                 "uncalibrated_region_area_cm2": 1e4 * region_area(plain, distance),
+                "uncalibrated_sigma3_push_m": sigma_push_needed(plain),
                 "uncalibrated_inside": int(pred0.sum()),
                 "uncalibrated_inside_failed": int((pred0 & ~ok).sum())}
     out["failed_inside_at"] = [[t.x, t.y, t.mu_c]

@@ -103,3 +103,19 @@ def test_a_calibrated_object_moves_as_its_calibration_says():
     default = simulate_push(box, pusher, path, np.array(obj.X_WO), mu_c=0.2).final_poses[0]
     assert got == pytest.approx(want, abs=1e-12)
     assert not np.allclose(want, default, atol=1e-4)
+
+
+def test_an_object_types_calibration_reaches_the_diagrams_pusher(tmp_path):
+    import yaml
+
+    from drake_push.core.objects import object_type
+    from tests.core.test_calibrated import calibration_doc
+
+    path = tmp_path / "box.yaml"
+    path.write_text(yaml.safe_dump(calibration_doc()))
+    plain = object_type("poptart_box")
+    obj = PushedObject.of_type("box", plain.with_calibration(path), (0.0, 0.0, 0.0), 0.5, "rim")
+    assert (obj.mu_c, obj.c, obj.pressure) == (0.35, pytest.approx(0.0136), "uniform")
+    assert obj.centre == pytest.approx((0.004, -0.003))
+    default = PushedObject.of_type("box", plain, (0.0, 0.0, 0.0), 0.5, "rim")
+    assert (default.mu_c, default.c, default.centre, default.pressure) == (0.5, None, None, "rim")
