@@ -103,17 +103,19 @@ def hand_friction_for(mu_c: float, mu_object: float) -> float:
     return mu_c * mu_object / (2 * mu_object - mu_c)
 
 
+def friction(mu: float) -> ProximityProperties:
+    """Proximity properties with Coulomb friction ``mu`` (static and dynamic)."""
+    props = ProximityProperties()
+    AddContactMaterial(friction=CoulombFriction(mu, mu), properties=props)
+    return props
+
+
 def run_trial(trial: Trial) -> dict:
     """Simulate one push in Drake; returns the final pose in h and whether it was grasped."""
     otype = object_type(trial.object_name)
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=trial.time_step,
                                                       discrete_contact_approximation="sap"), builder)
-
-    def friction(mu: float) -> ProximityProperties:
-        props = ProximityProperties()
-        AddContactMaterial(friction=CoulombFriction(mu, mu), properties=props)
-        return props
 
     table = plant.world_body()
     plant.RegisterCollisionGeometry(table, RigidTransform([0.3, 0.0, -0.02]), Box(2.0, 1.0, 0.04), "table",

@@ -19,10 +19,10 @@ import dataclasses as dc
 import math
 
 import numpy as np
-from pydrake.geometry import AddContactMaterial, Box, Cylinder, ProximityProperties
+from pydrake.geometry import Box, Cylinder
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.parsing import Parser
-from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlantConfig
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.multibody.tree import (
     FixedOffsetFrame,
     PdControllerGains,
@@ -38,7 +38,7 @@ from pydrake.trajectories import PiecewisePolynomial
 from drake_push.core.objects import object_sdf, object_type
 from drake_push.mechanics.calibration import Pushes, synthetic_pushes
 from drake_push.runner import run_cases
-from drake_push.validation.capture import hand_friction_for
+from drake_push.validation.capture import friction, hand_friction_for
 
 #: Probe radius (m): MCube's.
 PROBE_RADIUS = 0.00475
@@ -61,12 +61,6 @@ class ProbePush:
     time_step: float = 2e-3
 
 
-def _friction(mu: float) -> ProximityProperties:
-    props = ProximityProperties()
-    AddContactMaterial(friction=CoulombFriction(mu, mu), properties=props)
-    return props
-
-
 def run_probe_push(push: ProbePush) -> list[float]:
     """The object's final planar pose X_WO (x, y, theta) after the probe push, in Drake."""
     otype = object_type(push.object_name)
@@ -75,7 +69,7 @@ def run_probe_push(push: ProbePush) -> list[float]:
                                                       discrete_contact_approximation="sap"), builder)
     x0, y0, th0 = push.X_WO
     plant.RegisterCollisionGeometry(plant.world_body(), RigidTransform([x0, y0, -0.02]), Box(2.0, 2.0, 0.04),
-                                    "table", _friction(otype.mu_support))
+                                    "table", friction(otype.mu_support))
     (model,) = Parser(plant).AddModelsFromString(object_sdf(otype, "object"), "sdf")
     body = plant.GetBodyByName("object", model)
     X_WO = RigidTransform(RotationMatrix.MakeZRotation(th0), [x0, y0, 0.0])
@@ -84,7 +78,7 @@ def run_probe_push(push: ProbePush) -> list[float]:
     probe = plant.AddRigidBody("probe", probe_model, SpatialInertia(1.0, np.zeros(3),
                                                                     UnitInertia.SolidSphere(0.01)))
     plant.RegisterCollisionGeometry(probe, RigidTransform(), Cylinder(push.radius, 0.04), "probe",
-                                    _friction(hand_friction_for(push.mu_c, otype.mu_support)))
+                                    friction(hand_friction_for(push.mu_c, otype.mu_support)))
     a, b = np.asarray(push.tip_start), np.asarray(push.tip_end)
     d = b - a
     length = float(np.hypot(*d))
