@@ -11,8 +11,9 @@ Each trajectory covers a push of ``length`` (0.5 m) and is stored every ``ds``
 at mu_c = 0.6, in the frame h0 of the hand at the start of the push. A calibrated
 object (``TrajectorySpec.calibration``) has the same two variants from its
 calibration instead: the ends of its c interval (the spread that periphery and
-centre pressure bracket), at its calibrated centre of friction and the top of
-its mu_c interval.
+centre pressure bracket), at its calibrated centre of friction (the centroid
+for round objects and centred boxes, see :meth:`TrajectorySpec.variants`) and
+the top of its mu_c interval.
 
 Linearity of the push (nothing moves before the hand touches the object, and
 the quasi-static motion depends only on the relative pose) turns this one long
@@ -86,11 +87,15 @@ class TrajectorySpec:
     calibration: CalibratedParameters | None = None
 
     def variants(self) -> list[tuple[str, dict]]:
-        """(label, ``simulate_push`` keyword arguments) of each stored variant."""
+        """(label, ``simulate_push`` keyword arguments) of each stored variant. A calibrated
+        round object or centred box keeps its centre of friction at the centroid: its table
+        covers one theta period (0 or pi), over which an off-centre point would not repeat."""
         cal = self.calibration
         if cal is None:
             return [(p, {"pressure": p, "mu_c": self.mu_c}) for p in self.pressures]
-        centre = np.asarray(cal.centre, dtype=float)
+        otype = object_type(self.object_name)
+        centre = np.asarray(cal.centre if theta_period(otype) == 2 * math.pi else
+                            otype.footprint().centroid, dtype=float)
         return [(f"calibrated c={1000 * c:.3g} mm", {"pressure": "uniform", "mu_c": cal.mu_range[1],
                                                    "c": c, "centre": centre})
                 for c in (cal.c_range[1], cal.c_range[0])]

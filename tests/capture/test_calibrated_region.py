@@ -122,9 +122,13 @@ def test_trajectory_db_variants_are_the_calibrated_spread():
     X0 = np.array([[db.x_contact[i, 0] + START_GAP, db.y[i], 0.0]])
     path = straight_path(np.zeros(3), 0.05, spec.step)
     for p, c in enumerate((CAL.c_range[1], CAL.c_range[0])):
+        # a round object's table has one theta: the centre of friction stays on the axis
         direct = simulate_push(can.footprint(), Pusher(polygons=tuple(hand_polygons(spec))), path, X0,
-                               mu_c=CAL.mu_range[1], c=c, centre=np.array(CAL.centre), max_step=spec.step)
+                               mu_c=CAL.mu_range[1], c=c, centre=np.zeros(2), max_step=spec.step)
         np.testing.assert_allclose(db.poses[p, db.row[i, 0], -1], direct.final_poses[0], atol=1e-4)
+    # an outline without symmetry keeps the calibrated centre
+    general = TrajectorySpec("dumbbell", calibration=dc.replace(CAL, centre=(0.11, 0.004)))
+    assert general.variants()[0][1]["centre"] == pytest.approx([0.11, 0.004])
     keys = {cache.key_hash(db_key(s, can, hand_polygons(s)))
             for s in (spec, dc.replace(spec, calibration=None),
                       dc.replace(spec, calibration=dc.replace(CAL, c=0.0201)))}
