@@ -12,6 +12,9 @@
 # pressure: the support-pressure distributions the object may have
 #   (uniform, rim, centre); planners are conservative over all of them.
 # mu_c: [low, high] range of hand-object Coulomb friction.
+# calibration (optional): a `drake-push calibrate pushes` file, relative to this
+#   folder; its calibrated centre of friction, c and mu_c intervals then replace
+#   pressure and mu_c in the planners (docs/calibration.md).
 object_types:
   juice_bottle:
     parts: [{kind: cylinder, size: [0.035], z: [0.0, 0.20]}]
