@@ -43,6 +43,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from drake_push.capture.grasp import GraspZone
 from drake_push.capture.region import DEFAULT_PROXIMAL, PUSH_HEIGHT, push_needed, region_area, region_for
+from drake_push.core.errors import InputError
 from drake_push.core.objects import ObjectType, object_sdf, object_type
 from drake_push.core.robot_facts import BH_URL, HAND_FRAME_NAME, Preshape, hand_positions
 from drake_push.core.uncertainty import Gaussian, sigma_level
@@ -199,6 +200,9 @@ def validate_capture(object_name: str = "juice_bottle", distance: float = 0.1,
     otype = object_type(object_name)
     if calibration is not None:
         otype = otype.with_calibration(calibration, "--calibration")
+    if mu_c_range(otype)[1] >= 2 * otype.mu_support:
+        raise InputError(f"{object_name}: mu_c up to {mu_c_range(otype)[1]:g} cannot be simulated: Drake's "
+                         f"friction combination stays below 2 x the object's mu_support {otype.mu_support:g}")
     region = region_for(otype, proximal)
     xs = np.round(np.arange(x_range[0], x_range[1] + 1e-9, 0.01), 4)
     ys = np.round(np.arange(-y_half, y_half + 1e-9, 0.01), 4)

@@ -65,3 +65,11 @@ def test_validate_capture_rejects_a_bad_calibration_before_simulating(tmp_path, 
     err = capsys.readouterr().err.strip()
     assert "--calibration: bad.yaml: calibrates object 'poptart_box', not 'juice_bottle'" in err
     assert "\n" not in err
+
+
+def test_validate_capture_refuses_a_friction_drake_cannot_make(tmp_path, capsys):
+    high = tmp_path / "high.yaml"
+    high.write_text(yaml.safe_dump(calibration_doc(mu=0.9)))  # the box's mu_support is 0.4
+    assert main(["validate", "capture", "--object", "poptart_box", "--calibration", str(high)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "cannot be simulated" in err and "\n" not in err
