@@ -22,6 +22,7 @@ from shapely.geometry.base import BaseGeometry
 
 from drake_push import MODELS_DIR
 from drake_push.core import footprint as fp
+from drake_push.core.calibrated import CalibratedParameters, load_calibrated
 from drake_push.core.errors import InputError
 
 PRESSURE_KINDS = ("uniform", "rim", "centre")
@@ -84,7 +85,21 @@ class ObjectType:
     graspable: bool = True
     liftable: bool = True
     rgba: list[float] = dc.field(default_factory=lambda: [0.5, 0.5, 0.5, 1.0])
+    #: A ``drake-push calibrate pushes`` file (relative to the catalogue's folder): its centre of
+    #: friction, c and mu_c intervals replace ``pressure`` and ``mu_c`` in the planners.
+    calibration: str | None = None
     name: str = ""  # filled from the catalogue key
+
+    def calibrated(self) -> CalibratedParameters | None:
+        """The calibrated parameters of :attr:`calibration` (None: uncalibrated)."""
+        if self.calibration is None:
+            return None
+        return load_calibrated(self.calibration, self.name, self.footprint())
+
+    def with_calibration(self, path: str | Path, where: str = "calibration") -> "ObjectType":
+        """A copy of this type calibrated by the file ``path`` (checked now: InputError)."""
+        load_calibrated(path, self.name, self.footprint(), where)
+        return dc.replace(self, calibration=str(Path(path).resolve()))
 
     @property
     def height(self) -> float:
@@ -194,7 +209,10 @@ def object_types(path: Path = MODELS_DIR / "objects.yaml") -> dict[str, ObjectTy
     types = _load(_ObjectCatalog, path).object_types
     for name, t in types.items():
         t.name = name
-        _validate_object_type(t, f"{path.name}: object_types.{name}")
+        where = f"{path.name}: object_types.{name}"
+        _validate_object_type(t, where)
+        if t.calibration is not None:
+            types[name] = t.with_calibration(Path(path).parent / t.calibration, f"{where}.calibration")
     return types
 
 
@@ -282,6 +300,38 @@ def _geometry_xml(kind: str, size) -> str:
 
 
 @dc.dataclass(frozen=True)
+class Hydroelastic:
+    """Hydroelastic proximity properties for a body's collision geometry (Drake's SDFormat tags).
+
+    Physics mode gives the objects compliant and the furniture rigid hydroelastic geometry, so an
+    object's base presses on its support over a pressure patch: friction over a patch resists
+    turning (the limit surface's torque). Under point contact a box or can on a table touches at
+    one point, has no torsional friction, and creeps in yaw while it rests."""
+
+    compliant: bool
+    #: Pa; stiff enough that a 3 kg object sinks well under a millimetre.
+    modulus: float = 1e6
+    #: m; the tessellation of curved compliant shapes (and of rigid cylinders).
+    resolution: float = 0.01
+    #: s/m, Hunt-Crossley.
+    dissipation: float = 1.0
+
+    def xml(self) -> str:
+        if self.compliant:
+            return ("<drake:compliant_hydroelastic/>"
+                    f"<drake:hydroelastic_modulus>{self.modulus:g}</drake:hydroelastic_modulus>"
+                    f"<drake:mesh_resolution_hint>{self.resolution:g}</drake:mesh_resolution_hint>"
+                    f"<drake:hunt_crossley_dissipation>{self.dissipation:g}</drake:hunt_crossley_dissipation>")
+        return ("<drake:rigid_hydroelastic/>"
+                f"<drake:mesh_resolution_hint>{self.resolution:g}</drake:mesh_resolution_hint>")
+
+
+#: The objects' and the furniture's (and obstacles', pedestal's) contact in physics mode.
+OBJECT_HYDROELASTIC = Hydroelastic(compliant=True)
+FURNITURE_HYDROELASTIC = Hydroelastic(compliant=False, resolution=0.02)
+
+
+@dc.dataclass(frozen=True)
 class SdfShape:
     """One primitive of a rigid body: ``kind`` box (size x, y, z) or cylinder (radius, length)."""
 
@@ -299,15 +349,17 @@ def single_body_sdf(
     mass: float = 1.0,
     com=(0.0, 0.0, 0.0),
     inertia: np.ndarray | None = None,
+    hydroelastic: Hydroelastic | None = None,
 ) -> str:
     """An SDFormat model with one body ``<model_name>`` (its frame = the model frame) made of
-    ``shapes``, each a collision (friction ``mu`` if given) and a matching visual."""
+    ``shapes``, each a collision (friction ``mu`` and ``hydroelastic`` properties if given) and a
+    matching visual."""
     inertia = np.eye(3) * 0.01 * mass if inertia is None else inertia
-    friction = "" if mu is None else (
-        "<drake:proximity_properties>"
-        f"<drake:mu_dynamic>{mu:g}</drake:mu_dynamic><drake:mu_static>{mu:g}</drake:mu_static>"
-        "</drake:proximity_properties>"
-    )
+    props = "" if mu is None else (
+        f"<drake:mu_dynamic>{mu:g}</drake:mu_dynamic><drake:mu_static>{mu:g}</drake:mu_static>")
+    if hydroelastic is not None:
+        props += hydroelastic.xml()
+    friction = f"<drake:proximity_properties>{props}</drake:proximity_properties>" if props else ""
     parts = []
     for shape in shapes:
         pose = " ".join(f"{v:g}" for v in shape.center) + " 0 0 0"
@@ -333,7 +385,7 @@ def single_body_sdf(
 """
 
 
-def object_sdf(t: ObjectType, model_name: str) -> str:
+def object_sdf(t: ObjectType, model_name: str, hydroelastic: Hydroelastic | None = None) -> str:
     """An SDFormat model of one object: a single body ``<model_name>`` with one
     collision and one visual primitive per part, its frame = the object frame O."""
     shapes = [
@@ -342,10 +394,12 @@ def object_sdf(t: ObjectType, model_name: str) -> str:
                  (p.xy[0], p.xy[1], 0.5 * (p.z[0] + p.z[1])))
         for i, p in enumerate(t.parts)
     ]
-    return single_body_sdf(model_name, shapes, t.rgba, t.mu_support, t.mass, t.center_of_mass, t.inertia())
+    return single_body_sdf(model_name, shapes, t.rgba, t.mu_support, t.mass, t.center_of_mass, t.inertia(),
+                           hydroelastic)
 
 
-def furniture_sdf(t: FurnitureType, model_name: str, mu: float = 0.4) -> str:
+def furniture_sdf(t: FurnitureType, model_name: str, mu: float = 0.4,
+                  hydroelastic: Hydroelastic | None = None) -> str:
     """An SDFormat model of a furniture piece: one body of boxes, frame = F (to be welded)."""
     shapes = [SdfShape(b.name, "box", tuple(b.size), tuple(b.center)) for b in t.boxes]
-    return single_body_sdf(model_name, shapes, t.rgba, mu, mass=10.0)
+    return single_body_sdf(model_name, shapes, t.rgba, mu, mass=10.0, hydroelastic=hydroelastic)

@@ -11,6 +11,11 @@ the object's); the support friction is the object's ``mu_support``; the
 pressure distribution is whatever Drake's contact produces. A trial succeeds
 when, at the end of the push, the grasp criterion holds (centre of mass in the
 grasp zone) and the object is still upright.
+
+A calibrated object (``calibration``: a ``drake-push calibrate pushes`` file, e.g.
+from Drake probe pushes, ``validation.probe_pushes``) is checked with its
+calibrated region and mu_c drawn inside its calibrated interval; the result
+also gives the region's area next to the uncalibrated one's.
 """
 
 from __future__ import annotations
@@ -37,9 +42,11 @@ from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_push.capture.grasp import GraspZone
-from drake_push.capture.region import DEFAULT_PROXIMAL, PUSH_HEIGHT, region_for
-from drake_push.core.objects import object_sdf, object_type
+from drake_push.capture.region import DEFAULT_PROXIMAL, PUSH_HEIGHT, push_needed, region_area, region_for
+from drake_push.core.errors import InputError
+from drake_push.core.objects import ObjectType, object_sdf, object_type
 from drake_push.core.robot_facts import BH_URL, HAND_FRAME_NAME, Preshape, hand_positions
+from drake_push.core.uncertainty import Gaussian, sigma_level
 from drake_push.plant.hand import hand_footprint
 from drake_push.plant.kinematics import push_hand_pose
 from drake_push.plant.robot import make_parser
@@ -97,17 +104,19 @@ def hand_friction_for(mu_c: float, mu_object: float) -> float:
     return mu_c * mu_object / (2 * mu_object - mu_c)
 
 
+def friction(mu: float) -> ProximityProperties:
+    """Proximity properties with Coulomb friction ``mu`` (static and dynamic)."""
+    props = ProximityProperties()
+    AddContactMaterial(friction=CoulombFriction(mu, mu), properties=props)
+    return props
+
+
 def run_trial(trial: Trial) -> dict:
     """Simulate one push in Drake; returns the final pose in h and whether it was grasped."""
     otype = object_type(trial.object_name)
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=trial.time_step,
                                                       discrete_contact_approximation="sap"), builder)
-
-    def friction(mu: float) -> ProximityProperties:
-        props = ProximityProperties()
-        AddContactMaterial(friction=CoulombFriction(mu, mu), properties=props)
-        return props
 
     table = plant.world_body()
     plant.RegisterCollisionGeometry(table, RigidTransform([0.3, 0.0, -0.02]), Box(2.0, 1.0, 0.04), "table",
@@ -155,36 +164,69 @@ def _fixed_frame(plant, X_WF):
     return FixedOffsetFrame("push_start", plant.world_frame(), X_WF)
 
 
-def validation_trials(object_name: str, distance: float, proximal: float, seed: int,
+def sigma_push_needed(region, level: int = 3, seed: int = 0) -> float:
+    """The push that captures the samples of the thesis' uncertainty ``level`` (sigma3: 0.02 m,
+    0.175 rad, 50 samples) centred on the hand's axis (m; inf: none does)."""
+    s = sigma_level(level)
+    return push_needed(region, Gaussian((0.0, 0.0, 0.0), s.sigma_xy, s.sigma_theta).sample(s.samples, seed))
+
+
+def mu_c_range(otype: ObjectType) -> tuple[float, float]:
+    """The hand-object friction range trials draw from: the calibrated interval, else the type's."""
+    cal = otype.calibrated()
+    return tuple(otype.mu_c) if cal is None else cal.mu_range
+
+
+def validation_trials(obj: str | ObjectType, distance: float, proximal: float, seed: int,
                       xs: np.ndarray, ys: np.ndarray, push_height: float = PUSH_HEIGHT):
-    otype = object_type(object_name)
+    otype = object_type(obj) if isinstance(obj, str) else obj
+    mu_range = mu_c_range(otype)
     rng = np.random.default_rng(seed)
     trials = []
     for x in xs:
         for y in ys:
-            trials.append(Trial(object_name, 0.0, proximal, push_height, float(x), float(y), 0.0, distance,
-                                float(rng.uniform(*otype.mu_c))))
+            trials.append(Trial(otype.name, 0.0, proximal, push_height, float(x), float(y), 0.0, distance,
+                                float(rng.uniform(*mu_range))))
     return trials
 
 
 def validate_capture(object_name: str = "juice_bottle", distance: float = 0.1,
                      proximal: float = DEFAULT_PROXIMAL, seed: int = 0, workers: int = 1,
                      dask: str | None = None, x_range=(0.12, 0.17), y_half: float = 0.15,
-                     plot: str | None = None) -> dict:
+                     plot: str | None = None, calibration: str | None = None) -> dict:
+    """Capture-region predictions against Drake pushes on a grid of start positions in h;
+    ``calibration``: a calibration file of the object (see the module docstring)."""
     t0 = time.perf_counter()
-    region = region_for(object_name, proximal)
+    otype = object_type(object_name)
+    if calibration is not None:
+        otype = otype.with_calibration(calibration, "--calibration")
+    if mu_c_range(otype)[1] >= 2 * otype.mu_support:
+        raise InputError(f"{object_name}: mu_c up to {mu_c_range(otype)[1]:g} cannot be simulated: Drake's "
+                         f"friction combination stays below 2 x the object's mu_support {otype.mu_support:g}")
+    region = region_for(otype, proximal)
     xs = np.round(np.arange(x_range[0], x_range[1] + 1e-9, 0.01), 4)
     ys = np.round(np.arange(-y_half, y_half + 1e-9, 0.01), 4)
-    trials = validation_trials(object_name, distance, proximal, seed, xs, ys)
+    trials = validation_trials(otype, distance, proximal, seed, xs, ys)
     pred = region.contains(np.array([[t.x, t.y, t.theta] for t in trials]), distance)
     results = run_cases(run_trial, trials, workers=workers, dask_address=dask, desc="Drake pushes")
     ok = np.array([r["grasped"] for r in results])
     out = {"trials": len(trials), "inside": int(pred.sum()), "inside_failed": int((pred & ~ok).sum()),
            "outside": int((~pred).sum()), "outside_succeeded": int((~pred & ok).sum()),
            "object": object_name, "push_distance": distance, "aperture_proximal": proximal,
-           "mu_c_range": object_type(object_name).mu_c, "wall_s": time.perf_counter() - t0}
+           "mu_c_range": list(mu_c_range(otype)), "region_area_cm2": 1e4 * region_area(region, distance),
+           "parameter_cases": len(region.params), "sigma3_push_m": sigma_push_needed(region)}
+    if calibration is not None:  # the type's own region, judged on the same Drake pushes
+        plain = region_for(object_name, proximal)
+        pred0 = plain.contains(np.array([[t.x, t.y, t.theta] for t in trials]), distance)
+        out |= {"calibration": str(calibration),
+                "uncalibrated_mu_c_range": list(object_type(object_name).mu_c),
+                "uncalibrated_region_area_cm2": 1e4 * region_area(plain, distance),
+                "uncalibrated_sigma3_push_m": sigma_push_needed(plain),
+                "uncalibrated_inside": int(pred0.sum()),
+                "uncalibrated_inside_failed": int((pred0 & ~ok).sum())}
     out["failed_inside_at"] = [[t.x, t.y, t.mu_c]
                                for t, p, g in zip(trials, pred, ok, strict=True) if p and not g]
     if plot:
         out["figure"] = plot_validation(region, trials, pred, ok, distance, plot)
+    out["wall_s"] = time.perf_counter() - t0
     return out
