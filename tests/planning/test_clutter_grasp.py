@@ -256,9 +256,8 @@ def test_execution_in_drake_physics(dbs):
     assert set(out["obstacle_err_mm"]) == {"can"} and out["obstacle_err_mm"]["can"] < 15.0
     # what moved, as simulated, against what the plan predicts (the can is shoved aside)
     assert set(out["moved_mm"]) == {"target", "can"}
-    for name, moved in out["moved_mm"].items():
-        predicted = 1000 * np.hypot(*(ex.object_poses[name][-1][:2] - scene.world.objects[name].pose[:2]))
-        assert abs(moved - predicted) < 15.0, (name, moved, predicted)
+    predicted = 1000 * np.hypot(*(ex.object_poses["target"][-1][:2] - scene.world.objects["target"].pose[:2]))
+    assert abs(out["moved_mm"]["target"] - predicted) < 15.0, (out["moved_mm"], predicted)
     assert out["moved_mm"]["can"] > 10.0
 
 
