@@ -39,7 +39,7 @@ from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 from pydrake.systems.sensors import CameraConfig, RgbdSensor
 
 from drake_push.core.robot_facts import HAND_ACTUATED_JOINT_NAMES
-from drake_push.core.world import Camera, WorldModel
+from drake_push.core.world import Camera, WorldModel, scene_view
 from drake_push.plant.contents import add_plant_contents
 from drake_push.plant.robot import WamBh280
 from drake_push.systems.gravity_compensation import GravityCompensation
@@ -140,7 +140,8 @@ def add_station(
         station.visualizer = MeshcatVisualizer.AddToBuilder(
             builder, scene_graph.get_query_output_port(), meshcat, params
         )
-        meshcat.SetCameraPose(camera_in_world=[-0.5, -1.6, 1.7], target_in_world=[0.7, 0.0, 0.75])
+        p_WC, p_WT = scene_view(world)  # framed on the scene's objects
+        meshcat.SetCameraPose(camera_in_world=p_WC, target_in_world=p_WT)
     return station
 
 

@@ -204,3 +204,28 @@ def _check_no_interpenetration(objects: dict[str, WorldObject], boxes: list[Box]
             box = boxes[int(j)]
             if _overlap(prints[a.name], a.z_range, box.footprint_W, box.z_range):
                 raise InputError(f"{where}: object {a.name!r} interpenetrates {box.name!r} at the start")
+
+
+#: The default replay camera's direction from what it looks at (behind the robot, to its right, above).
+VIEW_DIRECTION = np.array([-1.2, -1.6, 0.95]) / np.linalg.norm([-1.2, -1.6, 0.95])
+
+
+def scene_view(world: WorldModel, pad: float = 0.1) -> tuple[np.ndarray, np.ndarray]:
+    """A camera pose that frames the scene's objects: (p_WC camera position, p_WT target), metres.
+
+    The target is the centre of the objects' bounding box (padded by ``pad`` m); the camera looks
+    at it along :data:`VIEW_DIRECTION` from a distance that grows with the box's size, so a
+    single box fills the view as well as a shelf of clutter. With no objects, the supports."""
+    if world.objects:
+        xy = shapely.unary_union([o.footprint_W() for o in world.objects.values()]).bounds
+        zs = [z for o in world.objects.values() for z in o.z_range]
+    elif world.supports:
+        xy = shapely.unary_union([s.region_W for s in world.supports.values()]).bounds
+        zs = [s.z for s in world.supports.values()]
+    else:
+        return np.array([-0.5, -1.6, 1.7]), np.array([0.7, 0.0, 0.75])
+    lo, hi = np.array([*xy[:2], min(zs)]) - pad, np.array([*xy[2:], max(zs)]) + pad
+    p_WT = (lo + hi) / 2
+    radius = float(np.linalg.norm(hi - lo)) / 2
+    distance = float(np.clip(1.8 * radius + 0.4, 0.7, 3.0))
+    return p_WT + distance * VIEW_DIRECTION, p_WT

@@ -12,7 +12,7 @@ from drake_push.demos import scenario_name
 from drake_push.demos.common import grasp_target
 from drake_push.planning.clutter_grasp import ClutterScene, plan
 from drake_push.validation.clutter import execution_of, simulate_execution
-from drake_push.viz.meshcat_replay import fresh_meshcat
+from drake_push.viz.meshcat_replay import WORLD_FRAME, Caption, fresh_meshcat
 
 
 def run_clutter_demo(world: WorldModel, html: str | Path, meshcat=None, *,
@@ -29,7 +29,12 @@ def run_clutter_demo(world: WorldModel, html: str | Path, meshcat=None, *,
         raise InputError(f"{where}: no clutter-grasp: {grasp.reason}")
     meshcat = fresh_meshcat(meshcat)
     mode = world.scenario.simulation.object_mode
-    res = simulate_execution(scene, execution_of(scene, grasp), meshcat, html, mode=mode)
+    moved = ", ".join(n for n in grasp.evaluation.moved if n != target) or "nothing else"
+    caption = Caption(f"Clutter-grasp of {target} ({mode} mode)",
+                      (f"The hand pushes through the clutter to grasp {target}, moving {moved} on the way"
+                       + ("; objects move as the planner predicted them." if mode == "kinematic" else
+                          "; objects moved by Drake's contact simulation."),), (WORLD_FRAME,))
+    res = simulate_execution(scene, execution_of(scene, grasp), meshcat, html, mode=mode, caption=caption)
     ev = grasp.evaluation
     return {"scenario": str(source if source is not None else where), "html": res.get("html"), "mode": mode,
             "approach_deg": math.degrees(ev.direction), "offset_m": ev.offset,

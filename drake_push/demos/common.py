@@ -15,7 +15,7 @@ from drake_push.planning.straight_push import StraightPushPlan
 from drake_push.plant.motion import Motion
 from drake_push.station import Station
 from drake_push.systems import ObjectPositionsOverride
-from drake_push.viz.meshcat_replay import recording
+from drake_push.viz.meshcat_replay import Caption, recording
 
 
 def grasp_target(world: WorldModel, where: str) -> str:
@@ -47,9 +47,11 @@ def start_arm(simulator: Simulator, station: Station, q_arm: np.ndarray) -> None
         station.plant.SetPositions(context, station.robot.arm, q_arm)
 
 
-def run_recorded(simulator: Simulator, meshcat: Meshcat, t_end: float, html: str | Path) -> Path:
-    """Advance ``simulator`` to ``t_end`` (s) while recording Meshcat; write the replay to ``html``."""
-    with recording(meshcat, html) as replay:
+def run_recorded(simulator: Simulator, meshcat: Meshcat, t_end: float, html: str | Path,
+                 caption: Caption | None = None) -> Path:
+    """Advance ``simulator`` to ``t_end`` (s) while recording Meshcat; write the replay (with
+    ``caption``) to ``html``."""
+    with recording(meshcat, html, caption) as replay:
         simulator.AdvanceTo(t_end)
     return replay.path
 

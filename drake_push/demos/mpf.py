@@ -38,10 +38,15 @@ from drake_push.estimation.trial import EstimationConfig, build_models
 from drake_push.planning.straight_push import plan_straight_push
 from drake_push.station import add_station, connect_robot_trajectory
 from drake_push.systems.contact_sensors import ContactSensors
-from drake_push.systems.estimator import ContactPoseEstimator, ParticleCloudVisualizer
+from drake_push.systems.estimator import (
+    ESTIMATE_RGBA,
+    PARTICLE_RGBA,
+    ContactPoseEstimator,
+    ParticleCloudVisualizer,
+)
 from drake_push.systems.planar_pose import FramePlanarPose
 from drake_push.systems.quasi_static_pusher import PushedObject, QuasiStaticPusher
-from drake_push.viz.meshcat_replay import fresh_meshcat
+from drake_push.viz.meshcat_replay import WORLD_FRAME, Caption, fresh_meshcat
 
 
 @dc.dataclass
@@ -138,7 +143,14 @@ def run_mpf_demo(world: WorldModel, html: str | Path, meshcat=None, filter_name:
 
     simulator = Simulator(diagram)
     start_arm(simulator, station, WAM_HOME)
-    out = run_recorded(simulator, meshcat, end_t, html)
+    caption = Caption(
+        f"{filter_name.upper()} estimating {target.name}'s pose from the hand's contact sensors",
+        (f"{patches} sensor patches per hand link, read at {rate_hz:g} Hz; {n_particles} particles "
+         f"({cloud.n_draw} drawn). Estimation starts when the push starts ({STRAIGHT_APPROACH_S:g} s).",),
+        ((f"{target.name}: the true object", tuple(target.type.rgba)),
+         ("particles of the belief (thin slabs on the table)", PARTICLE_RGBA),
+         ("the estimate: the belief's mean pose (taller block)", ESTIMATE_RGBA), WORLD_FRAME))
+    out = run_recorded(simulator, meshcat, end_t, html, caption)
 
     context = simulator.get_context()
     got = {k: s.FindLog(context) for k, s in logs.items()}

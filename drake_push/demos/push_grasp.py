@@ -16,7 +16,7 @@ from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import WAM_HOME
 from drake_push.core.world import WorldModel
 from drake_push.demos import scenario_name
-from drake_push.demos.common import grasp_target, run_recorded
+from drake_push.demos.common import grasp_target
 from drake_push.planning.grasp_scene import make_scene
 from drake_push.planning.push_grasp import GraspPlanner, plan_push_grasp
 from drake_push.planning.static_grasp import plan_static_grasp
@@ -25,7 +25,14 @@ from drake_push.plant.kinematics import RobotPlanningModel
 from drake_push.plant.motion import Motion, approach_from_above, plan_motion
 from drake_push.station import add_station, connect_robot_trajectory
 from drake_push.systems.plan_source import PlanarPoseSource
-from drake_push.viz.meshcat_replay import draw_pose_samples, fresh_meshcat
+from drake_push.viz.meshcat_replay import (
+    WORLD_FRAME,
+    Caption,
+    animate_pose_samples,
+    draw_pose_samples,
+    fresh_meshcat,
+    recording,
+)
 
 
 @dc.dataclass
@@ -50,12 +57,16 @@ APPROACH_S, DESCEND_S, CLOSE_S, HOLD_S = 2.0, 1.0, 0.8, 0.7
 
 PUSH_SPEED = 0.1
 
+#: The colour of the uncertainty samples' translucent copies (unlike any object's).
+SAMPLE_RGB = (0.55, 0.25, 0.85)
+
 
 def run_push_grasp_demo(world: WorldModel, html: str | Path, meshcat=None, seed: int = 0, *,
                         source: str | Path | None = None) -> PushGraspDemoResult:
     """Plan a push-grasp of the scenario's ``task.grasp_target`` under its pose
     uncertainty, run the kinematic diagram (plan source + predicted object motion)
-    while recording Meshcat, draw the uncertainty samples as translucent copies,
+    while recording Meshcat, draw every uncertainty sample as a translucent copy that
+    moves along its own predicted push (the funnel into the hand is the chapter's point),
     and write a standalone replay to ``html``. ``source``: the scenario file, for naming."""
     start = time.perf_counter()
     where = scenario_name(world, source)
@@ -86,12 +97,32 @@ def run_push_grasp_demo(world: WorldModel, html: str | Path, meshcat=None, seed:
     pose_source = builder.AddNamedSystem("object_motion", poses)
     builder.Connect(pose_source.get_output_port(), station.object_poses_input)
     diagram = builder.Build()
-    draw_pose_samples(meshcat, world.object(target).type, world.object(target).z, scene.goal_samples)
-    out = run_recorded(Simulator(diagram), meshcat, motion.t_end, html)
+    obj = world.object(target)
+    folders = draw_pose_samples(meshcat, obj.type, obj.z, plan.predicted_motion[:, 0], alpha=0.2,
+                                rgb=SAMPLE_RGB)
+    caption = _caption(target, tuple(obj.type.rgba), plan, len(folders), static.success)
+    simulator = Simulator(diagram)
+    with recording(meshcat, html, caption) as replay:
+        simulator.AdvanceTo(motion.t_end)
+        animate_pose_samples(meshcat, folders, t_obj[1:], plan.predicted_motion, obj.z)
+    out = replay.path
     return PushGraspDemoResult(str(source if source is not None else where), str(out), True, "",
                                plan.planning_s, planner.setup_s, plan.push_distance, plan.aperture,
                                math.degrees(plan.direction), len(scene.goal_samples), float(motion.t_end),
                                time.perf_counter() - start, static.success)
+
+
+def _caption(target: str, rgba: tuple, plan, n: int, static: bool) -> Caption:
+    """What the push-grasp replay draws."""
+    return Caption(
+        f"Push-grasp of {target}: a {100 * plan.push_distance:.0f} cm push, aperture "
+        f"{100 * plan.aperture:.0f} cm",
+        (f"Each translucent copy is one of {n} samples of {target}'s uncertain pose; during the push each "
+         "moves along its own predicted quasi-static motion, and all end inside the hand: the capture "
+         "region funnels the uncertainty into the grasp.",
+         "static grasp (close without pushing) possible: " + ("yes" if static else "no")),
+        ((f"{target}: moved along the nominal sample's prediction", rgba),
+         ("pose samples (predicted motion each)", (*SAMPLE_RGB, 0.2)), WORLD_FRAME))
 
 
 def _grasp_motion(world: WorldModel, target: str, plan, model: RobotPlanningModel) -> Motion:

@@ -32,7 +32,7 @@ from drake_push.plant.kinematics import RobotPlanningModel
 from drake_push.plant.robot import set_hand
 from drake_push.station import Station, add_station, connect_robot_trajectory
 from drake_push.systems.rearrangement_source import RearrangedObjects, RearrangementPlanSource
-from drake_push.viz.meshcat_replay import fresh_meshcat, recording
+from drake_push.viz.meshcat_replay import WORLD_FRAME, Caption, fresh_meshcat, recording
 from drake_push.viz.rearrangement_replay import add_caption_overlay, animate_visibility, draw_reasoning
 
 #: An object counts as moved beyond these (m, rad).
@@ -173,7 +173,13 @@ def run_rearrangement(world: WorldModel, *, mode: str | None = None, html: str |
     if meshcat is not None:
         draw_reasoning(meshcat, world, plan, timeline)
     t_end = motion.t_end + SETTLE_S
-    with recording(meshcat, html) as replay:
+    caption = Caption(
+        f"{plan.planner} rearrangement to reach {plan.goal_object}",
+        ("During each action (listed bottom left) its planning step's reasoning is drawn:",),
+        (("negative goal region (NGR) the action's object must leave", (0.85, 0.1, 0.1, 0.25)),
+         ("the moved object's pose samples at the action's start (fainter) and end", (0.5, 0.5, 0.5, 0.3)),
+         WORLD_FRAME))
+    with recording(meshcat, html, caption) as replay:
         simulator.AdvanceTo(t_end)
         if meshcat is not None:
             animate_visibility(meshcat, timeline)

@@ -75,7 +75,7 @@ from drake_push.plant.motion import Motion
 from drake_push.plant.robot import set_hand
 from drake_push.station import add_station, connect_robot_trajectory, make_station
 from drake_push.systems.held_objects import HeldObjects
-from drake_push.viz.meshcat_replay import fresh_meshcat, recording
+from drake_push.viz.meshcat_replay import WORLD_FRAME, Caption, fresh_meshcat, recording
 
 #: A target whose label pixels cover at least this fraction of its unoccluded
 #: silhouette counts as fully visible (a few boundary pixels may go to an
@@ -641,7 +641,11 @@ def run_search_demo(world: WorldModel, html: str | Path, meshcat=None, *, algori
         path = _save_png(_rgb(station, context), image_dir / f"look_{k:02d}.png") if images else None
         return fraction, seen, path
 
-    with recording(meshcat, html) as replay:
+    caption = Caption(
+        f"Object search: the WAM removes objects until the camera sees {target_name} whole",
+        (f"{algorithm} plan; each removed object goes to a free place; the arm returns to the look pose "
+         "for the camera after every removal.",), (WORLD_FRAME,))
+    with recording(meshcat, html, caption) as replay:
         initial_fraction, _, _ = look(looks[0], 0)
         out_steps: list[SearchDemoStep] = []
         found = initial_fraction >= VISIBLE_FRACTION

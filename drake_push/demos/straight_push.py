@@ -29,7 +29,7 @@ from drake_push.demos.common import (
 )
 from drake_push.planning.straight_push import plan_straight_push
 from drake_push.station import add_station, connect_robot_trajectory, fix_static_objects
-from drake_push.viz.meshcat_replay import fresh_meshcat
+from drake_push.viz.meshcat_replay import WORLD_FRAME, Caption, fresh_meshcat
 
 
 @dc.dataclass
@@ -72,7 +72,14 @@ def run_demo(world: WorldModel, html_path: str | Path, meshcat=None, *, source: 
         fix_static_objects(builder, station)
     simulator = Simulator(builder.Build())
     start_arm(simulator, station, WAM_HOME)
-    out = run_recorded(simulator, meshcat, motion.t_end, html_path)
+    caption = Caption(
+        f"Straight push of {push.target} ({mode} mode)",
+        ("The WAM moves from home to behind the object, palm facing the push, then pushes along "
+         "the planned straight line" + (": in kinematic mode objects do not move, the hand stops "
+                                        "at the planned end." if mode == "kinematic" else
+                                        ", the objects moved by Drake's contact simulation."),),
+        (WORLD_FRAME,))
+    out = run_recorded(simulator, meshcat, motion.t_end, html_path, caption)
     moved = _displacements_mm(station, simulator.get_context())
     return DemoResult(
         scenario=str(source if source is not None else where), html=str(out), success=True, reason="",

@@ -95,6 +95,11 @@ class ContactPoseEstimator(LeafSystem):
         output.SetFromVector(self.state(context).belief.mean())
 
 
+#: The drawn particles (thin blue slabs) and the estimate (a taller green block), for legends.
+PARTICLE_RGBA = (0.1, 0.3, 0.95, 0.25)
+ESTIMATE_RGBA = (0.1, 0.8, 0.3, 0.35)
+
+
 class ParticleCloudVisualizer(LeafSystem):
     """Draws a particle cloud and its mean pose in Meshcat (recorded into replays).
 
@@ -130,9 +135,14 @@ class ParticleCloudVisualizer(LeafSystem):
             slab, tall = Box(size[0], size[1], 0.002), Box(size[0], size[1], height)
         self._height = float(height)
         for i in range(self._n_draw):
-            meshcat.SetObject(f"{path}/p{i}", slab, Rgba(0.1, 0.3, 0.95, 0.25))
-        meshcat.SetObject(f"{path}/mean", tall, Rgba(0.1, 0.8, 0.3, 0.35))
+            meshcat.SetObject(f"{path}/p{i}", slab, Rgba(*PARTICLE_RGBA))
+        meshcat.SetObject(f"{path}/mean", tall, Rgba(*ESTIMATE_RGBA))
         self.DeclarePeriodicPublishEvent(period, 0.0, self._publish)
+
+    @property
+    def n_draw(self) -> int:
+        """How many particles are drawn per update."""
+        return self._n_draw
 
     def _publish(self, context: Context) -> None:
         t = context.get_time()

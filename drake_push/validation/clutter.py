@@ -24,7 +24,7 @@ from drake_push.runner import run_cases
 from drake_push.scenario.resolve import load_world
 from drake_push.station import add_station, connect_robot_trajectory
 from drake_push.validation.scenes import N_VALIDATION, write_scene
-from drake_push.viz.meshcat_replay import recording
+from drake_push.viz.meshcat_replay import Caption, recording
 
 #: Hand speed along the push (m/s): slow, so that Drake's dynamics stay near quasi-static.
 SPEED = 0.08
@@ -101,7 +101,8 @@ def _object_planar(plant, context, name: str) -> np.ndarray:
 
 
 def simulate_execution(scene, execution: Execution, meshcat=None, html: str | Path | None = None,
-                       mode: str = "physics", time_step: float | None = None) -> dict:
+                       mode: str = "physics", time_step: float | None = None,
+                       caption: Caption | None = None) -> dict:
     """Run ``execution`` in the station (``physics``: Drake's contact simulation; ``kinematic``: the
     predicted object motion), optionally recording Meshcat. In physics mode, returns the target's
     grasp criterion at the end of the push and each obstacle's distance from its predicted final pose."""
@@ -126,7 +127,7 @@ def simulate_execution(scene, execution: Execution, meshcat=None, html: str | Pa
         plant.SetPositions(pc, robot.arm, execution.q_arm[0])
         set_hand(plant, pc, robot, scene.preshape.spread, scene.preshape.proximal)
     out: dict = {}
-    with recording(meshcat, html) as replay:
+    with recording(meshcat, html, caption) as replay:
         start = time.perf_counter()
         simulator.AdvanceTo(execution.push_end_s)
         if mode == "physics":

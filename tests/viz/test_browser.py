@@ -55,3 +55,87 @@ def test_replay_renders_the_scene(demo_replay):
     # Something in the warm colours of the table / objects is drawn, not just the grey background.
     r, b = pixels[..., 0], pixels[..., 2]
     assert np.mean((r - b) > 40) > 0.01
+
+
+def _wait_for_animation(browser, timeout: float = 60.0) -> float:
+    """Waits until the replay's animation is loaded; returns its duration (s)."""
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        duration = browser.execute_script(
+            "return (typeof viewer !== 'undefined' && viewer.animator.actions.length) ? "
+            "viewer.animator.duration : null")
+        if duration:
+            return float(duration)
+        time.sleep(0.5)
+    raise AssertionError("the replay's animation did not load")
+
+
+_SAMPLE_POSITIONS = """
+const a = viewer.animator; a.pause(); a.seek(arguments[0]);
+const root = viewer.scene_tree.children['drake'];
+const samples = root && root.children['uncertainty_samples'];
+if (!samples) return null;
+return Object.keys(samples.children).sort((p, q) => p - q).map(k => {
+  const p = samples.children[k].object.position; return [p.x, p.y, p.z]; });
+"""
+
+
+@pytest.fixture(scope="module")
+def push_grasp_replay(tmp_path_factory):
+    """The default push-grasp demo's replay, and the plan it shows (the demo is deterministic)."""
+    from drake_push import DIAGRAMS_DIR
+    from drake_push.demos.push_grasp import run_push_grasp_demo
+    from drake_push.planning.grasp_scene import make_scene
+    from drake_push.planning.push_grasp import GraspPlanner, plan_push_grasp
+    from drake_push.scenario.resolve import load_world
+
+    world = load_world(DIAGRAMS_DIR / "push_grasp_clutter.yaml")
+    html = tmp_path_factory.mktemp("push_grasp") / "push_grasp.html"
+    run_push_grasp_demo(world, html)
+    target = world.scenario.task.grasp_target
+    planner = GraspPlanner(world, target)
+    plan = plan_push_grasp(planner, make_scene(world, target, seed=0), predict=True)
+    return html, plan, planner
+
+
+def test_push_grasp_replay_funnels_every_sample_into_the_hand(push_grasp_replay):
+    """At the end of the replay every uncertainty sample's copy is inside the hand (where its own
+    predicted push ends), not at its start pose; the caption and the controls are shown."""
+    import shapely
+    from PIL import Image
+
+    from drake_push.core import se2
+
+    html, plan, planner = push_grasp_replay
+    browser = _chrome()
+    try:
+        browser.get(html.as_uri())
+        duration = _wait_for_animation(browser)
+        start = np.array(browser.execute_script(_SAMPLE_POSITIONS, 0.0))
+        end = np.array(browser.execute_script(_SAMPLE_POSITIONS, duration))
+        caption = browser.execute_script(
+            "const c = document.getElementById('replay-caption'); return c ? c.innerText : ''")
+        controls_open = browser.execute_script("return !viewer.gui.closed")
+        time.sleep(2)  # let the end frame draw
+        shot = Path(__file__).resolve().parents[2] / "out" / "browser_test_push_grasp_end.png"
+        shot.parent.mkdir(exist_ok=True)
+        browser.save_screenshot(str(shot))
+    finally:
+        browser.quit()
+    n = len(plan.predicted_motion)
+    assert start.shape == (n, 3) and end.shape == (n, 3), "every sample is drawn"
+    # the browser plays each sample along its own prediction: start and end as planned
+    np.testing.assert_allclose(start[:, :2], plan.predicted_motion[:, 0, :2], atol=1e-3)
+    np.testing.assert_allclose(end[:, :2], plan.predicted_motion[:, -1, :2], atol=1e-3)
+    # ... so at the end every sample is inside the hand's outline (frame h at the push's end)
+    hand = shapely.MultiPolygon([shapely.Polygon(P) for P in planner.object_polygons[plan.preshape]])
+    inside = shapely.convex_hull(hand)
+    p_hO = se2.relative(plan.X_Wh_end, np.column_stack([end[:, :2], np.zeros(n)]))[:, :2]
+    assert all(inside.contains(shapely.Point(p)) for p in p_hO), "a sample ends outside the hand"
+    # ... having moved there: no copy stays at its start pose
+    moved = np.linalg.norm(end[:, :2] - start[:, :2], axis=1)
+    assert moved.min() > 0.5 * plan.push_distance, f"a sample moved only {moved.min():.3f} m"
+    assert "Push-grasp" in caption and "samples" in caption and "world frame" in caption
+    assert controls_open, "the animation controls are folded away"
+    pixels = np.asarray(Image.open(shot).convert("RGB"), dtype=float)
+    assert pixels.std() > 10.0, f"screenshot looks blank (std {pixels.std():.1f})"
