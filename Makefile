@@ -1,12 +1,12 @@
-# The two commands of the README: `make demo` and `make test`.
-# Both create the virtual environment on first use and install the package.
+# The commands of the README: `make demo`, `make test`, `make tutorials`, `make docs`.
+# Each creates the virtual environment on first use and installs the package.
 
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 SCENARIO ?=
 
-.PHONY: demo test lint bench-quick clean browser
+.PHONY: demo test lint bench-quick clean browser tutorials docs
 
 $(STAMP): pyproject.toml
 	@test -x $(PY) || { PYBIN=$$(sh tools/find_python.sh) && echo "creating $(VENV) with $$PYBIN" && $$PYBIN -m venv $(VENV); }
@@ -20,6 +20,21 @@ demo: $(STAMP)
 browser:
 	@sh tools/ensure_chromium.sh
 
+# JupyterLab in the project's .venv, opened on tutorials/ (their outputs go to tutorials/out/, git-ignored).
+# JUPYTER_ARGS: e.g. --no-browser --port 8890.
+TUTORIALS_STAMP := $(VENV)/.tutorials-stamp
+JUPYTER_ARGS ?=
+$(TUTORIALS_STAMP): $(STAMP)
+	$(PY) -m pip install --quiet --editable '.[test,tutorials]'
+	@touch $(TUTORIALS_STAMP)
+
+tutorials: $(TUTORIALS_STAMP)
+	cd tutorials && ../$(VENV)/bin/jupyter lab $(JUPYTER_ARGS)
+
+# The API reference, generated from the docstrings by pdoc, into build/api/ (git-ignored).
+docs: $(STAMP)
+	$(PY) tools/build_api_docs.py build/api
+
 test: $(STAMP) browser
 	$(VENV)/bin/ruff check drake_push tests tools
 	$(VENV)/bin/lint-imports
@@ -29,4 +44,4 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff check drake_push tests tools
 
 clean:
-	rm -rf out .pytest_cache
+	rm -rf out .pytest_cache build/api tutorials/out

@@ -8,8 +8,6 @@ one. ``fn`` must be a picklable top-level function of one argument.
 Layer 5 (application support): imports only ``core``.
 """
 
-from __future__ import annotations
-
 import multiprocessing as mp
 import re
 import signal

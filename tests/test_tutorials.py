@@ -1,4 +1,5 @@
-"""Every tutorial notebook runs top to bottom (outputs are not kept)."""
+"""Every tutorial notebook runs top to bottom (outputs are not kept), in its short mode, and each
+cell that shows a replay inline produced its iframe."""
 
 from pathlib import Path
 
@@ -20,3 +21,24 @@ def test_tutorial_runs(path, tmp_path, monkeypatch):
     errors = [o for c in notebook.cells if c.cell_type == "code" for o in c.get("outputs", [])
               if o.get("output_type") == "error"]
     assert not errors
+    # every replay cell displayed the replay's page inline
+    for cell in notebook.cells:
+        if cell.cell_type == "code" and "show_replay(" in cell.source:
+            shown = [o["data"]["text/html"] for o in cell.get("outputs", [])
+                     if o.get("output_type") in ("execute_result", "display_data")
+                     and "text/html" in o.get("data", {})]
+            assert any("<iframe srcdoc=" in h and "MeshCat" in h for h in shown), \
+                f"no inline replay: {cell.source[:80]}"
+    # everything the notebook wrote is under out/ (git-ignored), nothing beside the notebook
+    stray = [p.name for p in tmp_path.iterdir() if p.name not in ("out", ".ipynb_checkpoints")]
+    assert not stray, f"outputs outside out/: {stray}"
+
+
+def test_replay_tutorials_show_their_replays():
+    """Each tutorial that makes a replay shows it inline (and the MPF one says where its replay is)."""
+    nbformat = pytest.importorskip("nbformat")
+    for path in TUTORIALS:
+        source = "\n".join(c.source for c in nbformat.read(path, as_version=4).cells if c.cell_type == "code")
+        makes = any(f in source for f in ("run_demo(", "run_push_grasp_demo(", "simulate_execution(",
+                                          "run_search_demo(", "run_rearrangement("))
+        assert makes <= ("show_replay(" in source), path.name

@@ -18,6 +18,7 @@ import numpy as np
 from drake_push.core.footprint import Circle
 from drake_push.mechanics.pusher import Pusher
 from drake_push.mechanics.simulate import simulate_push, straight_path
+from drake_push.runner import progress
 from drake_push.validation.physics import PUSH, Case, _start_poses, drake, ours
 
 
@@ -44,6 +45,8 @@ def run_benchmark(quick: bool = False, seed: int = 0) -> dict:
     steps = len(path) - 1
     sizes = (1, 100, 1000) if quick else (1, 100, 10_000)
     rates: dict[str, dict[str, float]] = {}
+    # one tick per timed stage: throughput per pusher and size, the big hand push, short calls, Drake
+    bar = progress(None, total=len(pushers) * len(sizes) + 4, desc="bench mechanics")
     # Warm up (lazy imports, first-call allocations, loading or compiling the
     # numba probe kernel) outside the timings.
     for pusher in pushers.values():
@@ -55,11 +58,13 @@ def run_benchmark(quick: bool = False, seed: int = 0) -> dict:
             t0 = time.perf_counter()
             simulate_push(cyl, pusher, path, X0, mu_c=0.5)
             rates[name][str(n)] = n * steps / (time.perf_counter() - t0)
+            bar.update()
     n_big = 1000 if quick else 10_000
     t0 = time.perf_counter()
     simulate_push(cyl, hand, straight_path(np.zeros(3), length, 1e-3), _poses(n_big, rng),
                   mu_c=0.5)
     hand_push = time.perf_counter() - t0
+    bar.update()
     # A particle filter's motion update: one 1 mm step (a 2-pose path) per call.
     short = path[:2]
     update_ms = {}
@@ -71,10 +76,12 @@ def run_benchmark(quick: bool = False, seed: int = 0) -> dict:
         for _ in range(reps):
             simulate_push(cyl, hand, short, X0, mu_c=0.5)
         update_ms[f"hand_n{n}_one_step"] = (time.perf_counter() - t0) / reps * 1e3
+        bar.update()
 
 
     case = Case("cylinder-probe-20mm", cyl, pushers["probe"], 0.02)
     _, t_drake = drake(case)
+    bar.update()
     _, t_one = ours(case)
     # The same push at 1,000 lateral offsets in one batched call.
 
@@ -85,6 +92,7 @@ def run_benchmark(quick: bool = False, seed: int = 0) -> dict:
     t0 = time.perf_counter()
     simulate_push(cyl, pushers["probe"], straight_path(X_WH0, PUSH), X0, mu_c=0.5)
     t_batch = (time.perf_counter() - t0) / 1000
+    bar.close()
     return {
         "pose_steps_per_s": rates,
         "hand_push_10k_s": hand_push,

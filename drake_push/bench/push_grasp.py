@@ -260,3 +260,25 @@ def run_bench(scenes: int = SCENES_PER_CATEGORY, seed: int = 0,
               "proximals": list(push_grasp.PRESHAPE_PROXIMALS)}
     return {"cells": cells, "checks": checks(cells), "scenes_dir": str(directory), "seed": seed,
             "search": search, "wall_s": time.perf_counter() - start, "rows": rows}
+
+
+def table_2_1(cells: list[dict]) -> str:
+    """The summary laid out as thesis Table 2.1: one row per clutter category and planner, one column
+    per uncertainty level; each entry "planned/scenes (thesis) mean s (thesis)"."""
+    by = {(c["clutter"], c["sigma"], c["planner"]): c for c in cells}
+    sigmas = [s for s in SIGMAS if any(c["sigma"] == s for c in cells)]
+    head = ["clutter", "planner", *(f"sigma{s}: plans (thesis), mean s (thesis)" for s in sigmas)]
+    body = []
+    for clutter in CLUTTER:
+        for planner, name in (("tsr", "TSR"), ("pg", "push-grasp")):
+            entries = []
+            for s in sigmas:
+                c = by.get((clutter, s, planner))
+                entries.append("" if c is None else f"{c['planned']}/{c['scenes']} ({c['thesis_planned']}/"
+                               f"{SCENES_PER_CATEGORY}), {c['mean_plan_s']:.2f} ({c['thesis_mean_s']:.2f})")
+            if any(entries):
+                body.append([clutter, name, *entries])
+    widths = [max(len(r[i]) for r in [head, *body]) for i in range(len(head))]
+    lines = ["  ".join(x.ljust(w) for x, w in zip(row, widths, strict=True)).rstrip()
+             for row in [head, *body]]
+    return "\n".join(["Table 2.1 (ours beside the thesis, in parentheses):", *lines])

@@ -105,7 +105,9 @@ def _push_grasp_args(parser: argparse.ArgumentParser) -> None:
 def _push_grasp_table(out: dict) -> str:
     cols = ["clutter", "sigma", "planner", "scenes", "planned", "thesis_planned", "mean_plan_s",
             "mean_plan_cpu_s", "thesis_mean_s", "max_plan_s", "executed_success_rate"]
-    lines = [format_table(out["cells"], cols), ""]
+    from drake_push.bench.push_grasp import table_2_1  # loaded on use: keeps the CLI start-up fast
+
+    lines = [table_2_1(out["cells"]), "", format_table(out["cells"], cols), ""]
     lines.append(format_goals(out["checks"], push_grasp_not_applicable(out)))
     search = out["search"]
     lines.append(f"search: {search['directions']} directions, offsets {search['offsets']} m, "

@@ -476,7 +476,8 @@ def _furniture_contacts(model: RobotPlanningModel, motion: _Motion) -> list[str]
 
 
 # ------------------------------------------------------------------ camera
-def _label_of(station, name: str) -> int:
+def label_of(station, name: str) -> int:
+    """The render label of object ``name`` in the station's camera images (its pixels in the label image)."""
     plant, inspector = station.plant, station.scene_graph.model_inspector()
     body = plant.GetBodyByName(name)
     for g in inspector.GetGeometries(plant.GetBodyFrameIdOrThrow(body.index()), Role.kPerception):
@@ -505,7 +506,7 @@ def target_silhouette(world: WorldModel, target_name: str, q_robot: np.ndarray) 
     diagram.GetInputPort("robot_positions").FixValue(context, q_robot)
     diagram.GetInputPort("object_poses").FixValue(context, station.initial_object_poses())
     labels = np.asarray(diagram.GetOutputPort("camera_label_image").Eval(context).data).squeeze(-1)
-    return labels == _label_of(station, target_name)
+    return labels == label_of(station, target_name)
 
 
 def _robot_q(plant, robot, q_arm: np.ndarray, pre: Preshape) -> np.ndarray:
@@ -612,8 +613,8 @@ def run_search_demo(world: WorldModel, html: str | Path, meshcat=None, *, algori
     silhouette = target_silhouette(world, target_name, _robot_q(plant, robot, look_q, PUSH_PRESHAPE))
     if not silhouette.any():
         raise InputError(f"{where}: the camera cannot see {target_name!r} even with nothing in the way")
-    target_label = _label_of(station, target_name)
-    labels_of = {_label_of(station, n): n for n in station.object_names if n != target_name}
+    target_label = label_of(station, target_name)
+    labels_of = {label_of(station, n): n for n in station.object_names if n != target_name}
     image_dir = Path(html).with_suffix("")
     image_dir = image_dir.parent / f"{image_dir.name}_camera"
 

@@ -45,6 +45,7 @@ from drake_push.core import se2
 from drake_push.core.footprint import Circle, Footprint, Rectangle
 from drake_push.mechanics.pusher import Pusher
 from drake_push.mechanics.simulate import simulate_push, straight_path
+from drake_push.runner import progress
 from drake_push.viz.tables import format_table
 
 #: Pusher-object and object-table friction of every case.
@@ -230,7 +231,7 @@ def run_case(case: Case) -> dict:
 
 
 def run_physics_check(quick: bool = False) -> dict:
-    rows = [run_case(c) for c in cases(quick)]
+    rows = [run_case(c) for c in progress(cases(quick), desc="physics pushes")]
     td = sum(r["drake_s"] for r in rows)
     to = sum(r["ours_s"] for r in rows)
     return {"cases": rows, "drake_s": td, "ours_s": to, "drake_over_ours": td / to,
