@@ -75,8 +75,8 @@ def run_demo(world: WorldModel, html_path: str | Path, meshcat=None, *, source: 
     caption = Caption(
         f"Straight push of {push.target} ({mode} mode)",
         ("The WAM moves from home to behind the object, palm facing the push, then pushes along "
-         "the planned straight line" + (": in kinematic mode objects do not move, the hand stops "
-                                        "at the planned end." if mode == "kinematic" else
+         "the planned straight line" + (": in kinematic mode the objects are not simulated and "
+                                        "stay where they are." if mode == "kinematic" else
                                         ", the objects moved by Drake's contact simulation."),),
         (WORLD_FRAME,))
     out = run_recorded(simulator, meshcat, motion.t_end, html_path, caption)
