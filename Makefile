@@ -21,7 +21,7 @@ browser:
 	@sh tools/ensure_chromium.sh
 
 # JupyterLab in the project's .venv, opened on tutorials/ (their outputs go to tutorials/out/, git-ignored).
-# JUPYTER_ARGS: e.g. --no-browser --port 8890.
+# JUPYTER_ARGS: e.g. --no-browser --port 8890. As root (as on this project's machines) it adds --allow-root.
 TUTORIALS_STAMP := $(VENV)/.tutorials-stamp
 JUPYTER_ARGS ?=
 $(TUTORIALS_STAMP): $(STAMP)
@@ -29,7 +29,7 @@ $(TUTORIALS_STAMP): $(STAMP)
 	@touch $(TUTORIALS_STAMP)
 
 tutorials: $(TUTORIALS_STAMP)
-	cd tutorials && ../$(VENV)/bin/jupyter lab $(JUPYTER_ARGS)
+	$(VENV)/bin/jupyter lab --notebook-dir=tutorials $$([ "$$(id -u)" = 0 ] && echo --allow-root) $(JUPYTER_ARGS)
 
 # The API reference, generated from the docstrings by pdoc, into build/api/ (git-ignored).
 docs: $(STAMP)

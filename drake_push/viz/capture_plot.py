@@ -54,14 +54,15 @@ def plot_capture(object_name: str, distances: list[float], path: str | Path, box
                   color="tab:green" if d else "tab:orange", lw=0)
     ax_b.plot([], [], "s", color="tab:green", label="captured on contact")
     ax_b.plot([], [], "s", color="tab:orange", label="funnelled in by a finger")
-    ax_b.legend(loc="upper right", fontsize=8)
+    # legends below the panels: inside, they covered the region they explain
+    ax_b.legend(loc="upper center", bbox_to_anchor=(0.5, -0.15), ncol=2, fontsize=8)
     ax_b.set_title(f"(b) {object_name}: capture region, D_max = {D:g} m")
     for d, color in zip(sorted(distances), plt.cm.viridis(np.linspace(0, 0.9, len(distances))), strict=True):
         y, lo, hi = region_outline(region, d)
         keep = hi > lo
         ax_c.plot(np.r_[lo[keep], hi[keep][::-1], lo[keep][:1]], np.r_[y[keep], y[keep][::-1], y[keep][:1]],
                   color=color, label=f"D = {d:g} m")
-    ax_c.legend(loc="upper right", fontsize=8)
+    ax_c.legend(loc="upper center", bbox_to_anchor=(0.5, -0.15), ncol=3, fontsize=8)
     ax_c.set_xlim(-0.1, max(distances) + 0.25)
     ax_c.set_title("(c) capture regions for several push distances")
     # (d) the box's 3-D region for a 0.3 m push: slice outlines stacked in theta
@@ -76,12 +77,13 @@ def plot_capture(object_name: str, distances: list[float], path: str | Path, box
         ax_d.plot(xs, ys, np.full(len(xs), np.degrees(th)), color=plt.cm.plasma(j / len(box_region.theta)))
     ax_d.set_xlabel("x_h [m]")
     ax_d.set_ylabel("y_h [m]")
-    ax_d.set_zlabel("theta [deg]")
+    ax_d.set_zlabel("theta [deg]", labelpad=10)
+    ax_d.set_box_aspect(None, zoom=0.85)  # room for the theta label inside the figure
     ax_d.set_title(f"(d) {box}: 3-D capture region, D = {d3:g} m")
     fig.tight_layout()
     path = figure_path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110, format=path.suffix[1:])
+    fig.savefig(path, dpi=110, format=path.suffix[1:], bbox_inches="tight")
     plt.close(fig)
     return {"figure": str(path), "object": object_name, "box": box, "distances": sorted(distances),
             "region_build_s": {object_name: region.build_s, box: box_region.build_s},
