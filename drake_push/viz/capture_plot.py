@@ -24,7 +24,7 @@ def plot_capture(object_name: str, distances: list[float], path: str | Path, box
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt  # matplotlib loads only when a figure is drawn
-
+    from matplotlib.transforms import ScaledTranslation  # with matplotlib, when a figure is drawn
 
     if not distances or any(not (0 < d <= 1.0) for d in distances):
         raise InputError(f"--distances must be in (0, 1] m, got {distances}")
@@ -54,15 +54,18 @@ def plot_capture(object_name: str, distances: list[float], path: str | Path, box
                   color="tab:green" if d else "tab:orange", lw=0)
     ax_b.plot([], [], "s", color="tab:green", label="captured on contact")
     ax_b.plot([], [], "s", color="tab:orange", label="funnelled in by a finger")
-    # legends below the panels: inside, they covered the region they explain
-    ax_b.legend(loc="upper center", bbox_to_anchor=(0.5, -0.15), ncol=2, fontsize=8)
+    # legends below the panels' x labels (inside, they covered the region they explain)
+    below = ScaledTranslation(0.0, -0.5, fig.dpi_scale_trans)  # 0.5 inch under the axes
+    ax_b.legend(loc="upper center", bbox_to_anchor=(0.5, 0.0), bbox_transform=ax_b.transAxes + below,
+                ncol=2, fontsize=8)
     ax_b.set_title(f"(b) {object_name}: capture region, D_max = {D:g} m")
     for d, color in zip(sorted(distances), plt.cm.viridis(np.linspace(0, 0.9, len(distances))), strict=True):
         y, lo, hi = region_outline(region, d)
         keep = hi > lo
         ax_c.plot(np.r_[lo[keep], hi[keep][::-1], lo[keep][:1]], np.r_[y[keep], y[keep][::-1], y[keep][:1]],
                   color=color, label=f"D = {d:g} m")
-    ax_c.legend(loc="upper center", bbox_to_anchor=(0.5, -0.15), ncol=3, fontsize=8)
+    ax_c.legend(loc="upper center", bbox_to_anchor=(0.5, 0.0), bbox_transform=ax_c.transAxes + below,
+                ncol=4, fontsize=8)
     ax_c.set_xlim(-0.1, max(distances) + 0.25)
     ax_c.set_title("(c) capture regions for several push distances")
     # (d) the box's 3-D region for a 0.3 m push: slice outlines stacked in theta
