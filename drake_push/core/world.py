@@ -227,5 +227,5 @@ def scene_view(world: WorldModel, pad: float = 0.1) -> tuple[np.ndarray, np.ndar
     lo, hi = np.array([*xy[:2], min(zs)]) - pad, np.array([*xy[2:], max(zs)]) + pad
     p_WT = (lo + hi) / 2
     radius = float(np.linalg.norm(hi - lo)) / 2
-    distance = float(np.clip(1.8 * radius + 0.4, 0.7, 3.0))
+    distance = float(np.clip(1.3 * radius + 0.3, 0.6, 3.0))
     return p_WT + distance * VIEW_DIRECTION, p_WT

@@ -8,10 +8,13 @@ import time
 from pathlib import Path
 
 import numpy as np
+from pydrake.geometry import Rgba
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.trajectories import PiecewisePolynomial
 
+from drake_push.capture.region import region_outline
+from drake_push.core import se2
 from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import WAM_HOME
 from drake_push.core.world import WorldModel
@@ -60,6 +63,10 @@ PUSH_SPEED = 0.1
 #: The colour of the uncertainty samples' translucent copies (unlike any object's).
 SAMPLE_RGB = (0.55, 0.25, 0.85)
 
+#: The capture region's outline on the table, and the hand's start-to-end path.
+REGION_RGBA = (0.1, 0.65, 0.2, 1.0)
+PATH_RGBA = (0.1, 0.1, 0.1, 1.0)
+
 
 def run_push_grasp_demo(world: WorldModel, html: str | Path, meshcat=None, seed: int = 0, *,
                         source: str | Path | None = None) -> PushGraspDemoResult:
@@ -100,6 +107,7 @@ def run_push_grasp_demo(world: WorldModel, html: str | Path, meshcat=None, seed:
     obj = world.object(target)
     folders = draw_pose_samples(meshcat, obj.type, obj.z, plan.predicted_motion[:, 0], alpha=0.2,
                                 rgb=SAMPLE_RGB)
+    _draw_capture_region(meshcat, planner.regions[plan.preshape], plan, obj.z)
     caption = _caption(target, tuple(obj.type.rgba), plan, len(folders), static.success)
     simulator = Simulator(diagram)
     with recording(meshcat, html, caption) as replay:
@@ -112,6 +120,31 @@ def run_push_grasp_demo(world: WorldModel, html: str | Path, meshcat=None, seed:
                                time.perf_counter() - start, static.success)
 
 
+def capture_outline_W(region, X_Wh: np.ndarray, theta_hO: float, distance: float) -> np.ndarray:
+    """(K, 2) the outline, in the world plane, of the object positions that a push of ``distance``
+    (m) from the hand pose ``X_Wh`` captures, for the object at orientation ``theta_hO`` (rad) in
+    the hand frame h: the region's slice, as :func:`drake_push.capture.region.region_outline`."""
+    j = 0 if region.round else int(np.floor(np.mod(theta_hO, region.period) / region.spec.dtheta)) \
+        % len(region.theta)
+    y, lo, hi = region_outline(region, distance, j)
+    keep = hi > lo
+    p_h = np.vstack([np.column_stack([lo[keep], y[keep]]), np.column_stack([hi[keep], y[keep]])[::-1]])
+    return se2.transform_points(np.asarray(X_Wh, float), p_h)
+
+
+def _draw_capture_region(meshcat, region, plan, z: float) -> None:
+    """On the table: the capture region of the planned push (green outline) and the palm centre's
+    path from the push's start to its end (black)."""
+    theta_hO = float(se2.relative(plan.X_Wh_start, plan.predicted_motion[0, 0])[2])
+    ring = capture_outline_W(region, plan.X_Wh_start, theta_hO, plan.push_distance)
+    if len(ring) >= 3:
+        ring = np.vstack([ring, ring[:1]])
+        meshcat.SetLine("capture_region", np.vstack([ring.T, np.full(len(ring), z + 0.002)]), 3.0,
+                        Rgba(*REGION_RGBA))
+    palm = np.array([plan.X_Wh_start[:2], plan.X_Wh_end[:2]])
+    meshcat.SetLine("hand_path", np.vstack([palm.T, np.full(2, z + 0.002)]), 3.0, Rgba(*PATH_RGBA))
+
+
 def _caption(target: str, rgba: tuple, plan, n: int, static: bool) -> Caption:
     """What the push-grasp replay draws."""
     return Caption(
@@ -122,7 +155,10 @@ def _caption(target: str, rgba: tuple, plan, n: int, static: bool) -> Caption:
          "region funnels the uncertainty into the grasp.",
          "static grasp (close without pushing) possible: " + ("yes" if static else "no")),
         ((f"{target}: moved along the nominal sample's prediction", rgba),
-         ("pose samples (predicted motion each)", (*SAMPLE_RGB, 0.2)), WORLD_FRAME))
+         ("pose samples (predicted motion each)", (*SAMPLE_RGB, 0.2)),
+         (f"capture region of this {100 * plan.push_distance:.0f} cm push: every sample starts inside it",
+          REGION_RGBA),
+         ("the palm centre's path during the push", PATH_RGBA), WORLD_FRAME))
 
 
 def _grasp_motion(world: WorldModel, target: str, plan, model: RobotPlanningModel) -> Motion:

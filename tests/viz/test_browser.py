@@ -150,3 +150,19 @@ def test_push_grasp_replay_funnels_every_sample_into_the_hand(push_grasp_replay)
     np.testing.assert_allclose(inline_end, end, atol=1e-9)  # the inline replay is the same animation
     pixels = np.asarray(Image.open(shot).convert("RGB"), dtype=float)
     assert pixels.std() > 10.0, f"screenshot looks blank (std {pixels.std():.1f})"
+
+
+def test_capture_region_drawn_holds_every_sample(push_grasp_replay):
+    """The capture region the replay draws on the table contains every sample's start (the plan's
+    promise), and a shorter push's region does not (so the outline is the push's, not any)."""
+    import shapely
+
+    from drake_push.demos.push_grasp import capture_outline_W
+
+    _, plan, planner = push_grasp_replay
+    region = planner.regions[plan.preshape]
+    starts = [shapely.Point(p) for p in plan.predicted_motion[:, 0, :2]]
+    outline = shapely.Polygon(capture_outline_W(region, plan.X_Wh_start, 0.0, plan.push_distance))
+    assert outline.is_valid and all(outline.buffer(1e-3).contains(p) for p in starts)
+    short = shapely.Polygon(capture_outline_W(region, plan.X_Wh_start, 0.0, 0.3 * plan.push_distance))
+    assert not all(short.contains(p) for p in starts)
