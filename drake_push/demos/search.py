@@ -75,7 +75,7 @@ from drake_push.plant.motion import Motion
 from drake_push.plant.robot import set_hand
 from drake_push.station import add_station, connect_robot_trajectory, make_station
 from drake_push.systems.held_objects import HeldObjects
-from drake_push.viz.meshcat_replay import fresh_meshcat, recording
+from drake_push.viz.meshcat_replay import WORLD_FRAME, Caption, fresh_meshcat, recording
 
 #: A target whose label pixels cover at least this fraction of its unoccluded
 #: silhouette counts as fully visible (a few boundary pixels may go to an
@@ -476,7 +476,8 @@ def _furniture_contacts(model: RobotPlanningModel, motion: _Motion) -> list[str]
 
 
 # ------------------------------------------------------------------ camera
-def _label_of(station, name: str) -> int:
+def label_of(station, name: str) -> int:
+    """The render label of object ``name`` in the station's camera images (its pixels in the label image)."""
     plant, inspector = station.plant, station.scene_graph.model_inspector()
     body = plant.GetBodyByName(name)
     for g in inspector.GetGeometries(plant.GetBodyFrameIdOrThrow(body.index()), Role.kPerception):
@@ -505,7 +506,7 @@ def target_silhouette(world: WorldModel, target_name: str, q_robot: np.ndarray) 
     diagram.GetInputPort("robot_positions").FixValue(context, q_robot)
     diagram.GetInputPort("object_poses").FixValue(context, station.initial_object_poses())
     labels = np.asarray(diagram.GetOutputPort("camera_label_image").Eval(context).data).squeeze(-1)
-    return labels == _label_of(station, target_name)
+    return labels == label_of(station, target_name)
 
 
 def _robot_q(plant, robot, q_arm: np.ndarray, pre: Preshape) -> np.ndarray:
@@ -612,8 +613,8 @@ def run_search_demo(world: WorldModel, html: str | Path, meshcat=None, *, algori
     silhouette = target_silhouette(world, target_name, _robot_q(plant, robot, look_q, PUSH_PRESHAPE))
     if not silhouette.any():
         raise InputError(f"{where}: the camera cannot see {target_name!r} even with nothing in the way")
-    target_label = _label_of(station, target_name)
-    labels_of = {_label_of(station, n): n for n in station.object_names if n != target_name}
+    target_label = label_of(station, target_name)
+    labels_of = {label_of(station, n): n for n in station.object_names if n != target_name}
     image_dir = Path(html).with_suffix("")
     image_dir = image_dir.parent / f"{image_dir.name}_camera"
 
@@ -641,7 +642,11 @@ def run_search_demo(world: WorldModel, html: str | Path, meshcat=None, *, algori
         path = _save_png(_rgb(station, context), image_dir / f"look_{k:02d}.png") if images else None
         return fraction, seen, path
 
-    with recording(meshcat, html) as replay:
+    caption = Caption(
+        f"Object search: the WAM removes objects until the camera sees {target_name} whole",
+        (f"{algorithm} plan; each removed object goes to a free place; the arm returns to the look pose "
+         "for the camera after every removal.",), (WORLD_FRAME,))
+    with recording(meshcat, html, caption) as replay:
         initial_fraction, _, _ = look(looks[0], 0)
         out_steps: list[SearchDemoStep] = []
         found = initial_fraction >= VISIBLE_FRACTION
