@@ -4,13 +4,20 @@ from __future__ import annotations
 
 import argparse
 import dataclasses as dc
-import math
 
-from drake_push.bench.settings import CLUTTER, N_SCENES, QUICK_SCENES, SCENES, SCENES_PER_CATEGORY, SIZES
-from drake_push.cli.common import Command, add_json_flag, add_runner_options, add_seed, emit, int_in
+from drake_push.bench.settings import (
+    CLUTTER,
+    COMPONENT_SIZES,
+    N_SCENES,
+    QUICK_SCENES,
+    SCENES,
+    SCENES_PER_CATEGORY,
+    SIZES,
+)
+from drake_push.cli.common import Command, add_json_flag, add_runner_options, add_seed, emit, float_in, int_in
 from drake_push.core.errors import InputError
 from drake_push.core.paths import output_dir, output_path
-from drake_push.viz.tables import format_fields, format_goals, format_table
+from drake_push.viz.tables import format_fields, format_goals, format_table, format_value
 
 
 def _clutter_bench_args(p: argparse.ArgumentParser) -> None:
@@ -156,8 +163,8 @@ def _mpf_args(parser: argparse.ArgumentParser) -> None:
                         help="runs per set-up (default 200)")
     parser.add_argument("--particles", type=int_in(10, 1_000_000), default=None,
                         help="particles per filter (default 500)")
-    parser.add_argument("--contact-distance", type=float, default=None,
-                        help="m within which a patch reads contact (default 0.0005)")
+    parser.add_argument("--contact-distance", type=float_in(0.0, 0.05, "m", lo_open=True), default=None,
+                        help="m within which a patch reads contact, up to 0.05 (default 0.0005)")
     parser.add_argument("--sensor-error", type=float, default=None,
                         help="false-positive and false-negative rate per patch and reading (default 0)")
     parser.add_argument("-o", "--plot", default=None, metavar="PNG",
@@ -181,8 +188,6 @@ def _mpf_run(args: argparse.Namespace) -> int:
             raise InputError(f"--particles must be >= 10, got {args.particles}")
         cfg = dc.replace(cfg, particles=args.particles)
     if args.contact_distance is not None:
-        if not (math.isfinite(args.contact_distance) and args.contact_distance > 0):
-            raise InputError(f"--contact-distance must be > 0 m, got {args.contact_distance}")
         cfg = dc.replace(cfg, contact_distance=args.contact_distance)
     if args.sensor_error is not None:
         if not (0 <= args.sensor_error < 0.5):
@@ -295,6 +300,22 @@ def _search_table(out: dict) -> str:
     return "\n\n".join([format_table(rows), format_table(summary), shelf])
 
 
+def _components_args(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--sizes", type=int_in(2, 10_000), nargs="+", default=list(COMPONENT_SIZES),
+                        help="object counts, 2 to 10000 (default %(default)s)")
+    add_seed(parser)
+    add_json_flag(parser)
+
+
+def _components_run(args: argparse.Namespace) -> int:
+    from drake_push.bench.search import components_growth  # loaded on use: keeps the CLI start-up fast
+    out = components_growth(tuple(sorted(set(args.sizes))), args.seed)
+    emit(out, args.json, lambda o: "\n".join([format_table(o["sizes"]),
+                                              f"growth exponent {format_value(o['exponent'])}"
+                                              " (1: linear, 2: quadratic)"]))
+    return 0
+
+
 def _rearrangement_args(parser: argparse.ArgumentParser) -> None:
     add_json_flag(parser)
     add_seed(parser)
@@ -367,6 +388,9 @@ COMMANDS = [
     Command(name="search", group="bench",
             help="object search: greedy / A* / CC / random on random table scenes",
             add_arguments=_search_args, run=_search_run),
+    Command(name="components", group="bench",
+            help="object search: CC's planning time on n independent objects and its growth in n",
+            add_arguments=_components_args, run=_components_run),
     Command(name="rearrangement", group="bench",
             help="thesis ch. 4: pushing vs pick-and-place rearrangement (Table 4.1, figures, random set)",
             add_arguments=_rearrangement_args, run=_rearrangement_run),
