@@ -305,6 +305,18 @@ def parameter_cases(otype: ObjectType, params: str | tuple) -> list[tuple[str, f
     return [(str(p), float(m)) for p, m in params]
 
 
+def push_models(otype: ObjectType, params: str | tuple = "grid",
+                calibration: CalibratedParameters | None = None) -> list[tuple]:
+    """Every case a conservative planner runs the object over, as (pressure kind, centre of
+    friction in O or None, c or None, mu_c); None: the pressure kind's own. Uncalibrated:
+    :func:`parameter_cases`; calibrated: the corners of its intervals
+    (:meth:`CalibratedParameters.cases` over the outline's theta period), pressure "uniform"."""
+    if calibration is None:
+        return [(p, None, None, m) for p, m in parameter_cases(otype, params)]
+    return [("uniform", centre, c, m)
+            for centre, c, m in calibration.cases(theta_period(otype), otype.footprint().centroid)]
+
+
 def _hand(spec: RegionSpec):
     polys = hand_footprint(Preshape(spec.spread, spec.proximal), spec.band).polygons
     if spec.kind == "sweep":  # frame s: x_s = y_h (sweep direction), y_s = -x_h
@@ -369,12 +381,10 @@ def _build(spec: RegionSpec, otype: ObjectType, hand_polygons) -> CaptureRegion:
     if period and not math.isclose(len(theta) * spec.dtheta, period, rel_tol=1e-9):
         raise InputError(f"capture region: dtheta must divide the period {period:.4f} rad")
     xc = np.column_stack([x_contact(hand_polygons, parts, y, t) for t in theta])
+    models = push_models(otype, spec.params, spec.calibration)
     if spec.calibration is None:
-        cases = parameter_cases(otype, spec.params)
-        models = [(p, None, None, m) for p, m in cases]
+        cases = [(p, m) for p, _, _, m in models]
     else:
-        models = [("uniform", centre, c, m)
-                  for centre, c, m in spec.calibration.cases(period, footprint.centroid)]
         cases = [("calibrated", m) for *_, m in models]
     zone = GraspZone.from_hand(hand_polygons, spec.margin) if spec.kind == "push" else None
     if spec.kind == "push":

@@ -17,13 +17,15 @@ sample's outline, so it comes down beside the object without touching it.
 
 nu, conservative under the same samples and parameters as push-grasp: every pose sample is swept
 by the batched quasi-static simulator (:func:`~drake_push.mechanics.simulate.simulate_push`) for
-every (pressure, mu_c) case of the object's declared ranges (``parameter_cases(..., "grid")``),
-so nu holds the object's simulated poses at every :data:`NU_STEP` m of the sweep, for each sample
-and case, each also shifted by :data:`MODEL_MARGIN` along and across the sweep (the model's error
-against Drake's contact simulation): the initial samples until the hand reaches them, then
-wherever the pushing carries them (the band along the sweeping side). The goal is met when every
-simulated final pose stands on the object's support (its outline :data:`SUPPORT_MARGIN` inside) and, for
-StablePoses - NGR, Volume(o, nu[-1]) misses the NGR (for a pose goal: every final pose within it).
+every (pressure, mu_c) case of the object's declared ranges (``push_models(otype, "grid")``; a
+calibrated object: the corners of its calibrated centre, c and mu_c intervals, the capture
+regions' cases), so nu holds the object's simulated poses at every :data:`NU_STEP` m of the
+sweep, for each sample and case, each also shifted by :data:`MODEL_MARGIN` along and across the
+sweep (the model's error against Drake's contact simulation): the initial samples until the
+hand reaches them, then wherever the pushing carries them (the band along the sweeping side).
+The goal is met when every simulated final pose stands on the object's support (its outline
+:data:`SUPPORT_MARGIN` inside) and, for StablePoses - NGR, Volume(o, nu[-1]) misses the NGR
+(for a pose goal: every final pose within it).
 
 tau: "approach" (straight down from above the support's other objects), "sweep" (``pushed`` = the object), and
 "retreat" (:data:`BACK_OFF` back against the sweep, then up above the object's top). IK with
@@ -50,7 +52,7 @@ from typing import ClassVar
 import numpy as np
 import shapely
 
-from drake_push.capture.region import PUSH_HEIGHT, parameter_cases
+from drake_push.capture.region import PUSH_HEIGHT, push_models
 from drake_push.core import se2
 from drake_push.core.world import place_many
 from drake_push.mechanics.pusher import Pusher
@@ -171,7 +173,9 @@ def plan_sweep(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence[
     o = ctx.world.object(obj)
     otype = o.type
     footprint = otype.footprint()
-    cases = parameter_cases(otype, "grid")
+    cal = otype.calibrated()
+    cases = push_models(otype, "grid", cal)
+    who = obj if cal is None else (obj, cal)  # memo keys of what the cases change
     samples = ctx.samples[obj]
     verts = _outline_vertices(otype)
     region = o.support.region_W.buffer(-SUPPORT_MARGIN)
@@ -192,27 +196,28 @@ def plan_sweep(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence[
                 continue
 
             # (cases * len(mine), S + 1, 3)
-            sims = ctx.memoised(("sweep_means", obj, side), _simulate_means, footprint, pusher, path,
+            sims = ctx.memoised(("sweep_means", who, side), _simulate_means, footprint, pusher, path,
                                 [cands[i][3] for i in mine], samples[0], cases)
             for j, i in enumerate(mine):
                 rows = sims[j::len(mine)]  # candidate i's mean under every case
                 key = ("mean", i)
-                if _shortest(ctx, obj, goal, cands[i][3], rows, verts, region, fails, key=key) is not None:
+                if _shortest(ctx, obj, goal, cands[i][3], rows, verts, region, fails, key=key,
+                             who=who) is not None:
                     passed.add(i)
     done_phi = None
     for i, (phi, side, off, X_Ws0) in enumerate(cands):
         if i not in passed or phi == done_phi:
             continue
         pusher = sides[side][0]
-        poses = ctx.memoised(("sweep_poses", obj, i), _simulate, footprint, pusher, path,
+        poses = ctx.memoised(("sweep_poses", who, i), _simulate, footprint, pusher, path,
                       se2.relative(X_Ws0, samples), cases)  # (M, S + 1, 3) in s
-        found = _shortest(ctx, obj, goal, X_Ws0, poses, verts, region, fails, key=("all", i))
+        found = _shortest(ctx, obj, goal, X_Ws0, poses, verts, region, fails, key=("all", i), who=who)
         if found is None:
             continue
         idx, nu = found
         simulated = se2.compose(X_Ws0, poses[:, idx])  # nu[-1] without the model margin
         distance = idx * SIM_STEP
-        disturbed, fixed = ctx.memoised(("sweep_hits", obj, i, idx), _hits,
+        disturbed, fixed = ctx.memoised(("sweep_hits", who, i, idx), _hits,
                                         ctx, obj, side, X_Ws0, distance, nu)
         disturbed = list(disturbed)
         if set(disturbed) & set(avoid):
@@ -296,25 +301,30 @@ def _simulate_means(footprint, pusher, path, starts: list[np.ndarray], mean: np.
 
 
 def _simulate(footprint, pusher, path, X_sO: np.ndarray, cases) -> np.ndarray:
-    """Every sample under every (pressure, mu_c) case: poses (n * cases, S + 1, 3) in s."""
+    """Every sample under every :func:`push_models` case (pressure, centre, c, mu_c): poses
+    (n * cases, S + 1, 3) in s, case-major; one batch per pressure and centre."""
     out = []
-    for pressure in dict.fromkeys(p for p, _ in cases):
-        mus = np.array([m for p, m in cases if p == pressure])
+    for pressure, centre in dict.fromkeys(m[:2] for m in cases):
+        group = [m for m in cases if m[:2] == (pressure, centre)]
+        mus = np.array([m[3] for m in group])
+        cs = None if group[0][2] is None else np.repeat([m[2] for m in group], len(X_sO))
         X0 = np.tile(X_sO, (len(mus), 1))
         r = simulate_push(footprint, pusher, path, X0, mu_c=np.repeat(mus, len(X_sO)), pressure=pressure,
-                          max_step=SIM_STEP)
+                          c=cs, centre=None if centre is None else np.asarray(centre), max_step=SIM_STEP)
         out.append(r.poses)
     return np.concatenate(out)
 
 
-def _shortest(ctx, obj, goal, X_Ws0, poses, verts, region, fails, key) -> tuple[int, np.ndarray] | None:
+def _shortest(ctx, obj, goal, X_Ws0, poses, verts, region, fails, key, who=None
+              ) -> tuple[int, np.ndarray] | None:
     """The first of :data:`DISTANCES` whose final poses meet the goal: (path index, nu (k, M, 3) in W).
     ``key``: the candidate's key, under which the goal-independent facts of each distance (on the
-    support or not, the final poses and their column cover) are kept for the search's other calls."""
+    support or not, the final poses and their column cover) are kept for the search's other calls;
+    ``who``: the object's memo name (with its calibration, if any; default ``obj``)."""
     for D in DISTANCES:
         idx = round(D / SIM_STEP)
-        on_support, final, cover = ctx.memoised(("sweep_end", obj, key, idx), _end, ctx, obj, X_Ws0, poses,
-                                                idx, verts, region)
+        on_support, final, cover = ctx.memoised(("sweep_end", obj if who is None else who, key, idx), _end,
+                                                ctx, obj, X_Ws0, poses, idx, verts, region)
         if not on_support:
             fails.add("support")
             return None  # longer sweeps only go further off

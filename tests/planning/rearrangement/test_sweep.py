@@ -6,9 +6,10 @@ import math
 import numpy as np
 import pytest
 import shapely
+import yaml
 
 from drake_push import DIAGRAMS_DIR
-from drake_push.capture.region import parameter_cases
+from drake_push.capture.region import parameter_cases, push_models
 from drake_push.core import se2
 from drake_push.core.world import place_many
 from drake_push.mechanics.pusher import Pusher
@@ -19,6 +20,7 @@ from drake_push.planning.rearrangement.context import RearrangementContext
 from drake_push.planning.rearrangement.grasp import plan_push_grasp_action
 from drake_push.planning.volumes import densify_path
 from drake_push.scenario.resolve import load_world
+from tests.core.test_calibrated import calibration_doc
 
 
 @pytest.fixture(scope="module")
@@ -99,3 +101,51 @@ def test_directions_lateral_first_and_the_palm_away_from_the_robot():
         side = sw.palm_side(np.zeros(2), np.array([1.0, 0.0]), float(phi))
         palm = phi - side * math.pi / 2
         assert math.cos(palm) >= -1e-9  # facing away from the robot (or sideways)
+
+
+@pytest.fixture(scope="module")
+def calibrated_box(tmp_path_factory):
+    """The large box calibrated (3, -2) +- 1 mm off its centre, c 60 +- 3 mm, mu_c 0.45 +- 0.03."""
+    path = tmp_path_factory.mktemp("cal") / "large_box.yaml"
+    path.write_text(yaml.safe_dump(calibration_doc("large_box", offset=(3.0, -2.0), c_mm=60.0, mu=0.45,
+                                                   spread=1.0, c_spread=3.0, mu_spread=0.03)))
+    return path
+
+
+def test_a_calibrated_object_is_swept_under_its_calibrated_cases(ctx, calibrated_box):
+    otype = ctx.world.objects["box"].type
+    plain = push_models(otype, "grid")
+    cal = otype.with_calibration(calibrated_box).calibrated()
+    cases = push_models(otype, "grid", cal)
+    assert [(p, m) for p, _, _, m in plain] == parameter_cases(otype, "grid")
+    assert {m for *_, m in plain} == {0.3, 0.6} and {round(m, 9) for *_, m in cases} == {0.42, 0.48}
+    assert len(cases) == 16 and {p for p, *_ in cases} == {"uniform"}
+    assert {round(c, 6) for _, _, c, _ in cases} == {0.057, 0.063}
+    # a centred box: the centre's box mirrored through the centroid (the capture regions' cases)
+    assert {tuple(np.round(np.abs(x), 6)) for _, x, _, _ in cases} == {(0.004, 0.003)}
+
+
+def test_a_calibrated_sweep_differs_and_covers_its_cases(ctx, ngr, swept, calibrated_box, monkeypatch):
+    """The same context (its memo already holding the uncalibrated sweep's simulations) plans
+    the calibrated box: its own cases are simulated, and nu[-1] covers every sample under each."""
+    box = ctx.world.objects["box"]
+    monkeypatch.setattr(box, "type", box.type.with_calibration(calibrated_box))
+    a = sw.plan_sweep(ctx, "box", AwayGoal(ngr), ["can"])
+    assert a.success, a.reason
+    assert a.info["cases"] == 16 and swept.info["cases"] == 6
+    n = len(ctx.samples["box"])
+    final, plain = a.info["final_simulated"], swept.info["final_simulated"]
+    assert final.shape == (16 * n, 3) and plain.shape == (6 * n, 3)
+    gap = np.abs(final[:, None] - plain[None]).max(axis=-1).min(axis=1)  # to the nearest plain end
+    assert gap.max() > 1e-3  # the calibrated ends are not the uncalibrated ones
+    otype = box.type
+    X_Ws0, distance = a.info["X_Ws0"], a.info["distance"]
+    path = straight_path(np.zeros(3), distance, sw.SIM_STEP)
+    pusher = Pusher(polygons=sw._sweep_polygons(otype, a.info["side"]))
+    X_sO = se2.relative(X_Ws0, ctx.samples["box"])
+    cover = shapely.union_all(place_many(otype.section(), a.final_samples)).buffer(1e-4)
+    for pressure, centre, c, mu in push_models(otype, "grid", otype.calibrated()):
+        r = simulate_push(otype.footprint(), pusher, path, X_sO, mu_c=mu, c=c, centre=np.asarray(centre),
+                          pressure=pressure, max_step=sw.SIM_STEP)
+        for g in place_many(otype.section(), se2.compose(X_Ws0, r.poses[:, -1])):
+            assert cover.covers(g), (centre, c, mu)
