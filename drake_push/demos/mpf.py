@@ -80,7 +80,8 @@ def run_mpf_demo(world: WorldModel, html: str | Path, meshcat=None, filter_name:
     mode = mode or world.scenario.simulation.object_mode
     config = EstimationConfig(object_type=target.type.name, spread=plan.preshape.spread,
                               proximal=plan.preshape.proximal, palm_height=push.height,
-                              patches=patches, contact_distance=0.002, n_theta=90, spacing=0.0015)
+                              patches=patches, contact_distance=0.002, n_theta=90, spacing=0.0015,
+                              calibration=target.type.calibration)
     models = build_models(config)
 
     meshcat = fresh_meshcat(meshcat)

@@ -4,7 +4,9 @@ Between two filter updates the hand moves from X_WH0 to X_WH1. Every particle
 is pushed along that hand path by :func:`drake_push.mechanics.simulate.simulate_push`
 with its own limit-surface c (drawn between the values of the object's
 pressure distributions) and hand-object friction mu_c (drawn from the
-object's range), then perturbed by Gaussian noise whose variance grows with
+object's range; a calibrated object: c and mu_c drawn in its calibrated intervals and the
+centre of friction one of the corners of its calibrated interval, the capture regions' cases),
+then perturbed by Gaussian noise whose variance grows with
 the distance the hand travelled (model error accrues with pushing, not with
 the update rate). The simulator leaves the particles the hand does not reach
 where they are: a resting object does not move.
@@ -59,6 +61,9 @@ class QuasiStaticMotionModel:
     outline: its outline at the hand's height.
     hand_polygons: the hand's footprint polygons in h (the pusher).
     c_range, mu_range: (low, high) of the limit-surface c (m) and of mu_c.
+    centres: a calibrated object's centres of friction in O, each particle pushed about one
+    drawn at random (the simulator takes one centre per batch, so a finite set: the corners
+    of the calibrated interval bracket its effect); None: the footprint's centroid.
     max_sweeps: LCP sweeps of the simulator (fewer is faster, less exact
     with several contacts).
     """
@@ -71,6 +76,7 @@ class QuasiStaticMotionModel:
     noise: ProcessNoise = ProcessNoise()
     max_sweeps: int = 20
     max_step: float = 0.002  # m, the simulator's internal substep
+    centres: tuple[tuple[float, float], ...] | None = None
 
     def __post_init__(self) -> None:
         lo, hi = self.c_range
@@ -79,6 +85,8 @@ class QuasiStaticMotionModel:
         lo, hi = self.mu_range
         if not (0 <= lo <= hi):
             raise InputError(f"motion model: need 0 <= mu_low <= mu_high, got {self.mu_range}")
+        if self.centres is not None and not self.centres:
+            raise InputError("motion model: centres must hold at least one centre of friction")
 
     @cached_property
     def pusher(self):
@@ -89,6 +97,29 @@ class QuasiStaticMotionModel:
         """(c, mu_c), each (n,), uniform over their ranges."""
         return rng.uniform(*self.c_range, size=n), rng.uniform(*self.mu_range, size=n)
 
+    def draw_centres(self, n: int, rng: np.random.Generator) -> np.ndarray | None:
+        """Centres of friction (n, 2) in O drawn among :attr:`centres`; None (and no draw,
+        so an uncalibrated filter's random stream is unchanged) without them."""
+        if self.centres is None:
+            return None
+        return np.asarray(self.centres, dtype=float)[rng.integers(len(self.centres), size=n)]
+
+    def push(self, path: np.ndarray, X: np.ndarray, c: np.ndarray, mu: np.ndarray,
+             centre: np.ndarray | None, **options) -> np.ndarray:
+        """Poses (n, S + 1, 3) of X (n, 3) pushed along ``path`` with per-particle c, mu_c and
+        centre of friction (n, 2) or None: one simulator batch per distinct centre. ``options``:
+        ``simulate_push``'s max_step and max_sweeps (default: this model's)."""
+        kw = {"max_step": self.max_step, "max_sweeps": self.max_sweeps} | options
+        if centre is None:
+            return simulate_push(self.footprint, self.pusher, path, X, mu_c=mu, c=c, **kw).poses
+        out = np.empty((len(X), len(path), 3))
+        points, which = np.unique(centre, axis=0, return_inverse=True)
+        for j, p in enumerate(points):
+            sel = which.reshape(-1) == j
+            out[sel] = simulate_push(self.footprint, self.pusher, path, X[sel], mu_c=mu[sel], c=c[sel],
+                                     centre=p, **kw).poses
+        return out
+
     def predict(self, X_WO: np.ndarray, X_WH0: np.ndarray, X_WH1: np.ndarray,
                 rng: np.random.Generator) -> np.ndarray:
         """Noise-free pushed poses (N, 3) of particles X_WO (N, 3), parameters drawn per particle."""
@@ -98,12 +129,11 @@ class QuasiStaticMotionModel:
         # Every particle goes to the simulator: it leaves the ones the hand does not reach
         # where they are, more cheaply than a reach test of our own (measured).
         c, mu = self.draw_parameters(len(X), rng)
+        centre = self.draw_centres(len(X), rng)
         path = np.vstack([X_WH0, X_WH1]).astype(float)
         # Contiguous, like the no-motion branch: the compiled kernels downstream would
         # otherwise be compiled a second time for a strided layout.
-        X = np.ascontiguousarray(simulate_push(self.footprint, self.pusher, path, X, mu_c=mu, c=c,
-                                               max_step=self.max_step,
-                                               max_sweeps=self.max_sweeps).final_poses)
+        X = np.ascontiguousarray(self.push(path, X, c, mu, centre)[:, -1])
         X[:, 2] = se2.wrap(X[:, 2])
         return X
 

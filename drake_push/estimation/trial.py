@@ -16,9 +16,10 @@ from functools import lru_cache
 
 import numpy as np
 
+from drake_push.capture.region import push_models
 from drake_push.core import se2
 from drake_push.core.errors import InputError
-from drake_push.core.objects import object_type
+from drake_push.core.objects import ObjectType, object_type
 from drake_push.core.robot_facts import Preshape
 from drake_push.estimation.filters import Belief, ManifoldParticleFilter, ParticleFilter
 from drake_push.estimation.geometry import ObjectOutline, PolygonSet
@@ -27,7 +28,6 @@ from drake_push.estimation.motion import ProcessNoise, QuasiStaticMotionModel
 from drake_push.estimation.observation import ContactObservationModel, SensorNoise
 from drake_push.estimation.sensors import SensorLayout, make_sensor_layout
 from drake_push.mechanics.limit_surface import limit_surface
-from drake_push.mechanics.simulate import simulate_push
 from drake_push.plant.hand import hand_footprint
 
 
@@ -46,6 +46,8 @@ class EstimationConfig:
     process_noise: ProcessNoise = field(default_factory=ProcessNoise)
     n_theta: int = 120  # contact manifold orientations
     spacing: float = 0.001  # m, contact manifold arclength spacing
+    #: A ``drake-push calibrate pushes`` file of the object (else the type's own ``calibration:``).
+    calibration: str | None = None
 
 
 @dataclass(frozen=True)
@@ -74,10 +76,26 @@ class EstimationModels:
         return 2 if len(self.outline.vertices) == 4 else 1
 
 
+def motion_parameters(otype: ObjectType) -> tuple:
+    """(c_range, mu_range, centres) the motion model draws from: between the c of the type's
+    pressure kinds, its mu_c range and the kinds' own centre; a calibrated type: its calibrated
+    c and mu_c intervals and the centres of friction of the capture regions' cases (the corners
+    of its calibrated interval, symmetric under the outline's symmetry: the filter cannot
+    tell a box from its half turn)."""
+    cal = otype.calibrated()
+    if cal is None:
+        cs = [limit_surface(otype.footprint(), kind).c for kind in otype.pressure]
+        return (min(cs), max(cs)), tuple(otype.mu_c), None
+    centres = tuple(dict.fromkeys(tuple(m[1]) for m in push_models(otype, "grid", cal)))
+    return cal.c_range, cal.mu_range, centres
+
+
 @lru_cache(maxsize=32)
 def build_models(config: EstimationConfig = EstimationConfig()) -> EstimationModels:
     """Sensor layout, observation, motion model and contact manifold of ``config`` (cached)."""
     otype = object_type(config.object_type)
+    if config.calibration is not None:
+        otype = otype.with_calibration(config.calibration)
     band = (-config.palm_height, otype.height - config.palm_height)
     hand = hand_footprint(Preshape(config.spread, config.proximal), band)
     layout = make_sensor_layout(hand, config.patches)
@@ -86,9 +104,9 @@ def build_models(config: EstimationConfig = EstimationConfig()) -> EstimationMod
     observation = ContactObservationModel(layout, outline, hand_set, config.contact_distance,
                                           config.sensor_noise, config.penetration_tol)
     footprint = otype.footprint()
-    cs = [limit_surface(footprint, kind).c for kind in otype.pressure]
-    motion = QuasiStaticMotionModel(footprint, outline, tuple(hand.polygons), (min(cs), max(cs)),
-                                    tuple(otype.mu_c), config.process_noise)
+    c_range, mu_range, centres = motion_parameters(otype)
+    motion = QuasiStaticMotionModel(footprint, outline, tuple(hand.polygons), c_range, mu_range,
+                                    config.process_noise, centres=centres)
     manifold = build_contact_manifold(observation, config.n_theta, config.spacing)
     return EstimationModels(config, layout, outline, observation, motion, manifold, tuple(hand.polygons))
 
@@ -150,9 +168,8 @@ def run_trial(models: EstimationModels, trial: TrialConfig, seed: int,
     th0 = rng.uniform(-trial.theta_range, trial.theta_range)
     X_WO0 = se2.compose(hand[0], touching_pose(models, y0, th0, 0.3 * models.config.contact_distance))
     c, mu = models.motion.draw_parameters(1, rng)
-    sim = simulate_push(models.motion.footprint, models.motion.pusher, hand, X_WO0, mu_c=mu, c=c,
-                        max_step=1e-3)
-    truth = sim.poses[0]
+    truth = models.motion.push(hand, X_WO0[None], c, mu, models.motion.draw_centres(1, rng),
+                                max_step=1e-3, max_sweeps=800)[0]
     truth[:, 2] = se2.wrap(truth[:, 2])
     sigma = np.asarray(trial.prior_sigma)
     # The truth is a draw from the prior: its mean is the truth plus noise, redrawn while the
