@@ -8,8 +8,8 @@ Two object modes (``simulation.object_mode`` in the scenario):
   quasi-static pusher) and are turned into geometry poses, so SceneGraph
   queries and Meshcat show exactly what the planner predicts.
 * ``physics``: the objects are free bodies of a discrete MultibodyPlant with
-  contact between all bodies (objects compliant hydroelastic on rigid hydroelastic furniture, so
-  they rest on pressure patches; the robot has point contact); the arm and hand joints are PD-controlled
+  point contact between all bodies (the objects stand on small feet around their bases, so their
+  support friction resists turning); the arm and hand joints are PD-controlled
   (implicit, inside the plant's SAP solver) to follow desired states, with
   feed-forward gravity compensation.
 
@@ -119,7 +119,7 @@ def add_station(
     else:  # a step too large for the scene is refused here too (a kinematic scenario run in physics)
         check_physics_step(world, world.scenario.name or "<scenario>")
         plant, scene_graph = AddMultibodyPlant(sim.plant, builder)
-    robot = add_plant_contents(plant, world, hydroelastic=mode == "physics")
+    robot = add_plant_contents(plant, world, feet=mode == "physics")
     object_names = [o.name for o in world.objects.values() if o.movable]
     if mode == "physics":
         _add_pd_actuators(plant, robot)

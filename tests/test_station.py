@@ -129,9 +129,9 @@ def test_scenario_camera_renders_the_scene(world):
 
 
 def test_physics_objects_rest_without_turning():
-    """Objects rest on pressure patches (compliant hydroelastic on rigid furniture): under point
-    contact a box on the table touches at one point and creeps in yaw (0.6 deg in the first
-    second here, 4 deg by the third), which the rearrangement validation read as disturbances."""
+    """Objects stand on feet around their bases: on its plain base a box on the table touches at
+    one point and creeps in yaw (0.6 deg in the first second here, 4 deg by the third), which the
+    rearrangement validation read as disturbed neighbours."""
     text = textwrap.dedent("""\
         robot: {base: {xyz: [0, 0, 0.6]}}
         furniture:

@@ -293,6 +293,8 @@ def _rgba(rgba) -> str:
 
 
 def _geometry_xml(kind: str, size) -> str:
+    if kind == "sphere":
+        return f"<sphere><radius>{size[0]:g}</radius></sphere>"
     if kind == "cylinder":
         r, length = size
         return f"<cylinder><radius>{r:g}</radius><length>{length:g}</length></cylinder>"
@@ -300,45 +302,48 @@ def _geometry_xml(kind: str, size) -> str:
 
 
 @dc.dataclass(frozen=True)
-class Hydroelastic:
-    """Hydroelastic proximity properties for a body's collision geometry (Drake's SDFormat tags).
-
-    Physics mode gives the objects compliant and the furniture rigid hydroelastic geometry, so an
-    object's base presses on its support over a pressure patch: friction over a patch resists
-    turning (the limit surface's torque). Under point contact a box or can on a table touches at
-    one point, has no torsional friction, and creeps in yaw while it rests."""
-
-    compliant: bool
-    #: Pa; stiff enough that a 3 kg object sinks well under a millimetre.
-    modulus: float = 1e6
-    #: m; the tessellation of curved compliant shapes (and of rigid cylinders).
-    resolution: float = 0.01
-    #: s/m, Hunt-Crossley.
-    dissipation: float = 1.0
-
-    def xml(self) -> str:
-        if self.compliant:
-            return ("<drake:compliant_hydroelastic/>"
-                    f"<drake:hydroelastic_modulus>{self.modulus:g}</drake:hydroelastic_modulus>"
-                    f"<drake:mesh_resolution_hint>{self.resolution:g}</drake:mesh_resolution_hint>"
-                    f"<drake:hunt_crossley_dissipation>{self.dissipation:g}</drake:hunt_crossley_dissipation>")
-        return ("<drake:rigid_hydroelastic/>"
-                f"<drake:mesh_resolution_hint>{self.resolution:g}</drake:mesh_resolution_hint>")
-
-
-#: The objects' and the furniture's (and obstacles', pedestal's) contact in physics mode.
-OBJECT_HYDROELASTIC = Hydroelastic(compliant=True)
-FURNITURE_HYDROELASTIC = Hydroelastic(compliant=False, resolution=0.02)
-
-
-@dc.dataclass(frozen=True)
 class SdfShape:
-    """One primitive of a rigid body: ``kind`` box (size x, y, z) or cylinder (radius, length)."""
+    """One primitive of a rigid body: ``kind`` box (size x, y, z), cylinder (radius, length) or
+    sphere (radius); ``visual`` False for collision-only geometry."""
 
     name: str
     kind: str
     size: tuple[float, ...]
     center: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    visual: bool = True
+
+
+#: Support feet (physics mode): small spheres (m) on the rim of an object's base, reaching FOOT_DROP
+#: below it. A box or can on a table under Drake's point contact otherwise touches at one point,
+#: has no torsional friction and creeps in yaw while it rests (0.6 deg in the first second, 4 deg
+#: by the third, measured in the station); on its feet its support friction is spread over the
+#: rim, the "rim" pressure of the planners' limit-surface cases.
+FOOT_RADIUS = 0.002
+FOOT_DROP = 0.0005
+#: Feet around a round base.
+FOOT_COUNT_ROUND = 8
+
+
+def support_feet(t: "ObjectType") -> list[SdfShape]:
+    """The feet of ``t``'s base: the corners of every box part and FOOT_COUNT_ROUND points on the
+    rim of every cylinder part that stand on the base plane, inset by the foot's radius."""
+    z0 = min(p.z[0] for p in t.parts)
+    zc = z0 + FOOT_RADIUS - FOOT_DROP
+    feet = []
+    for i, p in enumerate(t.parts):
+        if p.z[0] > z0 + 1e-6:
+            continue
+        x, y = p.xy
+        if p.kind == "cylinder":
+            r = p.size[0] - FOOT_RADIUS
+            angles = 2 * math.pi * np.arange(FOOT_COUNT_ROUND) / FOOT_COUNT_ROUND
+            pts = [(x + r * math.cos(a), y + r * math.sin(a)) for a in angles]
+        else:
+            hx, hy = p.size[0] / 2 - FOOT_RADIUS, p.size[1] / 2 - FOOT_RADIUS
+            pts = [(x + sx * hx, y + sy * hy) for sx in (-1, 1) for sy in (-1, 1)]
+        feet += [SdfShape(f"foot_{i}_{k}", "sphere", (FOOT_RADIUS,), (px, py, zc), visual=False)
+                 for k, (px, py) in enumerate(pts)]
+    return feet
 
 
 def single_body_sdf(
@@ -349,26 +354,23 @@ def single_body_sdf(
     mass: float = 1.0,
     com=(0.0, 0.0, 0.0),
     inertia: np.ndarray | None = None,
-    hydroelastic: Hydroelastic | None = None,
 ) -> str:
     """An SDFormat model with one body ``<model_name>`` (its frame = the model frame) made of
-    ``shapes``, each a collision (friction ``mu`` and ``hydroelastic`` properties if given) and a
-    matching visual."""
+    ``shapes``, each a collision (friction ``mu`` if given) and a matching visual."""
     inertia = np.eye(3) * 0.01 * mass if inertia is None else inertia
-    props = "" if mu is None else (
-        f"<drake:mu_dynamic>{mu:g}</drake:mu_dynamic><drake:mu_static>{mu:g}</drake:mu_static>")
-    if hydroelastic is not None:
-        props += hydroelastic.xml()
-    friction = f"<drake:proximity_properties>{props}</drake:proximity_properties>" if props else ""
+    friction = "" if mu is None else (
+        "<drake:proximity_properties>"
+        f"<drake:mu_dynamic>{mu:g}</drake:mu_dynamic><drake:mu_static>{mu:g}</drake:mu_static>"
+        "</drake:proximity_properties>"
+    )
     parts = []
     for shape in shapes:
         pose = " ".join(f"{v:g}" for v in shape.center) + " 0 0 0"
         geometry = f"<pose>{pose}</pose><geometry>{_geometry_xml(shape.kind, shape.size)}</geometry>"
-        parts.append(
-            f'<collision name="{shape.name}">{geometry}{friction}</collision>'
-            f'<visual name="{shape.name}">{geometry}<material><diffuse>{_rgba(rgba)}</diffuse></material>'
-            "</visual>"
-        )
+        parts.append(f'<collision name="{shape.name}">{geometry}{friction}</collision>')
+        if shape.visual:
+            parts.append(f'<visual name="{shape.name}">{geometry}<material><diffuse>{_rgba(rgba)}</diffuse>'
+                         "</material></visual>")
     I_O = inertia  # about the centre of mass, in the body frame
     return f"""<?xml version="1.0"?>
 <sdf version="1.9" xmlns:drake="http://drake.mit.edu">
@@ -385,21 +387,22 @@ def single_body_sdf(
 """
 
 
-def object_sdf(t: ObjectType, model_name: str, hydroelastic: Hydroelastic | None = None) -> str:
+def object_sdf(t: ObjectType, model_name: str, feet: bool = False) -> str:
     """An SDFormat model of one object: a single body ``<model_name>`` with one
-    collision and one visual primitive per part, its frame = the object frame O."""
+    collision and one visual primitive per part, its frame = the object frame O; with ``feet``
+    also the collision-only :func:`support_feet` (physics mode)."""
     shapes = [
         SdfShape(f"part_{i}", p.kind,
                  (p.size[0], p.height) if p.kind == "cylinder" else (*p.size, p.height),
                  (p.xy[0], p.xy[1], 0.5 * (p.z[0] + p.z[1])))
         for i, p in enumerate(t.parts)
     ]
-    return single_body_sdf(model_name, shapes, t.rgba, t.mu_support, t.mass, t.center_of_mass, t.inertia(),
-                           hydroelastic)
+    if feet:
+        shapes += support_feet(t)
+    return single_body_sdf(model_name, shapes, t.rgba, t.mu_support, t.mass, t.center_of_mass, t.inertia())
 
 
-def furniture_sdf(t: FurnitureType, model_name: str, mu: float = 0.4,
-                  hydroelastic: Hydroelastic | None = None) -> str:
+def furniture_sdf(t: FurnitureType, model_name: str, mu: float = 0.4) -> str:
     """An SDFormat model of a furniture piece: one body of boxes, frame = F (to be welded)."""
     shapes = [SdfShape(b.name, "box", tuple(b.size), tuple(b.center)) for b in t.boxes]
-    return single_body_sdf(model_name, shapes, t.rgba, mu, mass=10.0, hydroelastic=hydroelastic)
+    return single_body_sdf(model_name, shapes, t.rgba, mu, mass=10.0)

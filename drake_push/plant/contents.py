@@ -5,14 +5,7 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
 from drake_push.core import se2
-from drake_push.core.objects import (
-    FURNITURE_HYDROELASTIC,
-    OBJECT_HYDROELASTIC,
-    SdfShape,
-    furniture_sdf,
-    object_sdf,
-    single_body_sdf,
-)
+from drake_push.core.objects import SdfShape, furniture_sdf, object_sdf, single_body_sdf
 from drake_push.core.world import WorldModel
 from drake_push.plant.robot import WamBh280, add_wam_bh280
 
@@ -24,18 +17,15 @@ PEDESTAL_RGBA = (0.3, 0.3, 0.32, 1.0)
 
 def add_plant_contents(
     plant: MultibodyPlant, world: WorldModel, weld_objects: bool = False, include_objects: bool = True,
-    hydroelastic: bool = False,
+    feet: bool = False,
 ) -> WamBh280:
     """Adds the robot, furniture, obstacles and objects of ``world`` to ``plant`` (unfinalized).
 
     Furniture and obstacles are welded; objects become free bodies named after
     the scenario's objects (immovable ones, or all with ``weld_objects``, are
-    welded at their pose). With ``hydroelastic`` (physics mode) the objects' collision geometry is
-    compliant and the furniture's, obstacles' and pedestal's rigid hydroelastic
-    (:class:`~drake_push.core.objects.Hydroelastic`); the robot keeps point contact.
+    welded at their pose). With ``feet`` (physics mode) the objects stand on
+    :func:`~drake_push.core.objects.support_feet`.
     """
-    obj_contact = OBJECT_HYDROELASTIC if hydroelastic else None
-    fixed_contact = FURNITURE_HYDROELASTIC if hydroelastic else None
     X_WB = world.X_WB
     robot = add_wam_bh280(plant, X_WB)
     parser = Parser(plant)
@@ -43,23 +33,21 @@ def add_plant_contents(
         height = float(X_WB.translation()[2])
         shape = SdfShape("pedestal", "cylinder", (0.12, height))
         (pedestal,) = parser.AddModelsFromString(
-            single_body_sdf("robot_pedestal", [shape], PEDESTAL_RGBA, mass=50.0,
-                            hydroelastic=fixed_contact), "sdf")
+            single_body_sdf("robot_pedestal", [shape], PEDESTAL_RGBA, mass=50.0), "sdf")
         X_WP = RigidTransform([*X_WB.translation()[:2], height / 2])
         plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("robot_pedestal", pedestal), X_WP)
     for f in world.furniture:
-        sdf = furniture_sdf(f.type, f.name, hydroelastic=fixed_contact)
-        (instance,) = parser.AddModelsFromString(sdf, "sdf")
+        (instance,) = parser.AddModelsFromString(furniture_sdf(f.type, f.name), "sdf")
         X_WF = se2.to_transform(f.planar_pose)
         plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(f.name, instance), X_WF)
     for ob in world.obstacles:
         shape = SdfShape("box", "box", tuple(float(v) for v in ob.size))
-        box_sdf = single_body_sdf(ob.name, [shape], OBSTACLE_RGBA, mass=10.0, hydroelastic=fixed_contact)
+        box_sdf = single_body_sdf(ob.name, [shape], OBSTACLE_RGBA, mass=10.0)
         (instance,) = parser.AddModelsFromString(box_sdf, "sdf")
         X_WOb = RigidTransform(RotationMatrix.MakeZRotation(ob.yaw), ob.center_W)
         plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(ob.name, instance), X_WOb)
     for obj in world.objects.values() if include_objects else ():
-        (instance,) = parser.AddModelsFromString(object_sdf(obj.type, obj.name, obj_contact), "sdf")
+        (instance,) = parser.AddModelsFromString(object_sdf(obj.type, obj.name, feet=feet), "sdf")
         body = plant.GetBodyByName(obj.name, instance)
         X_WO = se2.to_transform(obj.pose, obj.z)
         if obj.movable and not weld_objects:

@@ -1,13 +1,13 @@
 """Physics sanity: refuse a physics run whose time step cannot resolve the scene, before it runs.
 
 A discrete MultibodyPlant step of 0.5 s on the straight-push scene reports a finished push with the
-target moved 0 mm (113 mm at 1 ms). Measured on that scene (SAP, compliant hydroelastic objects):
-at 0.1 m/s the target ends 114 mm away at every step up to 10 ms, but at 20 ms an untouched salt
-shaker drifts 17 mm and at 50 ms the poses go NaN; at 1 m/s the target ends 211, 219 and 237 mm away
-at 0.5, 1 and 2 ms, and 153 mm at 5 ms (with point contact, before, an untouched dumbbell drifted
-46 mm at 10 ms). The range of ``simulation.plant.time_step`` alone cannot say what is too large for a
-given scene, so the step is also checked against the scene's two shortest scales (``STEPS`` steps
-each):
+target moved 0 mm (113 mm at 1 ms). Measured on that scene (SAP): with the objects on their plain
+bases (point contact) an untouched dumbbell drifted 0.7, 3.5 and 46 mm at 1, 5 and 10 ms (0.1 m/s);
+with compliant hydroelastic objects (tried, not kept) the target ended 114 mm away at every step up
+to 10 ms, an untouched salt shaker drifted 17 mm at 20 ms and the poses went NaN at 50 ms, and at
+1 m/s the target ended 211, 219, 237 and 153 mm away at 0.5, 1, 2 and 5 ms. The range of
+``simulation.plant.time_step`` alone cannot say what is too large for a given scene, so the step
+is also checked against the scene's two shortest scales (``STEPS`` steps each):
 
 * **time**: the natural time scale of the shortest movable object, ``sqrt(h / g)`` (how fast it rocks
   or tips over; 96 ms for the 90 mm salt shaker): ``time_step <= sqrt(h_min / g) / STEPS``;

@@ -253,7 +253,10 @@ def test_execution_in_drake_physics(dbs):
     out = simulate_execution(scene, ex, mode="physics", time_step=2e-3)
     assert out["target_grasped"], out
     assert out["hand_err_mm"] < 10.0
-    assert set(out["obstacle_err_mm"]) == {"can"} and out["obstacle_err_mm"]["can"] < 15.0
+    # The brushed can: the lookup predicts 15 mm of motion, Drake 32 mm at this 2 ms step (42 mm at
+    # 1 ms; on the can's plain base, before its feet, 28 and 40 mm): the model's error here is
+    # 20-30 mm and the bound is there to catch a wrong lookup (a shove of the wrong object or way).
+    assert set(out["obstacle_err_mm"]) == {"can"} and out["obstacle_err_mm"]["can"] < 25.0
     # what moved, as simulated, against what the plan predicts (the can is shoved aside)
     assert set(out["moved_mm"]) == {"target", "can"}
     predicted = 1000 * np.hypot(*(ex.object_poses["target"][-1][:2] - scene.world.objects["target"].pose[:2]))
