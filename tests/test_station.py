@@ -79,6 +79,20 @@ def test_plant_positions_assembler_fix_value(world):
     np.testing.assert_allclose(target.translation()[:2], world.objects["target"].pose[:2])
 
 
+def _physics_station_held_still(text: str, name: str):
+    """The physics station of scenario ``text`` with the arm held at its default configuration and
+    the hand's actuated joints at zero (desired states fixed): (diagram, station, context)."""
+    world = build_world(loads_scenario(text, name), name)
+    diagram, station = make_station(world)
+    plant = station.plant
+    context = diagram.CreateDefaultContext()
+    q_arm = plant.GetPositions(plant.GetMyContextFromRoot(context), station.robot.arm)
+    diagram.GetInputPort("arm_desired_state").FixValue(context, np.concatenate([q_arm, 0 * q_arm]))
+    n_hand = plant.get_desired_state_input_port(station.robot.hand).size()
+    diagram.GetInputPort("hand_desired_state").FixValue(context, np.zeros(n_hand))
+    return diagram, station, context
+
+
 def test_physics_station_objects_rest_under_gravity():
     text = textwrap.dedent("""\
         robot: {base: {xyz: [0, 0, 0.6]}}
@@ -88,18 +102,10 @@ def test_physics_station_objects_rest_under_gravity():
           - {name: can, type: soda_can, pose: {x: 0.8, y: 0.1, theta_deg: 0}}
         simulation: {object_mode: physics, plant: {time_step: 0.002}}
         """)
-    world = build_world(loads_scenario(text, "physics.yaml"), "physics.yaml")
-    diagram, station = make_station(world)
+    diagram, station, context = _physics_station_held_still(text, "physics.yaml")
     plant = station.plant
-    context = diagram.CreateDefaultContext()
     plant_context = plant.GetMyContextFromRoot(context)
     q_arm = plant.GetPositions(plant_context, station.robot.arm)
-    q_hand = plant.GetPositions(plant_context, station.robot.hand)
-    diagram.GetInputPort("arm_desired_state").FixValue(context, np.concatenate([q_arm, 0 * q_arm]))
-    n_hand = plant.get_desired_state_input_port(station.robot.hand).size() // 2
-    hand_actuated = q_hand[:n_hand] * 0
-    hand_state = np.concatenate([hand_actuated, hand_actuated])
-    diagram.GetInputPort("hand_desired_state").FixValue(context, hand_state)
     simulator = Simulator(diagram, context)
     simulator.AdvanceTo(0.2)
     X_WO = plant.GetBodyByName("can").EvalPoseInWorld(plant_context)
@@ -141,15 +147,9 @@ def test_physics_objects_rest_without_turning():
           - {name: can, type: soda_can, pose: {x: 0.8, y: 0.1, theta_deg: 0}}
         simulation: {object_mode: physics}
         """)
-    world = build_world(loads_scenario(text, "rest.yaml"), "rest.yaml")
-    diagram, station = make_station(world)
+    diagram, station, context = _physics_station_held_still(text, "rest.yaml")
     plant = station.plant
-    context = diagram.CreateDefaultContext()
     plant_context = plant.GetMyContextFromRoot(context)
-    q_arm = plant.GetPositions(plant_context, station.robot.arm)
-    diagram.GetInputPort("arm_desired_state").FixValue(context, np.concatenate([q_arm, 0 * q_arm]))
-    n_hand = plant.get_desired_state_input_port(station.robot.hand).size()
-    diagram.GetInputPort("hand_desired_state").FixValue(context, np.zeros(n_hand))
     Simulator(diagram, context).AdvanceTo(1.0)
     for name, xy in (("box", [0.7, -0.25]), ("can", [0.8, 0.1])):
         X_WO = plant.GetBodyByName(name).EvalPoseInWorld(plant_context)
