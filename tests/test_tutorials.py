@@ -35,10 +35,10 @@ def test_tutorial_runs(path, tmp_path, monkeypatch):
 
 
 def test_replay_tutorials_show_their_replays():
-    """Each tutorial that makes a replay shows it inline (and the MPF one says where its replay is)."""
+    """Each tutorial that makes a replay shows it inline."""
     nbformat = pytest.importorskip("nbformat")
     for path in TUTORIALS:
         source = "\n".join(c.source for c in nbformat.read(path, as_version=4).cells if c.cell_type == "code")
         makes = any(f in source for f in ("run_demo(", "run_push_grasp_demo(", "simulate_execution(",
-                                          "run_search_demo(", "run_rearrangement("))
+                                          "run_search_demo(", "run_rearrangement(", "run_mpf_demo("))
         assert makes <= ("show_replay(" in source), path.name
