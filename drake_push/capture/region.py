@@ -407,13 +407,14 @@ def _build(spec: RegionSpec, otype: ObjectType, hand_polygons) -> CaptureRegion:
     s_star = np.full((len(cases), *xc.shape), np.inf)
     outcome = np.full((len(cases), *xc.shape), MISSED, dtype=np.int8)
     env = np.zeros((len(cases), *xc.shape, 3))
-    for group in sorted({m[:2] for m in models}, key=repr):  # one batch per pressure and centre
-        idx = [k for k, m in enumerate(models) if m[:2] == group]
+    for pressure in sorted({m[0] for m in models}):  # one batch per pressure
+        idx = [k for k, m in enumerate(models) if m[0] == pressure]
         mus = np.repeat([models[k][3] for k in idx], len(X0))
-        cs = None if group[1] is None else np.repeat([models[k][2] for k in idx], len(X0))
-        s, o, e = simulate_captures(footprint, pusher, np.tile(X0, (len(idx), 1)), mus, group[0], criterion,
-                                    spec, R, period == 0, c=cs,
-                                    centre=None if group[1] is None else np.asarray(group[1]))
+        calibrated = models[idx[0]][2] is not None
+        cs = np.repeat([models[k][2] for k in idx], len(X0)) if calibrated else None
+        centres = np.repeat([models[k][1] for k in idx], len(X0), axis=0) if calibrated else None
+        s, o, e = simulate_captures(footprint, pusher, np.tile(X0, (len(idx), 1)), mus, pressure, criterion,
+                                    spec, R, period == 0, c=cs, centre=centres)
         for n, k in enumerate(idx):
             part = slice(n * len(X0), (n + 1) * len(X0))
             s_star[k][hit], outcome[k][hit], env[k][hit] = s[part], o[part], e[part]
@@ -453,13 +454,17 @@ def simulate_captures(footprint, pusher, X0: np.ndarray, mu: np.ndarray, pressur
                       centre: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Push every pose X0 (M, 3) (in h, hand starting at the origin) up to spec.d_max.
 
-    ``c`` (M,): per-sample limit-surface c overriding ``pressure``'s; ``centre`` (2,):
-    the centre of friction in O (default: ``pressure``'s). Returns s_star (M,) (push
+    ``c`` (M,): per-sample limit-surface c overriding ``pressure``'s; ``centre`` (2,) or
+    per sample (M, 2): the centre of friction in O (default: ``pressure``'s). Returns s_star (M,) (push
     distance after which ``criterion`` holds to the end; inf if it does not hold at the
     end), outcome codes (M,), and the envelope (M, 3): smallest and largest y and largest
     x of O relative to the hand.
     """
     M = len(X0)
+
+    def per_sample(value, rows):  # a per-sample centre follows the active samples
+        return value[rows] if value is not None and np.ndim(value) == 2 else value
+
     s_star = np.full(M, np.inf)
     outcome = np.full(M, UNSETTLED, dtype=np.int8)
     since = np.full(M, np.nan)  # push distance since which the criterion has held
@@ -473,7 +478,8 @@ def simulate_captures(footprint, pusher, X0: np.ndarray, mu: np.ndarray, pressur
         L = min(spec.chunk, spec.d_max - s)
         path = straight_path(np.array([s, 0.0, 0.0]), L, spec.step)
         r = simulate_push(footprint, pusher, path, X[active], mu_c=mu[active], pressure=pressure,
-                          c=None if c is None else c[active], centre=centre, max_step=spec.step)
+                          c=None if c is None else c[active], centre=per_sample(centre, active),
+                          max_step=spec.step)
         rel = r.poses.copy()
         rel[..., 0] -= path[None, :, 0]
         ok = criterion(rel, r.n_contacts)

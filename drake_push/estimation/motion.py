@@ -110,15 +110,7 @@ class QuasiStaticMotionModel:
         centre of friction (n, 2) or None: one simulator batch per distinct centre. ``options``:
         ``simulate_push``'s max_step and max_sweeps (default: this model's)."""
         kw = {"max_step": self.max_step, "max_sweeps": self.max_sweeps} | options
-        if centre is None:
-            return simulate_push(self.footprint, self.pusher, path, X, mu_c=mu, c=c, **kw).poses
-        out = np.empty((len(X), len(path), 3))
-        points, which = np.unique(centre, axis=0, return_inverse=True)
-        for j, p in enumerate(points):
-            sel = which.reshape(-1) == j
-            out[sel] = simulate_push(self.footprint, self.pusher, path, X[sel], mu_c=mu[sel], c=c[sel],
-                                     centre=p, **kw).poses
-        return out
+        return simulate_push(self.footprint, self.pusher, path, X, mu_c=mu, c=c, centre=centre, **kw).poses
 
     def predict(self, X_WO: np.ndarray, X_WH0: np.ndarray, X_WH1: np.ndarray,
                 rng: np.random.Generator) -> np.ndarray:

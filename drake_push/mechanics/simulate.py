@@ -135,6 +135,33 @@ def _centre(footprint: Footprint, centre) -> np.ndarray:
     return p
 
 
+def _per_centre(footprint: Footprint, pusher: Pusher, X_WH, X_WO, centre: np.ndarray, *, mu_c, c,
+                **options) -> PushResult:
+    """:func:`simulate_push` with a centre of friction per sample: one batch per distinct centre,
+    the results put back in the samples' order."""
+    X0 = np.asarray(X_WO, dtype=float).reshape(-1, 3)
+    if centre.shape != (len(X0), 2):
+        raise InputError(f"centre must be (2,) or one (2,) point per sample, got shape {centre.shape}")
+    points, which = np.unique(centre, axis=0, return_inverse=True)
+    which = which.reshape(-1)
+    parts = []
+    for j, point in enumerate(points):
+        sel = which == j
+        parts.append((sel, simulate_push(footprint, pusher, X_WH, X0[sel], centre=point,
+                                         mu_c=mu_c if np.ndim(mu_c) == 0 else np.asarray(mu_c)[sel],
+                                         c=c if c is None or np.ndim(c) == 0 else np.asarray(c)[sel],
+                                         **options)))
+    first = parts[0][1]
+    fields = {}
+    for f in ("poses", "n_contacts", "first_contact", "jammed", "jam_step", "max_penetration"):
+        a = getattr(first, f)
+        out = np.empty((len(X0), *a.shape[1:]), dtype=a.dtype)
+        for sel, r in parts:
+            out[sel] = getattr(r, f)
+        fields[f] = out
+    return PushResult(X_WH=first.X_WH, **fields)
+
+
 def simulate_push(
     footprint: Footprint,
     pusher: Pusher,
@@ -157,9 +184,14 @@ def simulate_push(
     (3,) initial object poses. mu_c: pusher-object friction, scalar or (N,).
     c: limit surface m_max / f_max (m), scalar or (N,); default from
     ``pressure`` over the footprint. The centre of friction C is the pressure
-    centroid of ``pressure`` unless ``centre`` (2,) gives it in O (a calibrated
-    pressure centre, ``mechanics.calibration``); it must lie inside the footprint.
+    centroid of ``pressure`` unless ``centre`` (2,) or per sample (N, 2) gives it
+    in O (a calibrated pressure centre, ``mechanics.calibration``); it must lie
+    inside the footprint. The compiled kernels take one centre, so per-sample
+    centres run one batch per distinct centre.
     """
+    if centre is not None and np.ndim(centre) == 2:
+        return _per_centre(footprint, pusher, X_WH, X_WO, np.asarray(centre, dtype=float), mu_c=mu_c, c=c,
+                           pressure=pressure, max_step=max_step, margin=margin, max_sweeps=max_sweeps)
     X_WH = _plain(X_WH)
     if X_WH.ndim != 2 or X_WH.shape[1] != 3 or len(X_WH) < 1:
         raise InputError(f"X_WH must be a (S + 1, 3) pusher path, got shape {X_WH.shape}")

@@ -302,15 +302,17 @@ def _simulate_means(footprint, pusher, path, starts: list[np.ndarray], mean: np.
 
 def _simulate(footprint, pusher, path, X_sO: np.ndarray, cases) -> np.ndarray:
     """Every sample under every :func:`push_models` case (pressure, centre, c, mu_c): poses
-    (n * cases, S + 1, 3) in s, case-major; one batch per pressure and centre."""
+    (n * cases, S + 1, 3) in s, case-major; one batch per pressure."""
     out = []
-    for pressure, centre in dict.fromkeys(m[:2] for m in cases):
-        group = [m for m in cases if m[:2] == (pressure, centre)]
-        mus = np.array([m[3] for m in group])
-        cs = None if group[0][2] is None else np.repeat([m[2] for m in group], len(X_sO))
-        X0 = np.tile(X_sO, (len(mus), 1))
-        r = simulate_push(footprint, pusher, path, X0, mu_c=np.repeat(mus, len(X_sO)), pressure=pressure,
-                          c=cs, centre=None if centre is None else np.asarray(centre), max_step=SIM_STEP)
+    for pressure in dict.fromkeys(m[0] for m in cases):
+        group = [m for m in cases if m[0] == pressure]
+        n = len(X_sO)
+        calibrated = group[0][2] is not None
+        r = simulate_push(footprint, pusher, path, np.tile(X_sO, (len(group), 1)),
+                          mu_c=np.repeat([m[3] for m in group], n), pressure=pressure,
+                          c=np.repeat([m[2] for m in group], n) if calibrated else None,
+                          centre=np.repeat([m[1] for m in group], n, axis=0) if calibrated else None,
+                          max_step=SIM_STEP)
         out.append(r.poses)
     return np.concatenate(out)
 
