@@ -42,15 +42,16 @@ import time
 from collections.abc import Callable, Iterable, Mapping
 
 import numpy as np
+import shapely
 from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
-from pydrake.geometry import Box
+from pydrake.geometry import Box, Convex
 from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import OPEN_HAND, WAM_POSITION_LOWER, WAM_POSITION_UPPER, Preshape
-from drake_push.core.world import WorldModel
+from drake_push.core.world import WorldModel, place_many
 from drake_push.planning.result import PlanResult
 from drake_push.planning.volumes import (
     DEFAULT_VOXEL,
@@ -251,6 +252,29 @@ class GoToPlanner:
             self.checker.AddCollisionShapeToBody(_MOVED_GROUP, world_body, box, X_WG)
         self._always_ignored = (*self._always_ignored, *moved)
 
+    def _place_reached(self, reached: Mapping[str, np.ndarray] | None) -> None:
+        """Objects the path's end reaches (the next action works on them): each welded copy at its
+        mean pose is ignored and the prism over the convex hull of its outline at every one of its
+        planar pose samples (n, 3) is added to the world in the checker, so that the path comes to
+        the action's start around wherever the object may be, not only around its mean pose (the
+        hand that descends beside a bottle's mean pose may land on the bottle where it really is)."""
+        if not reached:
+            return
+        world_body = self.model.plant.world_body()
+        for name, poses in reached.items():
+            if name not in self._object_bodies:
+                raise InputError(f"GoTo: no movable object named {name!r} to reach")
+            o = self.world.object(name)
+            hull = shapely.MultiPoint(np.vstack([np.asarray(p.exterior.coords) for p in
+                                                 place_many(o.type.section(), np.atleast_2d(poses))])
+                                      ).convex_hull
+            xy = np.asarray(hull.exterior.coords)[:-1]
+            points = np.vstack([np.column_stack([xy, np.full(len(xy), z)])
+                                for z in (o.z, o.z + o.type.height)])
+            shape = Convex(np.asfortranarray(points.T), f"{name}_samples_hull")
+            self.checker.AddCollisionShapeToBody(_MOVED_GROUP, world_body, shape, RigidTransform())
+        self._always_ignored = (*self._always_ignored, *reached)
+
     def _detach(self) -> None:
         self.checker.RemoveAllAddedCollisionShapes(_HELD_GROUP)
         self.checker.RemoveAllAddedCollisionShapes(_MOVED_GROUP)
@@ -296,6 +320,18 @@ class GoToPlanner:
             self._detach()
             self._set_ignored(())
 
+    def config_free(self, q: np.ndarray, reached: Mapping[str, np.ndarray] | None = None) -> bool:
+        """Whether configuration ``q`` (7) in the GoTo's preshape is free of the immovable world
+        and of the ``reached`` objects wherever their samples may put them (as in :meth:`plan`):
+        where a GoTo may end next to them. The other movable objects are not checked (a GoTo may
+        go through them; they are then moved first)."""
+        self._place_reached(reached)
+        try:
+            self._set_ignored(self._object_bodies)
+            return self._state_free(np.asarray(q, dtype=float))
+        finally:
+            self._detach()
+
     # planning
     def checked_query(self, q_start, q_goal, avoid, who: str) -> tuple[np.ndarray, np.ndarray, list[str]]:
         """A query's start and goal as 7-vectors and its avoid list, or an InputError naming ``who``."""
@@ -312,7 +348,8 @@ class GoToPlanner:
              max_checks: int = 20_000, penetrate: str = "if_blocked", avoid: Iterable[str] = (),
              shortcut_tries: int = 30, rrt_range: float = 1.0, compute_volume: bool = True,
              held: HeldObject | None = None, near: Iterable[str] = (),
-             moved: Mapping[str, np.ndarray] | None = None) -> GoToResult:
+             moved: Mapping[str, np.ndarray] | None = None,
+             reached: Mapping[str, np.ndarray] | None = None) -> GoToResult:
         """A joint path from ``q_start`` to ``q_goal`` (7 each).
 
         ``penetrate``: one of :data:`PENETRATE_MODES`. ``avoid``: movable objects that stay obstacles
@@ -324,7 +361,10 @@ class GoToPlanner:
         objects whose uncertainty volume the path's volume may overlap (they stay obstacles of the
         collision checks): the start of the next action, which this path reaches, is beside its object.
         ``moved``: objects an action has just moved, name -> their new planar pose samples (n, 3):
-        obstacles there (a bounding box), not at their old poses.
+        obstacles there (a bounding box), not at their old poses. ``reached``: objects the next
+        action works on, name -> their planar pose samples (n, 3): obstacles wherever they may be
+        (the convex hull of their outlines at the samples), and ``near`` (their volumes may touch
+        the path's, which ends beside them).
         """
         t0 = time.perf_counter()
         if penetrate not in PENETRATE_MODES:
@@ -339,8 +379,10 @@ class GoToPlanner:
         self._attach(held)
         try:
             self._place_moved(moved)
+            self._place_reached(reached)
             return self._plan(t0, q_start, q_goal, seed, time_limit, max_checks, penetrate, avoid,
-                              shortcut_tries, rrt_range, compute_volume, held, frozenset(near))
+                              shortcut_tries, rrt_range, compute_volume, held,
+                              frozenset({*near, *(reached or {})}))
         finally:
             self._detach()
 
@@ -401,7 +443,7 @@ class GoToPlanner:
         try:
             for label, q in (("start", q_start), ("goal", q_goal)):
                 if not self._state_free(q):
-                    bodies = self.model.colliding_bodies(q) or "the held object"
+                    bodies = self.model.colliding_bodies(q) or "a held, moved or reached object"
                     return None, 0, self._checks, f"{label} configuration in collision ({bodies})"
             if self._edge_free(q_start, q_goal):
                 return np.array([q_start, q_goal]), 2, self._checks, None

@@ -40,7 +40,7 @@ from __future__ import annotations
 import heapq
 import itertools
 import time
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -95,7 +95,9 @@ class MinConstraintGoTo:
     def plan(self, q_start, q_goal, *, seed: int = 0, samples: int = 300, k: int = 10,
              avoid: Iterable[str] = (), try_free_first: bool = True, seed_with_rrt: bool = True,
              local_fraction: float = 0.3, local_sigma: float = 0.3, time_limit: float = 10.0,
-             shortcut_tries: int = 30, compute_volume: bool = True, near: Iterable[str] = ()) -> GoToResult:
+             shortcut_tries: int = 30, compute_volume: bool = True, near: Iterable[str] = (),
+             moved: Mapping[str, np.ndarray] | None = None,
+             reached: Mapping[str, np.ndarray] | None = None) -> GoToResult:
         """A joint path through the fewest movable objects (``planner="goto_mcr"``).
 
         With ``try_free_first``, a free RRT-Connect GoTo first (``time_limit`` for it is a tenth
@@ -106,16 +108,18 @@ class MinConstraintGoTo:
         joint limits. With ``seed_with_rrt`` the roadmap also holds the go-through-anything
         RRT-Connect path (its waypoints joined in order), so the cover found is never larger than
         that path's. ``time_limit`` (s) bounds the whole call; when it runs out the
-        result fails with a reason.
+        result fails with a reason. ``near``, ``moved``, ``reached``: as for
+        :meth:`GoToPlanner.plan <drake_push.planning.goto.GoToPlanner.plan>`.
         """
         t0 = time.perf_counter()
         goto = self.goto
         q_start, q_goal, avoid = goto.checked_query(q_start, q_goal, avoid, "GoTo (MCR)")
+        near = frozenset({*near, *(reached or {})})
         timings: dict[str, float] = {}
         if try_free_first:
             free = goto.plan(q_start, q_goal, seed=seed, time_limit=time_limit / 10, penetrate="never",
                              avoid=avoid, shortcut_tries=shortcut_tries, compute_volume=compute_volume,
-                             near=near)
+                             near=near, moved=moved, reached=reached)
             timings["rrt free"] = free.timings["total"]
             if free.success:
                 free.planner = "goto_mcr"
@@ -123,6 +127,8 @@ class MinConstraintGoTo:
                 return free
 
         ignored = [n for n in self.names if n not in avoid]
+        goto._place_moved(moved)  # obstacles of the roadmap too
+        goto._place_reached(reached)
         goto._set_ignored(ignored)
         try:
             seed_path = None
@@ -151,7 +157,7 @@ class MinConstraintGoTo:
             path = shortcut(raw, edge_ok, rng, shortcut_tries)
             timings["shortcut"] = time.perf_counter() - ts
         finally:
-            goto._set_ignored(())
+            goto._detach()
         result = GoToResult(success=True, planner="goto_mcr", path=path, through_movable=mask != 0,
                             raw_waypoints=len(raw), timings=timings)
         result.collided = self.names_of(mask)

@@ -48,8 +48,13 @@ def retreat_height(object_height: float, palm_height: float, clearance: float = 
     hand still fits under the support's ``clearance`` (m: a shelf above); at least
     :data:`MIN_RETREAT` where that fits."""
     want = max(MIN_RETREAT, object_height + HAND_BELOW_PALM + RETREAT_CLEARANCE - palm_height)
-    room = clearance - HAND_BELOW_PALM - RETREAT_CLEARANCE - palm_height
-    return max(0.0, min(want, room))
+    return max(0.0, min(want, headroom(palm_height, clearance)))
+
+
+def headroom(palm_height: float, clearance: float) -> float:
+    """How far (m) the hand can rise from a palm height (m, above the support) and still fit,
+    with the retreat clearance, under the support's ``clearance`` (m: a shelf above)."""
+    return clearance - HAND_BELOW_PALM - RETREAT_CLEARANCE - palm_height
 
 
 @dc.dataclass(frozen=True)

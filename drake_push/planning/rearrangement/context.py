@@ -38,7 +38,7 @@ from drake_push.planning.arm_check import WristReach
 from drake_push.planning.goto import GoToPlanner
 from drake_push.planning.goto_mcr import MinConstraintGoTo
 from drake_push.planning.push_grasp import PRESHAPE_PROXIMALS, GraspPlanner
-from drake_push.planning.rearrangement.action import retreat_height
+from drake_push.planning.rearrangement.action import MIN_RETREAT, headroom, retreat_height
 from drake_push.planning.volumes import (
     DEFAULT_VOXEL,
     ColumnCover,
@@ -307,16 +307,18 @@ class RearrangementContext:
         return [n for n, g in near if any(tree.geometries[i].intersection(g).area > 1e-6
                                           for i in tree.query(g, predicate="intersects"))]
 
-    def approach_lift(self, obj: str) -> float:
+    def approach_lifts(self, obj: str) -> tuple[float, ...]:
         """How far above its working height (the palm at the push height) the hand comes straight
-        down to work on ``obj`` (and GoTos end): above the tallest object on ``obj``'s support by
-        the retreat clearance, so that the GoTos run over the clutter; at least
-        :data:`MIN_APPROACH_LIFT`, and no higher than the support's clearance allows."""
+        down to work on ``obj`` (and GoTos end), in the order to try: above the tallest object on
+        ``obj``'s support by the retreat clearance, so that the GoTos run over the clutter (at least
+        :data:`MIN_APPROACH_LIFT`, and no higher than the support's clearance allows); then, where
+        the arm cannot come down that far (under a shelf), :data:`MIN_RETREAT`, the GoTo then
+        reaching the start around the objects rather than over them."""
         o = self.world.object(obj)
         tallest = max(m.type.height for m in self.world.objects.values() if m.support.name == o.support.name)
         over = retreat_height(tallest, PUSH_HEIGHT)
-        under = retreat_height(0.0, PUSH_HEIGHT, o.support.clearance)
-        return min(max(MIN_APPROACH_LIFT, over), under)
+        full = max(0.0, min(max(MIN_APPROACH_LIFT, over), headroom(PUSH_HEIGHT, o.support.clearance)))
+        return (full, MIN_RETREAT) if full > MIN_RETREAT + 1e-9 else (full,)
 
     def memoised(self, key, fn, *args):
         """``fn(*args)``, kept in :attr:`memo` under ``key``: what does not depend on the NGR or the

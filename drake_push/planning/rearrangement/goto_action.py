@@ -25,16 +25,21 @@ SAME_Q = 1e-6
 def plan_goto_action(ctx: RearrangementContext, q_from: np.ndarray, q_to: np.ndarray, avoid: Sequence[str],
                      *, held: HeldObject | None = None,
                      label: str = "transit", preshape=None, seed: int | None = None,
-                     near: Sequence[str] = (), moved: dict[str, np.ndarray] | None = None) -> ActionPlan:
+                     near: Sequence[str] = (), moved: dict[str, np.ndarray] | None = None,
+                     reach: str | None = None) -> ActionPlan:
     """A GoTo from ``q_from`` to ``q_to`` as an :class:`ActionPlan` (``action="goto"``), its
     ``penetrated`` objects (never the held one nor the avoided ones), or a failure with a reason.
     ``near``: the avoided object of the action that starts at ``q_to`` (the path ends beside it:
     its volume may touch that object's, not its mean pose). ``moved``: the object the preceding
-    action left elsewhere, name -> its pose samples there (an obstacle there, not where it was)."""
+    action left elsewhere, name -> its pose samples there (an obstacle there, not where it was).
+    ``reach``: the object of the action that starts at ``q_to``: an obstacle wherever its samples
+    put it (the hull of its outlines), so that the path does not land the hand on it; its volume
+    may touch the path's."""
     t0 = time.perf_counter()
     seed = ctx.seed if seed is None else seed
     preshape = GOTO_PRESHAPE if preshape is None else preshape
     avoid = [n for n in avoid if held is None or n != held.name]
+    reached = {reach: ctx.samples[reach]} if reach is not None else None
     q_from, q_to = np.asarray(q_from, dtype=float), np.asarray(q_to, dtype=float)
     if np.linalg.norm(q_to - q_from) < SAME_Q:
         res = None
@@ -43,20 +48,17 @@ def plan_goto_action(ctx: RearrangementContext, q_from: np.ndarray, q_to: np.nda
         penetrated: list[str] = []
     else:
         if ctx.goto_variant == "mcr" and held is None:
-            ctx.goto._place_moved(moved)  # the moved object is an obstacle of the roadmap too
-            try:
-                res = ctx.mcr.plan(q_from, q_to, seed=seed, avoid=avoid, time_limit=ctx.goto_time_limit,
-                                   near=near)
-            finally:
-                ctx.goto._detach()
+            res = ctx.mcr.plan(q_from, q_to, seed=seed, avoid=avoid, time_limit=ctx.goto_time_limit,
+                               near=near, moved=moved, reached=reached)
         else:
             res = ctx.goto.plan(q_from, q_to, seed=seed, avoid=avoid, time_limit=ctx.goto_time_limit,
                                 max_checks=GOTO_CHECKS,
-                                penetrate="if_blocked", held=held, near=near, moved=moved)
+                                penetrate="if_blocked", held=held, near=near, moved=moved, reached=reached)
         if not res.success:
             return _done(ctx, failed("goto", held.name if held else None, f"GoTo: {res.reason}"), t0)
         path, volume_fn = res.path, res.full_volume
-        penetrated = [n for n in res.penetrated if n not in avoid and (held is None or n != held.name)]
+        penetrated = [n for n in res.penetrated if n not in avoid and n != reach
+                      and (held is None or n != held.name)]
     action = ActionPlan(success=True, planner="goto" if res is None else res.planner, action="goto",
                         object=held.name if held else None,
                         segments=[Segment(path, preshape, label, held=held.name if held else None)],

@@ -10,7 +10,9 @@ goal object crosses (fewest first; the planner's radial preference breaks ties),
 found disturbs as few objects as it can.
 
 tau: "approach" (straight down onto the push's start from above the support's other objects,
-:meth:`~drake_push.planning.rearrangement.context.RearrangementContext.approach_lift`), "push" (the
+:meth:`~drake_push.planning.rearrangement.context.RearrangementContext.approach_lifts`; where the
+GoTo's preshape would not clear the object there, down behind the start and horizontally in,
+:func:`_way_in`; the hand takes the grasp's preshape at the approach's top), "push" (the
 hand's straight push, ``pushed`` = the object; absent for a static grasp, whose approach is
 the straight move in), "close" (the fingers close on the object, which is held from then on).
 nu: the object's samples pushed along the plan by the batched quasi-static simulator under the
@@ -45,7 +47,7 @@ from drake_push.planning.grasp_plan import GraspPlan
 from drake_push.planning.grasp_scene import GraspScene, make_scene
 from drake_push.planning.prediction import predict_motion
 from drake_push.planning.push_grasp import plan_push_grasp
-from drake_push.planning.rearrangement.action import ActionPlan, Segment, failed
+from drake_push.planning.rearrangement.action import MIN_RETREAT, ActionPlan, Segment, failed
 from drake_push.planning.rearrangement.context import IK_RESTARTS, RearrangementContext
 from drake_push.planning.static_grasp import plan_static_grasp
 from drake_push.planning.swept_hand import stack_polygons, swept_hand
@@ -71,6 +73,10 @@ NU_STEP = 0.02
 
 #: Straight-line IK step (m) of the approach.
 APPROACH_STEP = 0.03
+
+#: How far (m) behind the grasp's start the hand may come down, to move in horizontally, where
+#: it cannot come down onto the start itself clear of the object (under a shelf).
+BACK_OFFS = (0.05, 0.10, 0.15)
 
 #: Plans tried when the first one's volume overlaps avoidVol (each such direction is dropped).
 MAX_PLANS = 3
@@ -119,16 +125,54 @@ def ranked_directions(ctx: RearrangementContext, obj: str, avoid: Sequence[str],
 
 
 def _approach(model, X_WH0: RigidTransform, q0: np.ndarray, lift: float) -> np.ndarray | None:
-    """Joint waypoints from ``lift`` above X_WH0 straight down to ``q0`` (at X_WH0), free of the
-    fixed world, or None."""
-    X_above = RigidTransform(X_WH0.rotation(), X_WH0.translation() + np.array([0.0, 0.0, lift]))
-    down = model.straight_path(X_above, [0.0, 0.0, -1.0], lift, step=APPROACH_STEP, q_seed=q0,
-                               max_joint_step=0.3, restarts=IK_RESTARTS,
-                               first_restarts=IK_RESTARTS)
-    if not down.success:
+    """Joint waypoints from up to ``lift`` above X_WH0 straight down to ``q0`` (at X_WH0), free of
+    the fixed world, or None. Solved upwards from ``q0`` (each waypoint tracked from the one below),
+    so the path ends in the grasp's own configuration without a jump into it; where the arm cannot
+    rise the whole lift (out of reach, or a shelf above), as high as it can if that is at least
+    :data:`MIN_RETREAT`."""
+    up = model.straight_path(X_WH0, [0.0, 0.0, 1.0], lift, step=APPROACH_STEP, q_seed=q0,
+                             max_joint_step=0.3, restarts=IK_RESTARTS, first_restarts=IK_RESTARTS)
+    if len(up.q) < 2 or np.max(np.abs(up.q[0] - q0)) > 0.3:
         return None
-    q = np.vstack([down.q[:-1], q0[None]])
-    return q if model.path_collision_free(q)[0] else None
+    q = np.vstack([q0[None], up.q[1:]])
+    free, bad = model.path_collision_free(q)
+    if not free:
+        q = q[:bad + 1]
+    if (len(q) - 1) * APPROACH_STEP < min(lift, MIN_RETREAT) - 1e-9:
+        return None
+    return q[::-1]
+
+
+def _way_in(ctx: RearrangementContext, obj: str, model, plan: GraspPlan
+            ) -> tuple[np.ndarray, np.ndarray, float] | str:
+    """How the hand comes to the grasp's start: (descent, move-in, back). The GoTo ends at the
+    descent's first configuration with the GoTo's preshape, whose fingers must be clear of every
+    place the object's samples put it there; straight down onto the start where that holds, else
+    down onto a pose ``back`` m (:data:`BACK_OFFS`) behind it and horizontally in (under a shelf,
+    where the hand cannot rise above the object). The move-in is (1, 7) without a back-off."""
+    lift = ctx.approach_lifts(obj)[0]
+    reached = {obj: ctx.samples[obj]}
+    X0, q0 = plan.X_WH[0], plan.q_arm[0]
+    descent = _approach(model, X0, q0, lift)
+    if descent is not None and ctx.goto.config_free(descent[0], reached):
+        return descent, q0[None], 0.0
+    theta = float(plan.X_Wh_start[2])
+    u = np.array([math.cos(theta), math.sin(theta), 0.0])
+    why = ("no collision-free straight approach from above to the grasp's start" if descent is None
+           else "no approach whose start is clear of the object for the hand's GoTo preshape")
+    for back in BACK_OFFS:
+        out = model.straight_path(X0, -u, back, step=APPROACH_STEP, q_seed=q0, max_joint_step=0.3,
+                                  restarts=IK_RESTARTS, first_restarts=IK_RESTARTS)
+        if not out.success or np.max(np.abs(out.q[0] - q0)) > 0.3:
+            continue
+        move_in = np.vstack([out.q[:0:-1], q0[None]])
+        if not model.path_collision_free(move_in)[0]:
+            continue
+        X_back = RigidTransform(X0.rotation(), X0.translation() - back * u)
+        descent = _approach(model, X_back, move_in[0], lift)
+        if descent is not None and ctx.goto.config_free(descent[0], reached):
+            return descent, move_in, back
+    return why
 
 
 def _in_hand(plan: GraspPlan, X_WO_end: np.ndarray, z_hand: float, z_obj: float) -> RigidTransform:
@@ -190,12 +234,15 @@ def _plan_grasp(ctx: RearrangementContext, obj: str, avoid: Sequence[str], push:
 def _action(ctx: RearrangementContext, obj: str, kind: str, planner, scene: GraspScene, plan: GraspPlan
             ) -> ActionPlan | str:
     model = planner.models[plan.preshape]
-    descent = _approach(model, plan.X_WH[0], plan.q_arm[0], ctx.approach_lift(obj))
-    if descent is None:
-        return "no collision-free straight approach from above to the grasp's start"
+    way_in = _way_in(ctx, obj, model, plan)
+    if isinstance(way_in, str):
+        return way_in
+    descent, move_in, back = way_in
     o = ctx.world.object(obj)
     closed = closed_preshape(ctx, obj, plan.preshape)
     segments = [Segment(descent, plan.preshape, "approach")]
+    if back > 0:
+        segments.append(Segment(move_in, plan.preshape, "approach"))
     if kind == "push_grasp":
         segments.append(Segment(plan.q_arm, plan.preshape, "push", pushed=obj))
         motion = predict_motion(planner, scene, plan, every=NU_STEP)  # (n, k, 3)
@@ -204,7 +251,7 @@ def _action(ctx: RearrangementContext, obj: str, kind: str, planner, scene: Gras
         segments.append(Segment(plan.q_arm, plan.preshape, "approach"))
         nu = ctx.samples[obj][None]
     segments.append(Segment(plan.q_arm[-1:], closed, "close", held=obj))
-    q_path = np.vstack([descent, plan.q_arm[1:]])
+    q_path = np.vstack([descent, move_in[1:], plan.q_arm[1:]])
     def volume():
         return union([ctx.robot_volume(plan.preshape, q_path), ctx.robot_volume(closed, plan.q_arm[-1:]),
                       ctx.object_volume(obj, nu.reshape(-1, 3))])
@@ -216,19 +263,21 @@ def _action(ctx: RearrangementContext, obj: str, kind: str, planner, scene: Gras
                         info={"direction": plan.direction, "push_distance": plan.push_distance,
                               "aperture": plan.aperture, "preshape": plan.preshape, "closed": closed,
                               "X_Wh_start": plan.X_Wh_start, "X_Wh_end": plan.X_Wh_end})
-    action.penetrated = _disturbed(ctx, obj, planner, plan, closed, nu, q_path)
+    action.penetrated = _disturbed(ctx, obj, planner, plan, closed, nu, q_path, back)
     return action
 
 
 def _disturbed(ctx: RearrangementContext, obj: str, planner, plan: GraspPlan, closed: Preshape,
-               nu: np.ndarray, q_path: np.ndarray) -> list[str]:
+               nu: np.ndarray, q_path: np.ndarray, back: float = 0.0) -> list[str]:
     """The movable objects the grasp may disturb: those the hand's planar sweep (its footprint at
-    every height of the hand, swept from the push's start to its end, where the hand also comes
-    down; the closed hand at the end) or the pushed object's outlines over nu overlap, exactly;
-    and those the arm's links (no hand) come near, from the voxel volumes."""
+    every height of the hand, swept from ``back`` m behind the push's start, where the hand comes
+    down, to the push's end; the closed hand at the end) or the pushed object's outlines over nu
+    overlap, exactly; and those the arm's links (no hand) come near, from the voxel volumes."""
     o = ctx.world.object(obj)
     distance = float(np.hypot(*(plan.X_Wh_end[:2] - plan.X_Wh_start[:2])))
-    hand = list(swept_hand(stack_polygons(planner.full_polygons[plan.preshape]), plan.X_Wh_start, distance))
+    X_Wh0 = np.asarray(plan.X_Wh_start, dtype=float).copy()
+    X_Wh0[:2] -= back * np.array([math.cos(X_Wh0[2]), math.sin(X_Wh0[2])])
+    hand = list(swept_hand(stack_polygons(planner.full_polygons[plan.preshape]), X_Wh0, distance + back))
     band = (-planner.push_height, 0.3)
     hand += [shapely.Polygon(se2.transform_points(plan.X_Wh_end, np.asarray(P))) for P in
              hand_footprint(closed, band).polygons]

@@ -150,6 +150,11 @@ def rearrangement_motion(plan: RearrangementPlan, t0: float = 0.0, *, joint_spee
             qs = np.vstack([motion.q_end[None], seg.q])
             if np.allclose(qs[1], qs[0]):
                 qs = np.delete(qs, 1, axis=0)
+            if seg.label == "approach" and seg.preshape != motion.preshape_end:
+                # the hand takes the action's preshape where the GoTo left it, before it moves on:
+                # the GoTo's own preshape is checked only along the GoTo, and its curled fingers,
+                # carried down the approach, would land on the object the action is about
+                motion.hold(grip_s, seg.preshape, label="preshape")
             if len(qs) > 1:  # a move to (or along) the segment's waypoints
                 dts = _step_durations(qs, seg, joint_speed, hand_speed, push_speed, hand_pose)
                 motion.joints(qs[1:], times=np.cumsum(dts), preshape=seg.preshape if seg.label not in

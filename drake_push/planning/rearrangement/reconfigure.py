@@ -213,7 +213,7 @@ class Reconfigure:
             final = a.info.get("final_simulated", a.final_samples)
             left = None if a.in_hand or not len(final) else {o: final}
             g = self._timed("goto", plan_goto_action, ctx, a.q_end, r, avoid, held=held,
-                            near=[r_object] if r_object else [], moved=left)
+                            near=[r_object] if r_object else [], moved=left, reach=r_object)
             if not g.success:
                 return _Candidate(reason=f"{kind}: {g.reason}")
         move_next = list(dict.fromkeys([*move, *a.penetrated, *(g.penetrated if g else [])]))
@@ -222,7 +222,7 @@ class Reconfigure:
             return _Candidate(reason=f"{kind}: penetrates an object already planned ({', '.join(move_next)})")
         first = None
         if not move_next:  # this action would execute first: the GoTo from the initial configuration
-            first = self._timed("goto", plan_goto_action, ctx, ctx.q_home, a.q_start, avoid)
+            first = self._timed("goto", plan_goto_action, ctx, ctx.q_home, a.q_start, avoid, reach=o)
             if not first.success:
                 return _Candidate(reason=f"{kind}: from the initial configuration: {first.reason}")
             move_next = [n for n in first.penetrated if n != o]  # reaching o itself is fine

@@ -421,7 +421,19 @@ def _arm_and_hits(ctx, obj: str, X_Ws0: np.ndarray, phi: float, distance: float,
 
 
 def _arm(ctx, obj: str, X_Ws0: np.ndarray, phi: float, distance: float, side: int):
-    """(segments, every configuration) of approach, sweep and retreat, or the failed stage."""
+    """(segments, every configuration) of approach, sweep and retreat, or the failed stage (the
+    approach from each of the context's lifts in turn)."""
+    failure = "ik"
+    for lift in ctx.approach_lifts(obj):
+        found = _arm_from(ctx, obj, X_Ws0, phi, distance, side, lift)
+        if not isinstance(found, str):
+            return found
+        failure = found
+    return failure
+
+
+def _arm_from(ctx, obj: str, X_Ws0: np.ndarray, phi: float, distance: float, side: int, lift: float):
+    """:func:`_arm` with the approach from ``lift`` (m) above the sweep's start."""
     o = ctx.world.object(obj)
     model = ctx.model(SWEEP_PRESHAPE)
     z = o.z + PUSH_HEIGHT
@@ -429,10 +441,9 @@ def _arm(ctx, obj: str, X_Ws0: np.ndarray, phi: float, distance: float, side: in
     u = np.array([math.cos(phi), math.sin(phi), 0.0])
     p_WB = ctx.world.X_WB.translation()[:2]
     yaw = math.atan2(X_Ws0[1] - p_WB[1], X_Ws0[0] - p_WB[0])
-    lift = ctx.approach_lift(obj)
-    above = type(X_WH0)(X_WH0.rotation(), X_WH0.translation() + np.array([0.0, 0.0, lift]))
     seeds = ([yaw, 0.3, 0.0, 1.6, 0.0, -0.3, 0.0], [yaw, -0.2, 1.8, 2.3, 0.0, 0.75, 0.0],
              [yaw, 0.3, -1.8, 2.3, 0.0, 0.75, 0.0])  # elbow up; upper arm rolled either way
+    above = type(X_WH0)(X_WH0.rotation(), X_WH0.translation() + np.array([0.0, 0.0, lift]))
     for seed in map(np.array, seeds):
         down = model.straight_path(above, [0.0, 0.0, -1.0], lift, step=IK_STEP, q_seed=seed,
                                    max_joint_step=0.3, restarts=IK_RESTARTS)
