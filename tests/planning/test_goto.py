@@ -170,3 +170,22 @@ def test_filters_are_restored_after_holding(planner):
     np.testing.assert_array_equal(planner.checker.GetFilteredCollisionMatrix(), planner._nominal_filter)
     assert not planner.model.collision_free(AT_CAN)  # the can is an obstacle again
     assert not planner.path_free(np.array([AT_CAN]))
+
+
+def test_a_reached_object_is_an_obstacle_wherever_its_samples_put_it(planner):
+    """The GoTo into an action on an object keeps clear of every place the object's samples put it,
+    not only of its mean pose: a hand that ends beside the mean pose may land on the object."""
+    target = planner.world.objects["target"]
+    p_hand = planner.model.hand_pose(BEHIND_TARGET).translation()
+    nominal = np.array([target.pose])
+    assert planner.config_free(BEHIND_TARGET) and planner.config_free(BEHIND_TARGET, {"target": nominal})
+    # a sample under the hand: the hull of the samples covers the hand
+    spread = np.vstack([nominal, [[p_hand[0], p_hand[1], 0.0]]])
+    assert not planner.config_free(BEHIND_TARGET, {"target": spread})
+    result = planner.plan(HOME, BEHIND_TARGET, seed=0, reached={"target": spread}, compute_volume=False)
+    assert not result.success and "goal configuration in collision" in result.reason
+    # the hull is gone after the query, and the welded copy is seen again
+    assert planner.config_free(BEHIND_TARGET) and planner.plan(HOME, BEHIND_TARGET, seed=0).success
+    # reaching it at its mean pose, the path's volume may touch the object's (it is near)
+    ok = planner.plan(HOME, BEHIND_TARGET, seed=0, avoid=["target"], reached={"target": nominal})
+    assert ok.success, ok.reason

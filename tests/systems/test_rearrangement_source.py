@@ -100,6 +100,26 @@ def test_timeline_of_a_synthetic_plan():
     assert tl.preshape_at(segs["transfer"].t0) == CLOSED
 
 
+def test_the_hand_takes_the_approachs_preshape_before_moving_down():
+    """The GoTo's preshape is checked only along the GoTo: the hand changes to the action's
+    preshape where the GoTo left it, and only then moves down."""
+    plan = synthetic_plan()
+    curled = Preshape(0.0, 1.0)
+    goto = plan.steps[0]
+    transit = Segment(goto.segments[0].q, curled, "transit")
+    steps = [ActionPlan(success=True, action="goto", segments=[transit, goto.segments[1]]), *plan.steps[1:]]
+    motion, _ = rearrangement_motion(RearrangementPlan(success=True, planner="pushing", goal_object="target",
+                                                       steps=steps, moved=["target"]), **FAST)
+    k = motion.labels.index("preshape")
+    assert motion.preshapes[k - 1] == curled and motion.preshapes[k] == OPEN
+    np.testing.assert_array_equal(motion.q_arm[k], motion.q_arm[k - 1])  # the arm waits
+    np.testing.assert_array_equal(motion.q_arm[k], goto.segments[1].q[0])  # at the approach's top
+    assert np.isclose(motion.times[k] - motion.times[k - 1], FAST["grip_s"])
+    assert motion.labels[k + 1] == "approach"
+    # with the same preshape throughout, nothing is added
+    assert "preshape" not in rearrangement_motion(plan, **FAST)[0].labels
+
+
 def test_hand_speed_times_the_push():
     plan = synthetic_plan()
     model = RobotPlanningModel(table_world(), OPEN, include_objects=False)

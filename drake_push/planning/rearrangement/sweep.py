@@ -95,6 +95,12 @@ SUPPORT_MARGIN = 0.01
 #: The retreat: back (m) against the sweep direction, away from the object the side leaves, then up.
 BACK_OFF = 0.06
 
+#: Safety factor of the tipping test (:func:`tips`): an object is swept only where its support
+#: friction times the height it is pushed at is at most this fraction of its base's reach along
+#: the sweep (``validate rearrangement``: pop-tart boxes and battery packs swept across their thin
+#: side tipped over).
+TIP_SAFETY = 0.8
+
 #: Height (m) above the palm centre up to which the hand's footprint is taken for the planar tests.
 HAND_TOP = 0.3
 
@@ -129,6 +135,20 @@ def palm_side(p_WB: np.ndarray, p_WO: np.ndarray, phi: float) -> int:
     return 1 if math.cos(phi - math.pi / 2 - r) >= math.cos(phi + math.pi / 2 - r) else -1
 
 
+def tips(obj_type, theta_s: np.ndarray) -> bool:
+    """Whether the object, swept along x_s while turned ``theta_s`` (rad, any shape) in the sweep
+    frame, may tip over its leading base edge instead of sliding. The sweeping side (the flexed
+    fingers) meets it at the palm centre's height (:data:`PUSH_HEIGHT`, or its top if lower); pushed
+    at height h, an object slides (quasi-statically) while mu_support * h < b, b the horizontal
+    distance from its centre to the base edge it would tip over (the support function of its
+    outline along x_s); :data:`TIP_SAFETY` of b is allowed."""
+    h = min(PUSH_HEIGHT, obj_type.height)
+    verts = _outline_vertices(obj_type)
+    th = np.asarray(theta_s, dtype=float).ravel()
+    b = np.max(np.cos(th)[:, None] * verts[None, :, 0] - np.sin(th)[:, None] * verts[None, :, 1], axis=1)
+    return bool(obj_type.mu_support * h > TIP_SAFETY * float(b.min()))
+
+
 def _outline_vertices(obj_type) -> np.ndarray:
     """The vertices (k, 2) of the object's outline's convex hull in O."""
     hull = obj_type.section().convex_hull
@@ -138,10 +158,11 @@ def _outline_vertices(obj_type) -> np.ndarray:
 class _Fails:
     """Failures counted per stage; the reason names the deepest stage reached."""
 
-    ORDER = ("support", "goal", "avoid", "fixed", "reach", "ik", "arm_collision", "arm_avoid")
+    ORDER = ("support", "goal", "tip", "avoid", "fixed", "reach", "ik", "arm_collision", "arm_avoid")
     TEXT: ClassVar[dict[str, str]] = {
         "support": "the object would leave its support",
         "goal": "the object would stay in the NGR or miss the goal",
+        "tip": "the object would tip over (too thin along the sweep for the fingers' height)",
         "avoid": "the swept object would hit an avoided object",
         "fixed": "the swept object would hit the furniture or an obstacle",
         "reach": "the sweep is beyond the arm's reach", "ik": "IK failed along the sweep",
@@ -215,6 +236,9 @@ def plan_sweep(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence[
         if found is None:
             continue
         idx, nu = found
+        if tips(otype, poses[:, :idx + 1, 2]):
+            fails.add("tip")
+            continue
         simulated = se2.compose(X_Ws0, poses[:, idx])  # nu[-1] without the model margin
         distance = idx * SIM_STEP
         disturbed, fixed = ctx.memoised(("sweep_hits", who, i, idx), _hits,

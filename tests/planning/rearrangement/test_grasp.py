@@ -79,3 +79,35 @@ def test_static_grasp_fails_under_large_uncertainty_and_names_why(ctx):
 def test_ungraspable_object_fails_with_reason(ctx):
     a = plan_push_grasp_action(ctx, "big_box", [])
     assert not a.success and "not graspable" in a.reason
+
+
+def test_the_approach_starts_where_the_gotos_hand_clears_the_object(ctx):
+    """The GoTo brings the hand to the approach's top with the GoTo's preshape: there it must be
+    clear of every place the object's samples put it, and above the support's tallest object."""
+    from drake_push.planning.rearrangement.action import HAND_BELOW_PALM
+    from drake_push.planning.rearrangement.context import GOTO_PRESHAPE
+
+    a = plan_push_grasp_action(ctx, "target", [])
+    assert a.success, a.reason
+    q_top = a.segments[0].q[0]
+    assert ctx.goto.config_free(q_top, {"target": ctx.samples["target"]})
+    o = ctx.world.objects["target"]
+    tallest = max(m.type.height for m in ctx.world.objects.values() if m.support.name == o.support.name)
+    z_top = ctx.model(GOTO_PRESHAPE).hand_pose(q_top).translation()[2]
+    assert z_top - HAND_BELOW_PALM >= o.z + tallest  # the whole lift on a table (1.5 m clearance)
+    lifts = ctx.approach_lifts("target")
+    assert lifts[0] > lifts[-1] and len(lifts) == 2
+
+
+def test_under_a_shelf_the_approach_lift_fits_the_clearance():
+    from drake_push.planning.rearrangement.action import HAND_BELOW_PALM, RETREAT_CLEARANCE
+    from drake_push.planning.rearrangement.context import PUSH_HEIGHT
+
+    shelf = RearrangementContext(load_world(DIAGRAMS_DIR / "rearrange_fig4_7.yaml"))
+    o = shelf.world.objects["can"]
+    top = PUSH_HEIGHT + shelf.approach_lifts("can")[0] + HAND_BELOW_PALM + RETREAT_CLEARANCE
+    assert top <= o.support.clearance + 1e-9
+    a = plan_push_grasp_action(shelf, "can", [])  # through the box (it is moved first)
+    assert a.success, a.reason
+    assert "box" in a.penetrated
+    assert shelf.goto.config_free(a.segments[0].q[0], {"can": shelf.samples["can"]})

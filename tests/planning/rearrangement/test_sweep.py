@@ -149,3 +149,16 @@ def test_a_calibrated_sweep_differs_and_covers_its_cases(ctx, ngr, swept, calibr
                           pressure=pressure, max_step=sw.SIM_STEP)
         for g in place_many(otype.section(), se2.compose(X_Ws0, r.poses[:, -1])):
             assert cover.covers(g), (centre, c, mu)
+
+
+def test_thin_tall_objects_are_not_swept_across_their_thin_side():
+    """Pushed at the fingers' height (6 cm), a pop-tart box (4 x 6 cm base, 15 cm tall, mu 0.4) tips
+    over when swept across its 4 cm side (0.4 x 6 > 0.8 x 2 cm) and slides along its 6 cm side
+    (0.4 x 6 = 0.8 x 3 cm); the large box and the dumbbell slide either way."""
+    from drake_push.core.objects import object_types
+
+    types = object_types()
+    box = types["poptart_box"]
+    assert sw.tips(box, [0.0]) and not sw.tips(box, [math.pi / 2]) and sw.tips(box, [0.0, math.pi / 2])
+    assert not sw.tips(types["large_box"], np.linspace(0, np.pi, 7))
+    assert not sw.tips(types["dumbbell"], np.linspace(0, np.pi, 7))
