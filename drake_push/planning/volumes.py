@@ -674,6 +674,39 @@ def object_columns(obj_type: ObjectType, poses: np.ndarray, z: float, grid: Grid
     return ColumnCover(tuple(parts), outside)
 
 
+def poses_hit(vol: Volume, obj_type: ObjectType, poses: np.ndarray, z: float, padding: float = 0.0
+              ) -> np.ndarray:
+    """Booleans (n,): whether the object at each planar pose (n, 3) may overlap ``vol``, pose by
+    pose: ``vol.hits(object_columns(obj_type, poses[i:i + 1], z, vol.grid, padding))`` for every
+    i in one vectorised pass (what an acceptance test over many pose draws needs)."""
+    poses = np.atleast_2d(np.asarray(poses, dtype=float))
+    grid = vol.grid
+    h, n = grid.h, np.asarray(grid.shape)
+    s = h / math.sqrt(2.0) * (1 - 1e-9)
+    c, sn = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+    hit = np.zeros(len(poses), dtype=bool)
+    for part in obj_type.parts:
+        p = _section_points(part, s, padding)
+        fx = ((c[:, None] * p[:, 0] - sn[:, None] * p[:, 1] + poses[:, 0:1]) - grid.origin[0]) / h
+        fy = ((sn[:, None] * p[:, 0] + c[:, None] * p[:, 1] + poses[:, 1:2]) - grid.origin[1]) / h
+        z0 = math.floor((z + part.z[0] - padding - grid.origin[2]) / h)
+        z1 = math.floor((z + part.z[1] + padding - grid.origin[2]) / h)
+        za, zb = max(z0, 0), min(z1, int(n[2]) - 1)
+        columns = (vol.occupancy[:, :, za:zb + 1].any(axis=2) if za <= zb
+                   else np.zeros(tuple(n[:2]), dtype=bool))
+        if vol.outside and (z0 < 0 or z1 >= n[2]):
+            hit[:] = True
+        for ix in (np.floor(fx - 0.5), np.floor(fx + 0.5)):
+            for iy in (np.floor(fy - 0.5), np.floor(fy + 0.5)):
+                ix_, iy_ = ix.astype(np.int64), iy.astype(np.int64)
+                inside = (ix_ >= 0) & (ix_ < n[0]) & (iy_ >= 0) & (iy_ < n[1])
+                got = columns[np.clip(ix_, 0, n[0] - 1), np.clip(iy_, 0, n[1] - 1)] & inside
+                hit |= got.any(axis=1)
+                if vol.outside:
+                    hit |= (~inside).any(axis=1)
+    return hit
+
+
 def object_volume(obj_type: ObjectType, poses: np.ndarray, z: float, grid: Grid,
                   padding: float = 0.0) -> Volume:
     """Volume(o, U): the object on a support at height ``z`` at each planar pose (n, 3) of ``poses``

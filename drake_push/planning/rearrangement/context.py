@@ -133,11 +133,18 @@ class RearrangementContext:
     ``seed`` fixes every object's uncertainty samples (the same ones for volumes, grasps and
     placements) and seeds the GoTo planners. Construction is setup (models, checker, volumes),
     reported in :attr:`setup_s`; per-action planning time accumulates in :attr:`timings`.
+    ``reuse``: a context of the same scene before objects moved (a replan after feedback): its
+    robot models and covering shapes, which depend only on the fixed world, are taken over.
+    ``p_leave``: the probability with which an action must take an object out of the NGR
+    (thesis ch. 7, Attempt 3; 1.0, the conservative planner of ch. 4: every sample and case).
     """
+
+    p_leave: float = 1.0
 
     def __init__(self, world: WorldModel, *, seed: int = 0, h: float = DEFAULT_VOXEL,
                  grasp_proximals: Iterable[float] = PRESHAPE_PROXIMALS,
-                 goto_time_limit: float = GOTO_TIME_GUARD, goto_variant: str = "rrt") -> None:
+                 goto_time_limit: float = GOTO_TIME_GUARD, goto_variant: str = "rrt",
+                 reuse: RearrangementContext | None = None) -> None:
         t0 = time.perf_counter()
         if goto_variant not in ("rrt", "mcr"):
             raise InputError(f"rearrangement: GoTo variant must be 'rrt' or 'mcr', not {goto_variant!r}")
@@ -161,10 +168,14 @@ class RearrangementContext:
         fixed = {n: o for n, o in world.objects.items() if not o.movable}
         self.fixed_world = dc.replace(world, objects=fixed)
         self._models: dict[Preshape, RobotPlanningModel] = {}
+        if reuse is not None:  # a replan in the same scene (thesis ch. 7): the fixed world is the same
+            self._models.update(reuse._models)
         self.grasp_proximals = tuple(grasp_proximals)
         for p in (*self.grasp_preshapes, PUSH_PRESHAPE, SWEEP_PRESHAPE):
             self.model(p)
         self._shapes: dict[Preshape, RobotShapes] = {GOTO_PRESHAPE: self.goto.shapes}
+        if reuse is not None and reuse.grid.shape == self.grid.shape:
+            self._shapes.update({p: v for p, v in reuse._shapes.items() if p != GOTO_PRESHAPE})
         self._grasp_planners: dict[str, GraspPlanner] = {}
         self._footprints: dict[str, object] = {}
         self._fixed: list | None = None

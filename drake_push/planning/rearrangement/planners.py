@@ -22,6 +22,7 @@ from drake_push.core.world import WorldModel
 from drake_push.planning.rearrangement.action import Goal, InHand, PoseGoal, RearrangementPlan
 from drake_push.planning.rearrangement.context import Budget, RearrangementContext
 from drake_push.planning.rearrangement.grasp import plan_push_grasp_action, plan_static_grasp_action
+from drake_push.planning.rearrangement.leave import check_probability
 from drake_push.planning.rearrangement.pickup import plan_pickup
 from drake_push.planning.rearrangement.reconfigure import ActionLibrary, Reconfigure
 from drake_push.planning.rearrangement.sweep import plan_sweep
@@ -82,11 +83,17 @@ def check_problem(world: WorldModel, goal_object: str, goal: Goal) -> None:
 def plan_rearrangement(world: WorldModel, goal_object: str, goal: Goal | None = None, *,
                        planner: str = "pushing", goto: str = "rrt", seed: int = 0,
                        budget_s: float = BUDGET_S, budget_nodes: int = BUDGET_NODES,
-                       ctx: RearrangementContext | None = None) -> RearrangementPlan:
+                       ctx: RearrangementContext | None = None, p_leave: float = 1.0) -> RearrangementPlan:
     """A rearrangement plan bringing ``goal_object`` to ``goal`` (default: in the hand), or a
     failure naming the object that could not be moved and why. ``ctx`` may be passed to share one
-    scene's precomputation between planners (its GoTo variant is set to ``goto``)."""
+    scene's precomputation between planners (its GoTo variant is set to ``goto``). ``p_leave``:
+    the probability a pushing action must take an object out of the NGR (thesis ch. 7, Attempt 3;
+    1.0: the conservative planner, every sample and case)."""
     goal = InHand() if goal is None else goal
+    try:
+        p_leave = check_probability(p_leave)
+    except ValueError as e:
+        raise InputError(f"rearrangement: {e}") from None
     check_problem(world, goal_object, goal)
     lib = library(planner)
     if goto not in GOTO_VARIANTS:
@@ -95,6 +102,7 @@ def plan_rearrangement(world: WorldModel, goal_object: str, goal: Goal | None = 
         ctx = RearrangementContext(world, seed=seed, goto_variant=goto)
     else:
         ctx.goto_variant = goto
+    ctx.p_leave = p_leave
     ctx.timings.clear()
     ctx.memo.clear()  # each plan plans from scratch (benchmarks time whole plans)
     t0 = time.perf_counter()

@@ -69,6 +69,7 @@ from drake_push.planning.rearrangement.action import (
     retreat_height,
 )
 from drake_push.planning.rearrangement.context import IK_RESTARTS, SWEEP_PRESHAPE, RearrangementContext
+from drake_push.planning.rearrangement.leave import leave_probability
 from drake_push.planning.swept_hand import stack_polygons, swept_hand
 from drake_push.planning.volumes import union
 from drake_push.plant.hand import hand_footprint
@@ -188,7 +189,7 @@ def plan_sweep(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence[
         fails.add("reach")
     # the mean first, every candidate of a side in one batched simulation: most fail on it
     passed = set(range(len(cands)))
-    if len(samples) > 1:
+    if len(samples) > 1 and ctx.p_leave >= 1.0:  # (under P < 1 the mean may stay while most leave)
         passed = set()
         for side, (pusher, _, _) in sides.items():
             mine = [i for i, c in enumerate(cands) if c[1] == side]
@@ -245,7 +246,10 @@ def plan_sweep(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence[
             continue
         if skip:
             skip -= 1
-            break  # the next direction
+            if ctx.p_leave >= 1.0:  # today's conservative planner: no alternative sweep (kept as is)
+                break
+            done_phi = phi  # the next direction
+            continue
 
         def volume(q_all=q_all, nu=nu):
             return union([ctx.robot_volume(SWEEP_PRESHAPE, q_all),
@@ -332,6 +336,8 @@ def _shortest(ctx, obj, goal, X_Ws0, poses, verts, region, fails, key, who=None
             return None  # longer sweeps only go further off
         if isinstance(goal, AwayGoal):
             ok = not goal.ngr.hits(cover)
+            if not ok and ctx.p_leave < 1.0:  # thesis ch. 7, Attempt 3: leaves with probability >= P
+                ok = leave_probability(ctx, obj, final, len(poses), goal.ngr) >= ctx.p_leave
         elif isinstance(goal, PoseGoal):
             ok = goal.contains(final)
         else:
