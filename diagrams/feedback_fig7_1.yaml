@@ -22,4 +22,5 @@ camera:
   config: {X_PB: {translation: [0.35, 0.0, 2.0]}}
   look_at: [0.85, 0.0, 0.73]
 task:
+  demo: feedback_rearrangement
   rearrange: {goal_object: can, goal: in_hand, planner: pushing, goto: rrt}
