@@ -376,6 +376,52 @@ def _rearrangement_table(out: dict) -> str:
     return "\n".join(lines)
 
 
+
+def _feedback_args(parser: argparse.ArgumentParser) -> None:
+    add_json_flag(parser)
+    add_seed(parser)
+    add_runner_options(parser)
+    parser.add_argument("--only", choices=("push_grasp", "rearrangement"), default="rearrangement",
+                        help="which part to run (default %(default)s)")
+    parser.add_argument("--draws", type=int_in(0, 1000), default=5,
+                        help="Fig. 7.1 draws per P (default %(default)s)")
+    parser.add_argument("--random", type=int_in(0, 100), default=4, metavar="N",
+                        help="random scenes executed in physics per P (default %(default)s)")
+    parser.add_argument("--plan-only", type=int_in(0, 100), default=12, metavar="N",
+                        help="further random scenes only planned per P (default %(default)s)")
+    parser.add_argument("--rows", action="store_true", help="add every run to the JSON")
+
+
+def _feedback_run(args: argparse.Namespace) -> int:
+    if args.only != "rearrangement":
+        raise InputError("bench feedback --only push_grasp: the push-grasp part is not in this build")
+    from drake_push.bench.feedback_rearrangement import run_feedback_rearrangement  # loaded on use
+
+    part = run_feedback_rearrangement(fig_draws=args.draws, random_scenes=args.random,
+                                      plan_only_scenes=args.plan_only, seed=args.seed,
+                                      workers=args.workers, dask=args.dask)
+    runs = part.pop("_runs")
+    if args.rows:
+        part["runs"] = runs
+    emit({"rearrangement": part}, args.json, _feedback_table)
+    return 0
+
+
+def _feedback_table(out: dict) -> str:
+    r = out["rearrangement"]
+    lines = []
+    if r.get("rows"):
+        lines += [f"random set: {len(r['random_scenes'])} scenes executed, "
+                  f"{len(r['plan_only_scenes'])} planned only", format_table(r["rows"])]
+    f = r.get("fig7_1") or {}
+    if f:
+        rows = [{"P": p, **{k: v for k, v in s.items() if k != "P"}} for p, s in f["per_P"].items()]
+        fb = format_value(f["feedback_moves_B_fraction"])
+        cons = format_value(f["conservative_moves_B_fraction"])
+        lines += ["", f"Fig. 7.1: B moved in {fb} of the draws with feedback (P = {f['feedback_P']}), "
+                  f"{cons} conservative (P = 1)", format_table(rows)]
+    return "\n".join(lines)
+
 COMMANDS = [
     Command("mechanics", "batched push simulation throughput and speed-up over Drake's "
             "contact simulation", _mechanics_bench_args, _mechanics_bench_run, group="bench"),
@@ -394,6 +440,9 @@ COMMANDS = [
     Command(name="rearrangement", group="bench",
             help="thesis ch. 4: pushing vs pick-and-place rearrangement (Table 4.1, figures, random set)",
             add_arguments=_rearrangement_args, run=_rearrangement_run),
+    Command(name="feedback", group="bench",
+            help="thesis ch. 7: rearrangement interleaved with feedback for P in 0.5, 0.7, 0.9, 1.0",
+            add_arguments=_feedback_args, run=_feedback_run),
     Command(name="mpf", group="bench",
             help="manifold vs conventional particle filter (thesis Fig. 6.7)",
             add_arguments=_mpf_args, run=_mpf_run),

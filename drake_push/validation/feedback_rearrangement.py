@@ -33,6 +33,7 @@ from drake_push.core.robot_facts import WAM_HOME
 from drake_push.core.world import WorldModel
 from drake_push.estimation.camera import CameraNoise, estimate_poses
 from drake_push.planning.rearrangement.feedback import FeedbackRun, Observation, run_with_feedback
+from drake_push.planning.rearrangement.planners import plan_rearrangement
 from drake_push.plant.robot import set_hand
 from drake_push.scenario.rearrangement import rearrangement_task
 from drake_push.scenario.resolve import build_world, load_world
@@ -141,11 +142,29 @@ class FeedbackCase:
     draw: int
     seed: int = 0
     budget_s: float = BUDGET_S
+    #: False: plan only (the scene's first plan, no execution).
+    execute: bool = True
+
+
+def plan_only(case: FeedbackCase, world: WorldModel) -> dict:
+    """The first plan of ``case`` (no execution): found, objects it moves, planning seconds."""
+    goal_object, goal, planner, goto = rearrangement_task(world)
+    t0 = time.perf_counter()
+    plan = plan_rearrangement(world, goal_object, goal, planner=planner, goto=goto, seed=0,
+                              budget_s=case.budget_s, p_leave=case.p_leave)
+    return {"scene": case.scene, "P": case.p_leave, "draw": None, "planned": bool(plan.success),
+            "executed": False, "reason": plan.reason,
+            "planned_actions": [f"{a.action} {a.object}" for a in plan.actions],
+            "planned_moved": [m for m in plan.moved if m != goal_object],
+            "plan_s": [round(time.perf_counter() - t0, 2)]}
 
 
 def run_feedback_case(case: FeedbackCase) -> dict:
-    """Plan with ``case.p_leave`` and execute with feedback from the ``case.draw``-th truth."""
+    """Plan with ``case.p_leave`` and execute with feedback from the ``case.draw``-th truth (or,
+    with ``case.execute`` False, only plan)."""
     world = scene_world(case.scene)
+    if not case.execute:
+        return plan_only(case, world)
     goal_object, goal, planner, goto = rearrangement_task(world)
     rng = np.random.default_rng([case.seed, zlib.crc32(case.scene.encode()), case.draw])
     truth = draw_truth(world, rng)  # the same truth for every P (the rng does not see P)
@@ -155,7 +174,7 @@ def run_feedback_case(case: FeedbackCase) -> dict:
     run: FeedbackRun = run_with_feedback(world, goal_object, goal, executor, observer, planner=planner,
                                          goto=goto, p_leave=case.p_leave, seed=0, budget_s=case.budget_s)
     return {"scene": case.scene, "P": case.p_leave, "draw": case.draw, "planned": run.first_plan_found,
-            "ok": run.ok, "reason": run.reason,
+            "executed": True, "ok": run.ok, "reason": run.reason,
             "actions": run.actions, "moved": [m for m in run.moved if m != goal_object],
             "replans": run.replans, "replan_reasons": run.replan_reasons,
             "plan_s": [round(s, 2) for s in run.plan_s], "execution_s": round(run.execution_s, 2),
