@@ -65,7 +65,8 @@ def test_plans_the_order_the_planner_finds_and_advances_as_objects_are_removed(s
     assert hidden in st.known and want[0] not in st.order and len(st.status.plan_s) == 2
 
 
-@pytest.mark.parametrize("x, why", [(9.0, "the target cannot be hidden"), (float("nan"), "search planning failed")])
+@pytest.mark.parametrize("x, why", [(9.0, "the target cannot be hidden"),
+                                    (float("nan"), "search planning failed")])
 def test_an_estimate_it_cannot_search_with_gives_a_failure_status(scene, x, why):
     world, target = scene
     bad = ObjectEstimates.exact({"can_a": np.array([x, 9.0, 0.0])})  # off every support, or not a number
