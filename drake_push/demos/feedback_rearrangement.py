@@ -3,9 +3,10 @@ feedback_rearrangement``): station + camera estimator + rearrangement planner sy
 diagram, connected by port name, run by a Simulator (kinematic mode: pushed objects move as the
 quasi-static model predicts, held ones with the hand).
 
-The planner believes the scenario (poses and uncertainty); the truth it acts on is drawn from
-that uncertainty (``seed``), so a P < 1 sweep may leave its object in the NGR; the planner then
-sees it through the camera (:class:`~drake_push.systems.camera_estimator.CameraPoseEstimator`)
+The planner believes the scenario (poses and uncertainty: the estimator reports the prior until
+:data:`PRIOR_S`, so the first plan is made under it); the truth it acts on is drawn from that
+uncertainty (``seed``), so a P < 1 sweep may leave its object in the NGR; the planner then sees it
+through the camera (:class:`~drake_push.systems.camera_estimator.CameraPoseEstimator`)
 and replans inside the simulation. The replay (``html``) shows the whole run.
 """
 
@@ -38,6 +39,9 @@ MAX_SIM_S = 200.0
 CHECK_S = 1.0
 #: Planning budget per planning call (s).
 BUDGET_S = 60.0
+#: Until this time (s) the estimator reports the scenario's prior: the first plan is made under
+#: the scenario's uncertainty, the camera is looked through after each action.
+PRIOR_S = 0.05
 
 
 @dc.dataclass
@@ -90,7 +94,8 @@ def build_feedback_diagram(world: WorldModel, truth: WorldModel, meshcat=None, *
     objects = builder.AddNamedSystem("rearranged_objects", RearrangedObjects(
         plant, robot, truth, names, period=0.01))
     estimator = builder.AddNamedSystem("camera_estimator", CameraPoseEstimator(
-        world, depth_camera_of(station.camera), render_labels(plant, station.scene_graph, names), seed=seed))
+        world, depth_camera_of(station.camera), render_labels(plant, station.scene_graph, names), seed=seed,
+        prior_until=PRIOR_S))
     builder.Connect(planner.GetOutputPort("robot_positions"), station.robot_positions_input)
     builder.Connect(planner.GetOutputPort("robot_positions"), objects.GetInputPort("robot_positions"))
     builder.Connect(planner.GetOutputPort("arm_position_command"),  # kinematic: the arm is where commanded

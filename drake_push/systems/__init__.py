@@ -6,6 +6,7 @@ in a ``.. pydrake_system::`` block.
 Layer 4: imports the layers below; the station and the application import it.
 """
 
+from drake_push.systems.camera_estimator import CameraPoseEstimator
 from drake_push.systems.contact_sensors import ContactSensors
 from drake_push.systems.estimator import ContactPoseEstimator, EstimatorState, ParticleCloudVisualizer
 from drake_push.systems.gravity_compensation import GravityCompensation
@@ -14,9 +15,12 @@ from drake_push.systems.plan_source import PlanarPoseSource
 from drake_push.systems.planar_pose import FramePlanarPose
 from drake_push.systems.plant_positions import PlantPositionsAssembler
 from drake_push.systems.quasi_static_pusher import PushedObject, QuasiStaticPusher
+from drake_push.systems.rearrangement_planner import RearrangementPlannerSystem
 from drake_push.systems.rearrangement_source import RearrangedObjects, RearrangementPlanSource
+from drake_push.systems.search_planner import SearchPlannerSystem
 
 __all__ = [
+    "CameraPoseEstimator",
     "ContactPoseEstimator",
     "ContactSensors",
     "EstimatorState",
@@ -31,4 +35,6 @@ __all__ = [
     "QuasiStaticPusher",
     "RearrangedObjects",
     "RearrangementPlanSource",
+    "RearrangementPlannerSystem",
+    "SearchPlannerSystem",
 ]

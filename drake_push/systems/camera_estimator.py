@@ -12,6 +12,7 @@ from pydrake.geometry import Role
 from pydrake.systems.framework import LeafSystem
 from pydrake.systems.sensors import ImageDepth32F, ImageLabel16I
 
+from drake_push.core.uncertainty import object_samples
 from drake_push.core.world import WorldModel
 from drake_push.estimation.camera import CameraNoise, DepthCamera, estimate_poses
 from drake_push.estimation.filters import Belief
@@ -41,9 +42,11 @@ def render_labels(plant, scene_graph, names: list[str]) -> dict[str, int]:
 class CameraPoseEstimator(LeafSystem):
     """Planar pose estimates of the movable objects from the camera's label and depth images,
     with the stated Gaussian noise model (:class:`~drake_push.estimation.camera.CameraNoise`).
-    Objects not seen keep their scenario pose and uncertainty (the prior). The noise is drawn
-    from a generator seeded by ``seed`` and the context's time, so that evaluating the output
-    twice at one time gives one answer. ``stamp`` on the output: the time in milliseconds.
+    Objects not seen, and every object before ``prior_until`` (s), get the prior: samples of
+    their scenario pose and uncertainty (a scene first known coarsely, as the planner of thesis
+    ch. 7 starts). The noise is drawn from a generator seeded by ``seed`` and the context's time,
+    so that evaluating the output twice at one time gives one answer. ``stamp`` on the output:
+    the time in milliseconds.
 
     .. pydrake_system::
 
@@ -56,8 +59,9 @@ class CameraPoseEstimator(LeafSystem):
     """
 
     def __init__(self, world: WorldModel, camera: DepthCamera, labels: dict[str, int],
-                 noise: CameraNoise | None = None, seed: int = 0) -> None:
+                 noise: CameraNoise | None = None, seed: int = 0, prior_until: float = 0.0) -> None:
         super().__init__()
+        self._prior_until = float(prior_until)
         self._world, self._camera, self._labels = world, camera, dict(labels)
         self._noise = noise or CameraNoise()
         self._seed = int(seed)
@@ -71,8 +75,8 @@ class CameraPoseEstimator(LeafSystem):
         w = self._world
         objects = {n: (lab, w.objects[n].type, w.objects[n].z, w.objects[n].pose)
                    for n, lab in self._labels.items()}
-        seen = estimate_poses(np.asarray(labels).squeeze(), np.asarray(depth).squeeze(), self._camera,
-                              objects)
+        seen = {} if t < self._prior_until else estimate_poses(
+            np.asarray(labels).squeeze(), np.asarray(depth).squeeze(), self._camera, objects)
         rng = np.random.default_rng([self._seed, zlib.crc32(f"{t:.6f}".encode())])
         beliefs = {}
         for n in self._labels:
@@ -80,7 +84,7 @@ class CameraPoseEstimator(LeafSystem):
                 X = self._noise.corrupt(seen[n], rng)
                 pts = self._noise.belief(X, rng)
             else:
-                pts = np.asarray(w.objects[n].pose, dtype=float)[None]
+                pts = object_samples(w.objects[n], rng)
             beliefs[n] = Belief(pts, np.full(len(pts), 1.0 / len(pts)))
         return ObjectEstimates(beliefs, round(1e3 * t))
 
