@@ -146,3 +146,28 @@ def test_the_loop_reports_a_failed_chunk_and_gives_up_after_max_replans(world, n
     stuck = fb.run_with_feedback(world, "can", None, lambda s, p, f: (True, "", 1.0, s[-1].q_end),
                                  lambda q, w: _seen(world, A=[0.81, -0.22, 0.0]), max_replans=2)
     assert not stuck.ok and stuck.replans == 2 and stuck.reason.startswith("gave up after 2 replans")
+
+
+def test_sweeps_under_p_on_fig7_1(world):
+    """P = 1: the only sweep of A that leaves the can's NGR for every draw runs into B, and it has
+    no alternative (today's planner); P = 0.5 accepts another direction that clears B, leaving the
+    NGR for at least half of the draws and not for all."""
+    from drake_push.planning.rearrangement.context import RearrangementContext
+    from drake_push.planning.rearrangement.grasp import plan_push_grasp_action
+    from drake_push.planning.rearrangement.sweep import plan_sweep
+
+    ctx = RearrangementContext(world, seed=0)
+    grasp = plan_push_grasp_action(ctx, "can", [])
+    assert grasp.success and grasp.penetrated == ["A"]
+    goal = AwayGoal(grasp.full_volume())
+    conservative = plan_sweep(ctx, "A", goal, ["can"])
+    assert conservative.success and conservative.penetrated == ["B"]
+    assert not plan_sweep(ctx, "A", goal, ["can"], skip=1).success
+    ctx.p_leave, ctx.memo = 0.5, {}
+    first = plan_sweep(ctx, "A", goal, ["can"])
+    assert first.info["direction"] == conservative.info["direction"]  # the same first choice
+    other = plan_sweep(ctx, "A", goal, ["can"], skip=1)
+    assert other.success and other.penetrated == [] and other.info["direction"] < 0
+    final = other.nu[-1]
+    p = leave_probability(ctx, "A", final, len(final) // 5, goal.ngr)  # 5 model-margin copies per draw
+    assert 0.5 <= p < 1.0
