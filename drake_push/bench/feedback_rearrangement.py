@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from drake_push.bench.rearrangement import RANDOM_BUDGET_S
 from drake_push.runner import run_cases
 from drake_push.validation.feedback_rearrangement import (
     FIG7_1,
@@ -42,6 +43,8 @@ RANDOM_DRAWS = 1
 RANDOM_SCENES = 4
 #: Further random scenes only planned (scenes solved, objects the first plan moves).
 PLAN_ONLY_SCENES = 12
+#: The planning budget (s) per call on the random scenes is the rearrangement benchmark's for its
+#: random set (``RANDOM_BUDGET_S``, imported); Fig. 7.1 gets the validation's (60 s).
 
 
 def random_subset(n: int, pool: int = 100) -> list[int]:
@@ -100,9 +103,9 @@ def run_feedback_rearrangement(ps: tuple[float, ...] = PS, fig_draws: int = FIG_
     ``plan_only_scenes`` only planned."""
     subset = random_subset(random_scenes + plan_only_scenes)
     cases = [FeedbackCase(FIG7_1, p, d, seed) for p in ps for d in range(fig_draws)]
-    cases += [FeedbackCase(f"random/{k}", p, d, seed)
+    cases += [FeedbackCase(f"random/{k}", p, d, seed, RANDOM_BUDGET_S)
               for k in subset[:random_scenes] for p in ps for d in range(random_draws)]
-    cases += [FeedbackCase(f"random/{k}", p, 0, seed, execute=False)
+    cases += [FeedbackCase(f"random/{k}", p, 0, seed, RANDOM_BUDGET_S, execute=False)
               for k in subset[random_scenes:] for p in ps]
     runs = list(run_cases(run_feedback_case, cases, workers=workers, dask_address=dask,
                           desc="feedback rearrangement"))
