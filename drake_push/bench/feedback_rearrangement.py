@@ -6,9 +6,9 @@ executes action by action in Drake physics from a drawn truth, looks with the ca
 action and replans when the rest of the plan no longer holds. The truth of draw d of a scene is
 the same for every P. Scenes: Fig. 7.1 (``diagrams/feedback_fig7_1.yaml``, :data:`FIG_DRAWS`
 draws) and a subset of the rearrangement benchmark's random set (:func:`random_subset`: its first
-table scenes with pose uncertainty and at least one heavy object, where P can matter: sweeps under
-uncertainty; the first :data:`RANDOM_SCENES` executed, :data:`RANDOM_DRAWS` draws each, the next
-:data:`PLAN_ONLY_SCENES` only planned).
+table scenes with at least one heavy object, where a sweep is needed and P can matter; the first
+:data:`RANDOM_SCENES` executed, :data:`RANDOM_DRAWS` draws each, the next :data:`PLAN_ONLY_SCENES`
+only planned).
 
 Per P (``rows``, on the random subset): scenes, scenes ``solved`` (the first plan found, over
 all of them), ``success_rate`` over the executed solved scenes' draws (the goal reached, nothing
@@ -49,10 +49,10 @@ PLAN_ONLY_SCENES = 12
 
 def random_subset(n: int, pool: int = 100) -> list[int]:
     """Indices into :func:`random_set` (its first ``pool`` scenes) of the first ``n`` table scenes
-    with pose uncertainty and at least one heavy (unliftable) object (on a shelf the camera above
-    sees nothing under the boards)."""
-    out = [k for k, (_, p) in enumerate(random_set(pool))
-           if p["furniture"] == "table" and p["uncertainty"] != "none" and p["n_heavy"] > 0]
+    with at least one heavy (unliftable) object: where a sweep is needed, so that P can matter
+    (its draws are pose samples and the pushing model's parameter cases, so even without pose
+    uncertainty); on a shelf the camera above sees nothing under the boards."""
+    out = [k for k, (_, p) in enumerate(random_set(pool)) if p["furniture"] == "table" and p["n_heavy"] > 0]
     return out[:n]
 
 

@@ -20,13 +20,13 @@ def _run(scene, p, ok=True, planned=True, moved=(), executed=True, replans=0):
     return r
 
 
-def test_random_subset_is_table_scenes_with_uncertainty_and_a_heavy_object():
+def test_random_subset_is_table_scenes_with_a_heavy_object():
     ks = bench.random_subset(5)
     params = random_set(100)
     assert len(ks) == 5 and ks == sorted(ks)
     for k in ks:
         p = params[k][1]
-        assert p["furniture"] == "table" and p["uncertainty"] != "none" and p["n_heavy"] > 0
+        assert p["furniture"] == "table" and p["n_heavy"] > 0
 
 
 def test_rows_count_solved_scenes_and_average_the_executed_draws():
