@@ -43,6 +43,7 @@ from drake_push.core.robot_facts import HAND_ACTUATED_JOINT_NAMES
 from drake_push.core.world import Camera, WorldModel, scene_view
 from drake_push.plant.contents import add_plant_contents
 from drake_push.plant.robot import WamBh280
+from drake_push.plant.trajectory import desired_state_selector
 from drake_push.scenario.physics import check_physics_step
 from drake_push.systems.gravity_compensation import GravityCompensation
 from drake_push.systems.plant_positions import PlantPositionsAssembler
@@ -225,22 +226,6 @@ def make_station(world: WorldModel, meshcat: Meshcat | None = None, mode: str | 
     return diagram, station
 
 
-def _desired_state_selector(plant: MultibodyPlant, instance, offset: int, n_total: int) -> np.ndarray:
-    """Matrix taking [q; v] of the robot vector (``n_total`` positions, this instance's
-    starting at ``offset``) to the instance's desired state [q_act; v_act] in actuator order."""
-    actuators = sorted(plant.GetJointActuatorIndices(instance), key=int)
-    start = min(plant.get_joint(j).position_start() for j in plant.GetJointIndices(instance)
-                if plant.get_joint(j).num_positions() > 0)
-    rows = len(actuators)
-    S = np.zeros((2 * rows, 2 * n_total))
-    for r, a in enumerate(actuators):
-        joint = plant.get_joint_actuator(a).joint()
-        k = offset + joint.position_start() - start
-        S[r, k] = 1.0
-        S[rows + r, n_total + k] = 1.0
-    return S
-
-
 def connect_robot_trajectory(builder: DiagramBuilder, station: Station, trajectory) -> None:
     """Drives the robot along ``trajectory`` (a PiecewisePolynomial of the robot's positions
     ``[arm, hand]``, e.g. from :func:`drake_push.plant.trajectory.robot_trajectory`) in either mode:
@@ -257,9 +242,29 @@ def connect_robot_trajectory(builder: DiagramBuilder, station: Station, trajecto
     for name, instance, offset, port in (("arm", robot.arm, 0, station.arm_desired_state_input),
                                          ("hand", robot.hand, n_arm, station.hand_desired_state_input)):
         gain = builder.AddNamedSystem(f"{name}_desired_state",
-                                      MatrixGain(_desired_state_selector(plant, instance, offset, n)))
+                                      MatrixGain(desired_state_selector(plant, instance, offset, n)))
         builder.Connect(source.get_output_port(), gain.get_input_port())
         builder.Connect(gain.get_output_port(), port)
+
+
+def connect_planner(builder: DiagramBuilder, station: Station, planner) -> None:
+    """Wires a planner system (:mod:`drake_push.systems.planner_systems`) to the station, by port
+    name: its commands into the station's inputs (kinematic: ``robot_positions``; physics: the
+    arm's and hand's desired states), and the arm's measured positions into its
+    ``measured_arm_positions`` (physics: the plant's arm state; kinematic: its own command, which
+    the kinematic robot follows exactly)."""
+    n_arm = station.plant.num_positions(station.robot.arm)
+    if station.mode == "kinematic":
+        source = planner.GetOutputPort("robot_positions")
+        builder.Connect(source, station.robot_positions_input)
+    else:
+        builder.Connect(planner.GetOutputPort("arm_desired_state"), station.arm_desired_state_input)
+        builder.Connect(planner.GetOutputPort("hand_desired_state"), station.hand_desired_state_input)
+        source = station.plant.get_state_output_port(station.robot.arm)  # [q; v] of the arm
+    select = np.hstack([np.eye(n_arm), np.zeros((n_arm, source.size() - n_arm))])
+    gain = builder.AddNamedSystem(f"{planner.get_name()}_measured_arm", MatrixGain(select))
+    builder.Connect(source, gain.get_input_port())
+    builder.Connect(gain.get_output_port(), planner.GetInputPort("measured_arm_positions"))
 
 
 def fix_static_objects(builder: DiagramBuilder, station: Station) -> None:

@@ -376,6 +376,71 @@ def _rearrangement_table(out: dict) -> str:
     return "\n".join(lines)
 
 
+def _feedback_args(parser: argparse.ArgumentParser) -> None:
+    add_json_flag(parser)
+    add_seed(parser)
+    add_runner_options(parser)
+    parser.add_argument("--only", choices=("push_grasp", "rearrangement"), default=None,
+                        help="run one half only (default: both)")
+    parser.add_argument("--scenes", type=int_in(1, 100_000), default=SCENES_PER_CATEGORY,
+                        help="push-grasp: scenes per clutter category (default %(default)s)")
+    parser.add_argument("--draws", type=int_in(1, 1000), default=3,
+                        help="push-grasp: true poses per scene and cell (default %(default)s)")
+    parser.add_argument("--cells", nargs="+", metavar="CLUTTER:SIGMA", default=None,
+                        help="push-grasp: cells to run, e.g. high:2 none:4 "
+                             "(default: high:1 high:2 high:3 none:4 medium:4)")
+    parser.add_argument("--capture-fraction", type=float_in(0.0, 1.0, "", lo_open=True), default=None,
+                        help="push-grasp: fraction P of the samples the feedback plan must capture "
+                             "(default 0.7)")
+    parser.add_argument("--scenes-dir", default="out/push_grasp_scenes",
+                        help="where the generated scenario YAML files go (default %(default)s)")
+    parser.add_argument("--rows", action="store_true", help="include the per-draw rows in the JSON")
+    parser.add_argument("-o", "--plot", default=None, metavar="PNG",
+                        help="write a figure: success and executed push distance, open loop vs feedback")
+
+
+def _feedback_table(out: dict) -> str:
+    lines = []
+    if "push_grasp" in out:
+        pg = out["push_grasp"]
+        cols = ["clutter", "sigma", "mode", "scenes", "planned_scenes", "succeeded_scenes", "goal_scenes",
+                "thesis_pg_scenes", "success_rate", "push_distance_mean", "execution_s_mean", "plan_s_mean",
+                "replans_mean"]
+        lines += [f"push-grasp with contact feedback (P = {pg['capture_fraction']:g}, {pg['draws']} draws "
+                  "per scene, Drake physics)", format_table(pg["cells"], cols), "",
+                  format_goals(pg["checks"]), f"wall {pg['wall_s']:.1f} s"]
+    if "rearrangement" in out:
+        lines += ["", "rearrangement:", format_fields(out["rearrangement"])]
+    return "\n".join(lines)
+
+
+def _feedback_run(args: argparse.Namespace) -> int:
+    import importlib.util  # (reason: the rearrangement half may not be installed yet)
+
+    from drake_push.bench import feedback_push_grasp as pg_bench  # loaded on use: keeps the CLI start-up fast
+
+    plot = output_path(args.plot, "--plot", figure=True) if args.plot else None
+    cells = pg_bench.parse_cells(args.cells)
+    out: dict = {}
+    if args.only != "rearrangement":
+        scenes_dir = output_dir(args.scenes_dir, "--scenes-dir")
+        fraction = pg_bench.CAPTURE_FRACTION if args.capture_fraction is None else args.capture_fraction
+        pg = pg_bench.run_bench(args.scenes, args.seed, scenes_dir, args.workers, args.dask, cells,
+                                args.draws, fraction)
+        if not args.rows:
+            pg.pop("rows")
+        out["push_grasp"] = pg
+    if args.only != "push_grasp" and importlib.util.find_spec("drake_push.bench.feedback_rearrangement"):
+        from drake_push.bench import feedback_rearrangement  # loaded on use: the other half of the bench
+
+        out["rearrangement"] = feedback_rearrangement.run_bench(seed=args.seed, workers=args.workers,
+                                                                dask=args.dask)
+    if plot is not None and "push_grasp" in out:
+        out["plot"] = str(pg_bench.plot(out, plot))
+    emit(out, args.json, _feedback_table)
+    return 0
+
+
 COMMANDS = [
     Command("mechanics", "batched push simulation throughput and speed-up over Drake's "
             "contact simulation", _mechanics_bench_args, _mechanics_bench_run, group="bench"),
@@ -394,6 +459,10 @@ COMMANDS = [
     Command(name="rearrangement", group="bench",
             help="thesis ch. 4: pushing vs pick-and-place rearrangement (Table 4.1, figures, random set)",
             add_arguments=_rearrangement_args, run=_rearrangement_run),
+    Command(name="feedback", group="bench",
+            help="thesis ch. 6.1 / 7: push-grasp and rearrangement with feedback vs open loop "
+                 "(Drake physics)",
+            add_arguments=_feedback_args, run=_feedback_run),
     Command(name="mpf", group="bench",
             help="manifold vs conventional particle filter (thesis Fig. 6.7)",
             add_arguments=_mpf_args, run=_mpf_run),

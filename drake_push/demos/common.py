@@ -11,8 +11,11 @@ from pydrake.systems.analysis import Simulator
 
 from drake_push.core.errors import InputError
 from drake_push.core.world import WorldModel
-from drake_push.planning.straight_push import StraightPushPlan
-from drake_push.plant.motion import Motion
+from drake_push.planning.straight_push import (  # noqa: F401 (the demos' names for them)
+    STRAIGHT_APPROACH_S,
+    STRAIGHT_HOLD_S,
+    straight_push_motion,
+)
 from drake_push.station import Station
 from drake_push.systems import ObjectPositionsOverride
 from drake_push.viz.meshcat_replay import Caption, recording
@@ -24,20 +27,6 @@ def grasp_target(world: WorldModel, where: str) -> str:
     if target is None:
         raise InputError(f"{where}: task.grasp_target: this scenario names no object to grasp")
     return target
-
-
-#: Seconds of a straight-push replay's phases: home to the start of the push, and still at the end.
-STRAIGHT_APPROACH_S, STRAIGHT_HOLD_S = 2.0, 0.5
-
-
-def straight_push_motion(plan: StraightPushPlan, approach_s: float = STRAIGHT_APPROACH_S,
-                         hold_s: float = STRAIGHT_HOLD_S) -> Motion:
-    """A planned straight push as a motion: home to the start of the push (the plan's approach,
-    evenly over ``approach_s`` s), the push at the plan's times, then ``hold_s`` s still."""
-    motion = Motion.start(plan.approach_q[0], plan.preshape, label="approach")
-    motion.joints(np.vstack([plan.approach_q[1:], plan.q_arm[:1]]), duration=approach_s, label="approach")
-    motion.joints(plan.q_arm[1:], times=plan.times[1:], label="push")
-    return motion.hold(hold_s, label="hold")
 
 
 def start_arm(simulator: Simulator, station: Station, q_arm: np.ndarray) -> None:

@@ -20,12 +20,18 @@ from drake_push.core.robot_facts import WAM_HOME
 from drake_push.core.world import WorldModel
 from drake_push.demos import scenario_name
 from drake_push.demos.common import grasp_target
+from drake_push.planning.grasp_motion import (
+    APPROACH_S,
+    DESCEND_S,
+    PUSH_SPEED,
+    closed_preshape,
+    push_grasp_motion,
+)
 from drake_push.planning.grasp_scene import make_scene
 from drake_push.planning.push_grasp import GraspPlanner, plan_push_grasp
 from drake_push.planning.static_grasp import plan_static_grasp
-from drake_push.plant.hand import preshape_for_aperture
 from drake_push.plant.kinematics import RobotPlanningModel
-from drake_push.plant.motion import Motion, approach_from_above, plan_motion
+from drake_push.plant.motion import Motion
 from drake_push.station import add_station, connect_robot_trajectory
 from drake_push.systems.plan_source import PlanarPoseSource
 from drake_push.viz.meshcat_replay import (
@@ -55,10 +61,7 @@ class PushGraspDemoResult:
     static_grasp_possible: bool
 
 
-#: Seconds of the replay's phases.
-APPROACH_S, DESCEND_S, CLOSE_S, HOLD_S = 2.0, 1.0, 0.8, 0.7
 
-PUSH_SPEED = 0.1
 
 #: The colour of the uncertainty samples' translucent copies (unlike any object's).
 SAMPLE_RGB = (0.55, 0.25, 0.85)
@@ -163,14 +166,6 @@ def _caption(target: str, rgba: tuple, plan, n: int, static: bool) -> Caption:
 
 def _grasp_motion(world: WorldModel, target: str, plan, model: RobotPlanningModel) -> Motion:
     """Home -> above the start (joint space) -> straight down -> the push -> the hand closes and
-    holds; lower lifts, then a plain joint-space move, where the arm cannot reach high enough."""
-    approach = approach_from_above(model, WAM_HOME, plan.X_WH[0], plan.q_arm[0], step=0.025,
-                                   max_joint_step=0.3, fallback=True)
-    motion = plan_motion(approach, plan.preshape, APPROACH_S, DESCEND_S)
-    motion.joints(plan.q_arm[1:], distance=plan.push_distance, speed=PUSH_SPEED, label="push")
+    holds (:func:`drake_push.planning.grasp_motion.push_grasp_motion`)."""
     width = 2 * float(world.object(target).type.footprint().bounding_radius)
-    try:
-        closed = preshape_for_aperture(max(width, 0.06), plan.preshape.spread)
-    except InputError:  # the hand cannot close that far: it keeps its preshape
-        closed = plan.preshape
-    return motion.hold(CLOSE_S, closed, label="close").hold(HOLD_S, label="hold")
+    return push_grasp_motion(plan, model, WAM_HOME, closed_preshape(width, plan.preshape)).motion

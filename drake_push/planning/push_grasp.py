@@ -159,7 +159,8 @@ class GraspPlanner:
 # --- Algorithm 1 -----------------------------------------------------------------------------------------
 
 def plan_push_grasp(planner: GraspPlanner, scene: GraspScene, max_arm_tries: int = MAX_ARM_TRIES,
-                    predict: bool = False, directions: np.ndarray | None = None) -> GraspPlan:
+                    predict: bool = False, directions: np.ndarray | None = None,
+                    capture_fraction: float = 1.0) -> GraspPlan:
     """Thesis Algorithm 1 over ``planner``'s search space; see the module docstring.
 
     The planar stages (back-off, capture, hand and object sweeps, reach) are evaluated for
@@ -167,7 +168,12 @@ def plan_push_grasp(planner: GraspPlanner, scene: GraspScene, max_arm_tries: int
     the arm stage then walks the candidates that passed them in order of preference, at
     most ARM_CHECKS_PER_DIRECTION failing per direction (neighbouring offsets and apertures
     of one direction fail the arm for the same reason). ``directions`` (rad, in order of
-    preference) replaces the planner's own candidate directions."""
+    preference) replaces the planner's own candidate directions. ``capture_fraction`` P in (0, 1]:
+    a candidate passes the capture stage when its region holds at least P of the goal samples
+    (thesis ch. 6.1: start a push that feedback will finish; 1 is the conservative Algorithm 1),
+    its push distance is the largest over the captured ones and only they count as pushed."""
+    if not 0.0 < capture_fraction <= 1.0:
+        raise InputError(f"capture fraction must be in (0, 1], got {capture_fraction}")
     start, cpu = time.perf_counter(), time.process_time()
     fails = Failures()
     arm = ArmChecks(planner, max_arm_tries)
@@ -177,7 +183,7 @@ def plan_push_grasp(planner: GraspPlanner, scene: GraspScene, max_arm_tries: int
         directions = candidate_directions(planner.world, scene.goal_samples[0], planner.n_directions)
     # Directions in chunks: a plan found among the preferred directions skips the rest.
     for chunk in np.array_split(directions, max(1, math.ceil(len(directions) / DIRECTION_CHUNK))):
-        stages = planar_stages(planner, scene, chunk)
+        stages = planar_stages(planner, scene, chunk, capture_fraction)
         for di, pi, oi in stages.order:
             n += 1
             stage = stages.stage[pi][di, oi]
@@ -244,12 +250,12 @@ class PlanarStages:
         return "ik", "push ends beyond the arm's reach", 0.0
 
 
-def planar_stages(planner: GraspPlanner, scene: GraspScene, directions: np.ndarray | None = None
-                  ) -> PlanarStages:
+def planar_stages(planner: GraspPlanner, scene: GraspScene, directions: np.ndarray | None = None,
+                  capture_fraction: float = 1.0) -> PlanarStages:
     """Back-off, capture, hand sweep, object sweep and reach of every candidate of
     ``planner``'s search space (or of its ``directions`` only), vectorised over directions,
     offsets and goal samples (per preshape one capture-region query, one batch of swept-hand
-    and one of swept-object overlap tests)."""
+    and one of swept-object overlap tests). ``capture_fraction``: see :func:`plan_push_grasp`."""
     lines = candidate_lines(planner, scene, directions)
     dirs = lines.directions
     N, K = len(dirs), len(lines.offsets)
@@ -261,7 +267,9 @@ def planar_stages(planner: GraspPlanner, scene: GraspScene, directions: np.ndarr
         region = planner.regions[p]
         X_Wh0, X0, clear = lines.X_Wh0[pi], lines.X_h0O[pi], lines.clear[pi]
         d = region.min_push_distance(X0.reshape(-1, 3)).reshape(N, K, n)
-        captured = clear & np.isfinite(d).all(axis=2)
+        inside = np.isfinite(d)
+        need = n if capture_fraction >= 1.0 else max(1, math.ceil(capture_fraction * n - 1e-9))
+        captured = clear & (inside.sum(axis=2) >= need)
         D = np.where(captured, np.where(np.isfinite(d), d, 0.0).max(axis=2), np.nan)
         stage = np.where(clear, np.where(captured, PLANAR_OK, OUTSIDE), BESIDE)
         hits = HitLog(scene.obstacle_names)
@@ -278,7 +286,9 @@ def planar_stages(planner: GraspPlanner, scene: GraspScene, directions: np.ndarr
             Ds = D[sel[:, 0], sel[:, 1]]
             env = region.envelope_of(Xs.reshape(-1, 3)).reshape(len(sel), n, 3)
             boxes = object_sweep_boxes(X_Wh0[sel[:, 0], sel[:, 1]], Xs, env, Ds, R).reshape(-1, 4, 2)
-            moved = pushed(Xs, lines.xc[pi][sel[:, 0], sel[:, 1]], Ds).ravel()
+            # an uncaptured sample (P < 1) is the feedback's to handle, not the sweep's
+            moved = (pushed(Xs, lines.xc[pi][sel[:, 0], sel[:, 1]], Ds)
+                     & inside[sel[:, 0], sel[:, 1]]).ravel()
             owner = np.repeat(np.arange(len(sel)), n)[moved]
             pairs = polygon_hits(scene, [boxes[moved]], [owner])
             hit = record_hits(scene, pairs, len(sel), hits, sel)

@@ -20,7 +20,7 @@ from drake_push.core.world import WorldModel
 from drake_push.planning.push_task import PushTask
 from drake_push.planning.result import PlanResult
 from drake_push.plant.kinematics import RobotPlanningModel, push_hand_pose
-from drake_push.plant.motion import approach_from_above
+from drake_push.plant.motion import Motion, approach_from_above
 
 
 @dc.dataclass(kw_only=True)
@@ -91,3 +91,16 @@ def _plan_approach(plan: StraightPushPlan, model: RobotPlanningModel, X_start: R
         return
     plan.approach_q = approach.q
 
+
+#: Seconds of a straight-push replay's phases: home to the start of the push, and still at the end.
+STRAIGHT_APPROACH_S, STRAIGHT_HOLD_S = 2.0, 0.5
+
+
+def straight_push_motion(plan: StraightPushPlan, approach_s: float = STRAIGHT_APPROACH_S,
+                         hold_s: float = STRAIGHT_HOLD_S) -> Motion:
+    """A planned straight push as a motion: home to the start of the push (the plan's approach,
+    evenly over ``approach_s`` s), the push at the plan's times, then ``hold_s`` s still."""
+    motion = Motion.start(plan.approach_q[0], plan.preshape, label="approach")
+    motion.joints(np.vstack([plan.approach_q[1:], plan.q_arm[:1]]), duration=approach_s, label="approach")
+    motion.joints(plan.q_arm[1:], times=plan.times[1:], label="push")
+    return motion.hold(hold_s, label="hold")

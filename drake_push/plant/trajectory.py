@@ -35,3 +35,19 @@ def robot_trajectory(
     if len(times) == 1:
         return PiecewisePolynomial(np.array(columns[0]).reshape(-1, 1))
     return PiecewisePolynomial.FirstOrderHold(times, np.array(columns).T)
+
+
+def desired_state_selector(plant: MultibodyPlant, instance, offset: int, n_total: int) -> np.ndarray:
+    """Matrix taking [q; v] of the robot vector (``n_total`` positions, this instance's
+    starting at ``offset``) to the instance's desired state [q_act; v_act] in actuator order."""
+    actuators = sorted(plant.GetJointActuatorIndices(instance), key=int)
+    start = min(plant.get_joint(j).position_start() for j in plant.GetJointIndices(instance)
+                if plant.get_joint(j).num_positions() > 0)
+    rows = len(actuators)
+    S = np.zeros((2 * rows, 2 * n_total))
+    for r, a in enumerate(actuators):
+        joint = plant.get_joint_actuator(a).joint()
+        k = offset + joint.position_start() - start
+        S[r, k] = 1.0
+        S[rows + r, n_total + k] = 1.0
+    return S

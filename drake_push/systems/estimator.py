@@ -12,6 +12,7 @@ from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
 from drake_push.core import se2
 from drake_push.estimation.filters import Belief, ParticleFilter, UpdateInfo
+from drake_push.systems.planner_io import ObjectEstimates
 
 
 @dataclass
@@ -39,12 +40,15 @@ class ContactPoseEstimator(LeafSystem):
         - particles
         - weights
         - mean_pose
+        - object_estimates
 
     Input ``hand_pose``: planar X_Wh of the hand frame (m, m, rad). Input
     ``contacts``: S sensor readings (> 0.5 means contact), in the filter's
     sensor-layout order. Output ``particles``: N particle poses X_WO, stacked
     row by row (x, y, theta: m, m, rad; 3N values). Output ``weights``: N
-    normalised weights. Output ``mean_pose``: the weighted mean X_WO.
+    normalised weights. Output ``mean_pose``: the weighted mean X_WO. Output
+    ``object_estimates``: the belief as an :class:`~drake_push.systems.planner_io.ObjectEstimates`
+    of ``object_name``, stamped with the update count (what planner systems read).
     State: abstract (the belief and the last hand pose), updated every
     1 / ``rate_hz`` s from ``start_time``: the hand's motion since the last
     update is the control, the readings the observation. The filter's random draws come
@@ -52,8 +56,9 @@ class ContactPoseEstimator(LeafSystem):
     """
 
     def __init__(self, particle_filter: ParticleFilter, initial_belief: Belief, rate_hz: float = 25.0,
-                 seed: int = 0, start_time: float = 0.0) -> None:
+                 seed: int = 0, start_time: float = 0.0, object_name: str = "object") -> None:
         super().__init__()
+        self._name = str(object_name)
         self._filter = particle_filter
         self._seed = int(seed)
         n = len(initial_belief.weights)
@@ -67,6 +72,8 @@ class ContactPoseEstimator(LeafSystem):
         self.DeclareVectorOutputPort("particles", BasicVector(3 * n), self._output_particles, ticket)
         self.DeclareVectorOutputPort("weights", BasicVector(n), self._output_weights, ticket)
         self.DeclareVectorOutputPort("mean_pose", BasicVector(3), self._output_mean, ticket)
+        self.DeclareAbstractOutputPort("object_estimates", lambda: AbstractValue.Make(ObjectEstimates()),
+                                       self._output_estimates, ticket)
 
     @property
     def particle_filter(self) -> ParticleFilter:
@@ -93,6 +100,10 @@ class ContactPoseEstimator(LeafSystem):
 
     def _output_mean(self, context: Context, output: BasicVector) -> None:
         output.SetFromVector(self.state(context).belief.mean())
+
+    def _output_estimates(self, context: Context, output) -> None:
+        state = self.state(context)
+        output.set_value(ObjectEstimates({self._name: state.belief}, state.updates))
 
 
 #: The drawn particles (thin blue slabs) and the estimate (a taller green block), for legends.
