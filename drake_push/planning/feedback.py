@@ -11,8 +11,9 @@ for each particle's minimum push distance from there:
 * every particle (weight fraction at least ``stop_fraction``) captured by the rest of the
   planned push: the push's end moves to the largest such distance (it never moves out again),
   and the push stops when the hand reaches it ("stop");
-* the captured weight below ``replan_fraction``: the belief has left what the remaining push
-  can capture, so the hand backs off and the planner plans again from the belief ("replan");
+* the captured weight below ``replan_fraction`` (or, at the push's planned end, below
+  ``stop_fraction``): the belief has left what the remaining push can capture, so the hand
+  backs off and the planner plans again from the belief ("replan");
 * otherwise the push goes on to its current end ("push").
 
 Distances are along the push line from its start (m); poses planar (x, y, theta: m, m, rad).
@@ -90,7 +91,8 @@ class FeedbackPush:
         end = self.end
         if inside.any() and captured >= self.stop_fraction - 1e-9:
             end = min(end, s + needed)
-        if captured < self.replan_fraction - 1e-12:
+        at_end = s >= self.distance - 1e-9
+        if captured < self.replan_fraction - 1e-12 or (at_end and captured < self.stop_fraction - 1e-9):
             action = REPLAN
         elif s >= end - 1e-9:
             action = STOP

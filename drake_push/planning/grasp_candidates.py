@@ -69,11 +69,12 @@ class CandidateLines:
                 for oi in offs]
 
 
-def candidate_lines(planner: GraspPlanner, scene: GraspScene, directions: np.ndarray | None = None
-                    ) -> CandidateLines:
+def candidate_lines(planner: GraspPlanner, scene: GraspScene, directions: np.ndarray | None = None,
+                    allow_beside: bool = False) -> CandidateLines:
     """Step 1 of every candidate (the hand backs off along its line until clear of every
     goal sample), vectorised over directions (default all, in order of preference),
-    offsets and samples."""
+    offsets and samples. A sample beside the hand's lane (never touched) makes a line unclear
+    unless ``allow_beside`` (a planner that captures a fraction of the samples)."""
     m = scene.goal_samples[0]
     dirs = candidate_directions(planner.world, m, planner.n_directions) if directions is None \
         else np.asarray(directions, dtype=float)
@@ -91,7 +92,7 @@ def candidate_lines(planner: GraspPlanner, scene: GraspScene, directions: np.nda
     out = CandidateLines(dirs, offs, [], [], [], [])
     for p in planner.preshapes:
         xc = x_contact_max(planner.regions[p], X.reshape(-1, 3)).reshape(N, K, n)
-        clear = np.isfinite(xc).all(axis=2)
+        clear = np.isfinite(xc).all(axis=2) if not allow_beside else np.isfinite(xc).any(axis=2)
         back = np.where(clear, np.max(np.where(np.isfinite(xc), xc, 0.0) - X[..., 0], axis=2), 0.0)
         back = back + START_CLEARANCE
         X0 = X.copy()

@@ -256,7 +256,7 @@ def planar_stages(planner: GraspPlanner, scene: GraspScene, directions: np.ndarr
     ``planner``'s search space (or of its ``directions`` only), vectorised over directions,
     offsets and goal samples (per preshape one capture-region query, one batch of swept-hand
     and one of swept-object overlap tests). ``capture_fraction``: see :func:`plan_push_grasp`."""
-    lines = candidate_lines(planner, scene, directions)
+    lines = candidate_lines(planner, scene, directions, allow_beside=capture_fraction < 1.0)
     dirs = lines.directions
     N, K = len(dirs), len(lines.offsets)
     n = len(scene.goal_samples)

@@ -326,10 +326,11 @@ class PushGraspPlannerSystem(PlannerSystem):
     during the push a new estimate is tested against the plan's capture region
     (:class:`~drake_push.planning.feedback.FeedbackPush`): the push stops, closes and holds as
     soon as every particle is captured, and backs off along its own path and replans (at most
-    ``max_replans`` times) when less than ``replan_fraction`` of the belief is still capturable.
-    Without it the plan runs to its end (open loop). Before the push (either way), a new
-    estimate of which the planned push captures less than ``replan_fraction`` makes it replan
-    from the measured arm: the plan's precondition.
+    ``max_replans`` times) when less than ``replan_fraction`` of the belief is still capturable
+    (or, at the push's planned end, when not every particle is captured). Without it the plan
+    runs to its end (open loop). Before the push (either way), a new estimate of which the
+    planned push captures less than ``replan_fraction`` makes it replan from the measured arm:
+    the plan's precondition.
     """
 
     def __init__(self, planner: GraspPlanner, plant: MultibodyPlant, robot: WamBh280, *,
@@ -385,7 +386,7 @@ class PushGraspPlannerSystem(PlannerSystem):
 
     def check(self, context: Context, ex: Execution, estimates: ObjectEstimates, t: float
               ) -> Execution | None:
-        if ex.push is None or t >= ex.t_push_end or estimates.stamp == ex.stamp:
+        if ex.push is None or estimates.stamp == ex.stamp:
             return None
         belief = estimates.beliefs.get(self._target)
         if belief is None:
@@ -401,7 +402,7 @@ class PushGraspPlannerSystem(PlannerSystem):
             return None
         ex = dc.replace(ex, push=push, stamp=estimates.stamp)
         q_now = ex.trajectory.value(t).ravel()[: self._n_arm]
-        if decision.action == feedback.STOP:
+        if decision.action == feedback.STOP and t < ex.t_push_end:
             motion = close_now(q_now, ex.preshape, ex.closed, t)
             return dc.replace(ex, trajectory=self._motion_trajectory(motion), t_push_end=t, push=None,
                               pushed=ex.pushed + s, status=dc.replace(ex.status, action="close"))
@@ -414,6 +415,8 @@ class PushGraspPlannerSystem(PlannerSystem):
             else:
                 new = dc.replace(new, trajectory=self._motion_trajectory(joined(back, new.grasp.motion)))
             return dc.replace(new, pushed=ex.pushed + s)
+        if t >= ex.t_push_end:  # the push is over: its own close follows, no more checks
+            return dc.replace(ex, push=None, pushed=ex.pushed + s)
         return ex
 
 
