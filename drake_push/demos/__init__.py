@@ -32,6 +32,7 @@ DEMOS: dict[str, str] = {
     "search": "drake_push.demos.search:run_search_demo",
     "clutter_grasp": "drake_push.demos.clutter_grasp:run_clutter_demo",
     "rearrangement": "drake_push.demos.rearrangement:run_rearrangement_demo",
+    "feedback_push_grasp": "drake_push.demos.feedback_push_grasp:run_feedback_push_grasp_demo",
 }
 
 

@@ -12,11 +12,19 @@ from drake_push.systems.gravity_compensation import GravityCompensation
 from drake_push.systems.held_objects import HeldObjects, ObjectPositionsOverride
 from drake_push.systems.plan_source import PlanarPoseSource
 from drake_push.systems.planar_pose import FramePlanarPose
+from drake_push.systems.planner_systems import (
+    ClutterGraspPlannerSystem,
+    PlannerSystem,
+    PushGraspPlannerSystem,
+    RemainingPushVisualizer,
+    StraightPushPlannerSystem,
+)
 from drake_push.systems.plant_positions import PlantPositionsAssembler
 from drake_push.systems.quasi_static_pusher import PushedObject, QuasiStaticPusher
 from drake_push.systems.rearrangement_source import RearrangedObjects, RearrangementPlanSource
 
 __all__ = [
+    "ClutterGraspPlannerSystem",
     "ContactPoseEstimator",
     "ContactSensors",
     "EstimatorState",
@@ -26,9 +34,13 @@ __all__ = [
     "ObjectPositionsOverride",
     "ParticleCloudVisualizer",
     "PlanarPoseSource",
+    "PlannerSystem",
     "PlantPositionsAssembler",
+    "PushGraspPlannerSystem",
     "PushedObject",
     "QuasiStaticPusher",
     "RearrangedObjects",
     "RearrangementPlanSource",
+    "RemainingPushVisualizer",
+    "StraightPushPlannerSystem",
 ]

@@ -25,6 +25,8 @@ import time
 
 import numpy as np
 from pydrake.common.value import AbstractValue
+from pydrake.geometry import Box, Rgba
+from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 from pydrake.trajectories import PiecewisePolynomial
@@ -320,8 +322,11 @@ class PushGraspPlannerSystem(PlannerSystem):
         - arm_desired_state
         - hand_desired_state
         - plan_status
+        - push_line
 
-    Ports as :class:`PlannerSystem`. The plan's capture region must hold ``capture_fraction``
+    Ports as :class:`PlannerSystem`, and ``push_line``: during a push, the palm centre's place on
+    the push line and the push's current end (x, y, x, y in W, m; nan otherwise), what
+    :class:`RemainingPushVisualizer` draws. The plan's capture region must hold ``capture_fraction``
     of the samples (1: the conservative planner). With ``feedback``, every ``check_period`` s
     during the push a new estimate is tested against the plan's capture region
     (:class:`~drake_push.planning.feedback.FeedbackPush`): the push stops, closes and holds as
@@ -346,6 +351,17 @@ class PushGraspPlannerSystem(PlannerSystem):
         self._n_samples, self._speed, self._seed = int(n_samples), float(speed), int(seed)
         obj = planner.world.object(self._target)
         self._width = 2 * float(obj.type.footprint().bounding_radius)
+        deps = {self.time_ticket(), self.abstract_state_ticket(self._state)}
+        self.DeclareVectorOutputPort("push_line", BasicVector(4), self._calc_push_line, deps)
+
+    def _calc_push_line(self, context: Context, output: BasicVector) -> None:
+        ex, t = self.execution(context), context.get_time()
+        if ex.push is None or not ex.t_push <= t < ex.t_push_end:
+            output.SetFromVector(np.full(4, np.nan))
+            return
+        s = self._progress(ex, t)
+        end = ex.push.hand_pose(max(s, ex.push.end))
+        output.SetFromVector(np.concatenate([ex.push.hand_pose(s)[:2], end[:2]]))
 
     @property
     def target(self) -> str:
@@ -354,8 +370,9 @@ class PushGraspPlannerSystem(PlannerSystem):
     def plan(self, estimates: ObjectEstimates, q_arm: np.ndarray, t: float) -> Execution:
         preshape = self._planner.preshapes[0]
         belief = estimates.beliefs.get(self._target)
-        if belief is None:
-            why = f"no estimate of {self._target}"
+        if belief is None or not np.isfinite(belief.particles).all():
+            why = (f"no estimate of {self._target}" if belief is None
+                   else f"{self._target}'s estimate is not finite")
             return self.hold(q_arm, preshape, t, PlanStatus(ok=False, reason=why))
         rng = np.random.default_rng([self._seed, max(estimates.stamp, 0)])
         goal = planning_samples(belief, self._n_samples, rng)
@@ -467,3 +484,42 @@ class ClutterGraspPlannerSystem(PlannerSystem):
         planned = {n: world.objects[n].pose.copy() for n in scene.names if world.objects[n].movable}
         return Execution(self._motion_trajectory(motion), PlanStatus(action="approach"), t_push=t_push,
                          t_push_end=t_push + distance / self._speed, preshape=scene.preshape, planned=planned)
+
+
+#: The remaining push's colour in replays.
+REMAINING_PUSH_RGBA = (0.9, 0.15, 0.1, 0.85)
+
+
+class RemainingPushVisualizer(LeafSystem):
+    """Draws the push still to go (from the palm centre to the push's current end) as a red bar
+    on the support in Meshcat, recorded into replays, so a replay shows the end moving in as the
+    belief shrinks (thesis Fig. 6.1's d').
+
+    .. pydrake_system::
+
+        name: RemainingPushVisualizer
+        input_ports:
+        - push_line
+
+    Input ``push_line``: x, y of the palm centre and of the push's end in W (m); nan: no push (the
+    bar is hidden). ``z``: the support's height (m); publishes every ``period`` s.
+    """
+
+    def __init__(self, meshcat, z: float, period: float, path: str = "/remaining_push") -> None:
+        super().__init__()
+        self._meshcat, self._z, self._path = meshcat, float(z), path
+        meshcat.SetObject(path, Box(1.0, 0.012, 0.004), Rgba(*REMAINING_PUSH_RGBA))
+        meshcat.SetProperty(path, "visible", False)
+        self._line = self.DeclareVectorInputPort("push_line", 4)
+        self.DeclarePeriodicPublishEvent(period, 0.0, self._publish)
+
+    def _publish(self, context: Context) -> None:
+        t = context.get_time()
+        p = np.asarray(self._line.Eval(context), dtype=float)
+        length = float(np.hypot(*(p[2:] - p[:2]))) if np.isfinite(p).all() else 0.0
+        self._meshcat.SetProperty(self._path, "visible", length > 1e-4, t)
+        if length > 1e-4:
+            mid, yaw = 0.5 * (p[:2] + p[2:]), math.atan2(p[3] - p[1], p[2] - p[0])
+            self._meshcat.SetTransform(self._path, RigidTransform(RotationMatrix.MakeZRotation(yaw),
+                                                                  [*mid, self._z + 0.003]), t)
+            self._meshcat.SetProperty(self._path, "scale", [length, 1.0, 1.0], t)

@@ -112,9 +112,10 @@ def build_closed_loop(world: WorldModel, target: str, planner: GraspPlanner, pri
                       X_WO_true: np.ndarray, *, feedback: bool, capture_fraction: float = 1.0,
                       replan_fraction: float = REPLAN_FRACTION, meshcat=None, seed: int = 0,
                       rate_hz: float = RATE_HZ, sensor_noise: SensorNoise = SENSOR_NOISE,
-                      builder: DiagramBuilder | None = None) -> ClosedLoop:
+                      builder: DiagramBuilder | None = None, build: bool = True) -> ClosedLoop:
     """The diagram of one execution (see the module docstring); ``planner`` must have one
-    preshape when ``feedback`` (the filter's)."""
+    preshape when ``feedback`` (the filter's). ``build=False``: the systems are added to
+    ``builder`` and ``diagram`` is left None, for the caller to add more (visualisers) and build."""
     objects = dict(world.objects)
     objects[target] = dc.replace(objects[target], pose=np.asarray(X_WO_true, dtype=float))
     true_world = dc.replace(world, objects=objects)
@@ -144,7 +145,7 @@ def build_closed_loop(world: WorldModel, target: str, planner: GraspPlanner, pri
     frame = station.plant.GetBodyFrameIdOrThrow(body.index())
     truth = builder.AddNamedSystem("true_pose", FramePlanarPose(frame))
     builder.Connect(station.query_object_output, truth.GetInputPort("query_object"))
-    return ClosedLoop(builder.Build(), station, system, estimator, truth, sensors)
+    return ClosedLoop(builder.Build() if build else None, station, system, estimator, truth, sensors)
 
 
 def grasped(loop: ClosedLoop, context, target: str) -> bool:
