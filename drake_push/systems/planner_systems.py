@@ -60,6 +60,10 @@ from drake_push.plant.robot import WamBh280
 from drake_push.plant.trajectory import desired_state_selector, robot_trajectory
 from drake_push.systems.planner_io import ObjectEstimates, PlanStatus
 
+#: The belief's weight that counts as "every particle captured": the MPF keeps a few stray
+#: particles (its process noise), which would otherwise hold every push to its planned end.
+STOP_FRACTION = 0.95
+
 #: How far (m, rad) an estimate may move from the pose a plan was made for before the push starts.
 TOL_XY, TOL_THETA = 0.01, 0.1
 
@@ -329,8 +333,9 @@ class PushGraspPlannerSystem(PlannerSystem):
     :class:`RemainingPushVisualizer` draws. The plan's capture region must hold ``capture_fraction``
     of the samples (1: the conservative planner). With ``feedback``, every ``check_period`` s
     during the push a new estimate is tested against the plan's capture region
-    (:class:`~drake_push.planning.feedback.FeedbackPush`): the push stops, closes and holds as
-    soon as every particle is captured, and backs off along its own path and replans (at most
+    (:class:`~drake_push.planning.feedback.FeedbackPush`, at the measured hand's place on the
+    line): the push stops, closes and holds as soon as every particle is captured (``stop_fraction``
+    of the weight), and backs off along its own path and replans (at most
     ``max_replans`` times) when less than ``replan_fraction`` of the belief is still capturable
     (or, at the push's planned end, when not every particle is captured). Without it the plan
     runs to its end (open loop). Before the push (either way), a new estimate of which the
@@ -340,7 +345,7 @@ class PushGraspPlannerSystem(PlannerSystem):
 
     def __init__(self, planner: GraspPlanner, plant: MultibodyPlant, robot: WamBh280, *,
                  capture_fraction: float = 1.0, feedback: bool = False, replan_fraction: float = 0.5,
-                 stop_fraction: float = 1.0, max_replans: int = 2, n_samples: int = 50,
+                 stop_fraction: float = STOP_FRACTION, max_replans: int = 2, n_samples: int = 50,
                  speed: float = PUSH_SPEED, check_period: float = 0.04, seed: int = 0) -> None:
         super().__init__(plant, robot, check_period, max_replans=max_replans)
         self._planner = planner
@@ -353,6 +358,15 @@ class PushGraspPlannerSystem(PlannerSystem):
         self._width = 2 * float(obj.type.footprint().bounding_radius)
         deps = {self.time_ticket(), self.abstract_state_ticket(self._state)}
         self.DeclareVectorOutputPort("push_line", BasicVector(4), self._calc_push_line, deps)
+        self._fk = plant.CreateDefaultContext()  # the measured hand, for the feedback's checks
+
+    def measured_progress(self, ex: Execution, q_arm: np.ndarray) -> float:
+        """How far (m) along the push line the measured arm has the palm centre: the sensors'
+        hand, which lags the commanded one in physics; the belief's particles are relative to it."""
+        self._plant.SetPositions(self._fk, self._robot.arm, np.asarray(q_arm, dtype=float))
+        p_W = self._robot.hand_frame.CalcPoseInWorld(self._fk).translation()[:2]
+        X0 = ex.push.X_Wh0
+        return float((p_W - X0[:2]) @ np.array([math.cos(X0[2]), math.sin(X0[2])]))
 
     def _calc_push_line(self, context: Context, output: BasicVector) -> None:
         ex, t = self.execution(context), context.get_time()
@@ -408,11 +422,13 @@ class PushGraspPlannerSystem(PlannerSystem):
         belief = estimates.beliefs.get(self._target)
         if belief is None:
             return None
-        s = self._progress(ex, t)
-        decision, push = ex.push.check(s, belief.particles, belief.weights)
+        s = self._progress(ex, t)  # commanded
+        s_hand = s if t < ex.t_push else float(np.clip(
+            self.measured_progress(ex, self._measured.Eval(context)), 0.0, ex.push.distance))
+        decision, push = ex.push.check(s_hand, belief.particles, belief.weights)
         can_replan = decision.action == feedback.REPLAN and ex.status.replans < self._max_replans
         if t < ex.t_push:  # the precondition: the planned push still captures enough of the belief
-            if can_replan:
+            if decision.captured < self._replan_fraction and ex.status.replans < self._max_replans:
                 return self.replan(ex, estimates, self._measured.Eval(context), t)
             return dc.replace(ex, stamp=estimates.stamp)
         if not self._feedback:

@@ -123,6 +123,10 @@ def _pushing(world, planner, station, **kw):
     own = system.GetMyContextFromRoot(context)
     ex = system.execution(own)
     simulator.AdvanceTo(ex.t_push + 0.1)
+    # the arm where it is commanded (what a kinematic station measures)
+    q = system.GetOutputPort("robot_positions").Eval(context)[:7]
+    system.GetInputPort("measured_arm_positions").FixValue(context, q)
+    assert system.measured_progress(ex, q) == pytest.approx(system.pushed(own), abs=1e-3)
     return system, simulator, context, own, ex
 
 
