@@ -50,7 +50,8 @@ class PushCheck:
 class FeedbackPush:
     """A push-grasp under way: its capture region, the hand's start pose X_Wh0 (the push along
     its theta), the planned distance D (m), and the fractions that stop or abandon it.
-    ``end`` is the push's current end (m along the line, at most D)."""
+    ``end`` is the push's current end (m along the line, at most D). A particle's needed push
+    is asked of the region from ``lag`` m back along the line, less ``lag``."""
 
     region: CaptureRegion
     X_Wh0: np.ndarray
@@ -58,6 +59,9 @@ class FeedbackPush:
     stop_fraction: float = 1.0
     replan_fraction: float = 0.5
     end: float = math.nan
+    #: m a particle may sit inside the hand and still count as touching it: an estimate is an
+    #: update old while the hand moves on, and contact is read within the sensors' distance.
+    lag: float = 0.0
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.replan_fraction <= self.stop_fraction <= 1.0:
@@ -75,8 +79,8 @@ class FeedbackPush:
     def needed(self, s: float, particles: np.ndarray) -> np.ndarray:
         """(N,) the push (m) from ``s`` m along the line that captures each particle X_WO (N, 3)
         (inf where no push up to the region's D_max does)."""
-        X_hO = se2.relative(self.hand_pose(s), np.asarray(particles, dtype=float).reshape(-1, 3))
-        return self.region.min_push_distance(X_hO)
+        X_hO = se2.relative(self.hand_pose(s - self.lag), np.asarray(particles, dtype=float).reshape(-1, 3))
+        return np.maximum(self.region.min_push_distance(X_hO) - self.lag, 0.0)
 
     def check(self, s: float, particles: np.ndarray, weights: np.ndarray | None = None
               ) -> tuple[PushCheck, FeedbackPush]:

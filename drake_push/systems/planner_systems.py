@@ -64,6 +64,10 @@ from drake_push.systems.planner_io import ObjectEstimates, PlanStatus
 #: particles (its process noise), which would otherwise hold every push to its planned end.
 STOP_FRACTION = 0.95
 
+#: m a particle may overlap the measured hand and count as touching it, beyond the hand's motion
+#: over one check (the estimate it reads is an update old): the sensors read contact within 2 mm.
+CONTACT_SLACK = 0.003
+
 #: How far (m, rad) an estimate may move from the pose a plan was made for before the push starts.
 TOL_XY, TOL_THETA = 0.01, 0.1
 
@@ -356,6 +360,7 @@ class PushGraspPlannerSystem(PlannerSystem):
         self._n_samples, self._speed, self._seed = int(n_samples), float(speed), int(seed)
         obj = planner.world.object(self._target)
         self._width = 2 * float(obj.type.footprint().bounding_radius)
+        self._lag = self._speed * check_period + CONTACT_SLACK
         deps = {self.time_ticket(), self.abstract_state_ticket(self._state)}
         self.DeclareVectorOutputPort("push_line", BasicVector(4), self._calc_push_line, deps)
         self._fk = plant.CreateDefaultContext()  # the measured hand, for the feedback's checks
@@ -399,7 +404,7 @@ class PushGraspPlannerSystem(PlannerSystem):
         closed = closed_preshape(self._width, plan.preshape)
         grasp = push_grasp_motion(plan, self._planner.models[plan.preshape], q_arm, closed, t, self._speed)
         push = FeedbackPush(self._planner.regions[plan.preshape], plan.X_Wh_start, plan.push_distance,
-                            self._stop_fraction, self._replan_fraction)
+                            self._stop_fraction, self._replan_fraction, lag=self._lag)
         return Execution(self._motion_trajectory(grasp.motion), PlanStatus(action="approach"),
                          t_push=grasp.t_push, t_push_end=grasp.t_push + plan.push_distance / self._speed,
                          preshape=plan.preshape, planned={self._target: belief.mean()}, push=push,
