@@ -15,7 +15,8 @@ samples of it, :func:`~drake_push.systems.planner_systems.planning_samples`):
   (:mod:`drake_push.validation.feedback_grasp`).
 
 Each executed draw is one Drake simulation of the whole arm; success is the grasp criterion at
-the end. A cell: ``scenes`` (scenes run), ``planned_scenes`` (with a first plan),
+the end (:mod:`drake_push.validation.feedback_grasp`: the bottle or can between the closed
+fingers, upright). A cell: ``scenes`` (scenes run), ``planned_scenes`` (with a first plan),
 ``succeeded_scenes`` (scenes whose every draw ended with the object in the hand),
 ``success_rate`` (grasped draws over the draws of planned scenes; None when none was planned),
 ``push_distance_mean`` (m, executed, every push of a draw), ``execution_s_mean`` (simulated s
@@ -98,7 +99,8 @@ def run_scene(case: Case) -> list[dict]:
                 models={plan.preshape: full.models[plan.preshape]})
             for k, truth in enumerate(truths):
                 trial = run_trial(world, "target", planner, prior, truth, feedback=mode == "feedback",
-                                  capture_fraction=fraction, seed=case.seed + k)
+                                  capture_fraction=fraction, seed=case.seed + k, plan_seed=case.seed,
+                                  n_samples=level.samples)
                 rows.append({**base, "draw": k, "planned": trial.planned, "grasped": trial.grasped,
                              "reason": trial.reason, "planned_push": plan.push_distance,
                              "push_distance": trial.push_distance, "execution_s": trial.execution_s,

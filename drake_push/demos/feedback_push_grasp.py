@@ -69,7 +69,7 @@ def run_feedback_push_grasp_demo(world: WorldModel, html: str | Path, meshcat=No
     builder = DiagramBuilder()
     loop = build_closed_loop(world, target, planner, prior, obj.pose, feedback=True,
                              capture_fraction=capture_fraction, meshcat=meshcat, seed=seed, builder=builder,
-                             build=False)
+                             build=False, plan_seed=seed, n_samples=obj.samples)
     models = build_models(estimation_config(world, target, plan.preshape))
     cloud = builder.AddNamedSystem("particle_cloud", ParticleCloudVisualizer(
         meshcat, models.outline, n_particles, obj.z, obj.type.height, 1.0 / RATE_HZ))

@@ -311,7 +311,9 @@ def planning_samples(belief: Belief, n: int, rng: np.random.Generator) -> np.nda
     k = len(belief.weights)
     if k == 1:
         return belief.particles.copy()
-    idx = systematic_resample(belief.weights, max(1, min(n, k) - 1), rng)
+    if n <= 1:
+        return belief.mean()[None]
+    idx = systematic_resample(belief.weights, min(n, k) - 1, rng)
     return np.vstack([belief.mean()[None], belief.particles[idx]])
 
 

@@ -8,9 +8,10 @@ The diagram: the physics station with the target as a free body at its *true* po
 ``object_estimates``, all connected by port name. Open loop, the planner reads the prior belief
 from a constant source (no sensors, no filter) and runs its conservative plan to the end.
 
-A trial succeeds when, at the end (the hand closed and held), the target's centre of mass is in
-the grasp zone of the hand (:mod:`drake_push.capture.grasp`, the criterion the capture regions
-use) and the target stands upright.
+A trial succeeds when, at the end (the hand closed and held), the target stands upright and its
+centre of mass lies between the closed fingers: inside the convex hull, in front of the palm, of
+the hand's footprint at its closed preshape (:class:`~drake_push.capture.grasp.GraspZone` with no
+margin; the capture regions' margin is for the open hand at the end of the push).
 
 The filter's contact manifold is built for one preshape, so a feedback planner keeps the
 preshape of its first plan: its replans change the direction and the offset, not the aperture.
@@ -112,9 +113,12 @@ def build_closed_loop(world: WorldModel, target: str, planner: GraspPlanner, pri
                       X_WO_true: np.ndarray, *, feedback: bool, capture_fraction: float = 1.0,
                       replan_fraction: float = REPLAN_FRACTION, meshcat=None, seed: int = 0,
                       rate_hz: float = RATE_HZ, sensor_noise: SensorNoise = SENSOR_NOISE,
+                      plan_seed: int = 0, n_samples: int = 50,
                       builder: DiagramBuilder | None = None, build: bool = True) -> ClosedLoop:
     """The diagram of one execution (see the module docstring); ``planner`` must have one
-    preshape when ``feedback`` (the filter's). ``build=False``: the systems are added to
+    preshape when ``feedback`` (the filter's). ``plan_seed`` and ``n_samples``: the planner
+    system's (as :func:`first_plan`'s, so that it makes that plan); ``seed``: the sensors' and
+    the filter's. ``build=False``: the systems are added to
     ``builder`` and ``diagram`` is left None, for the caller to add more (visualisers) and build."""
     objects = dict(world.objects)
     objects[target] = dc.replace(objects[target], pose=np.asarray(X_WO_true, dtype=float))
@@ -123,7 +127,7 @@ def build_closed_loop(world: WorldModel, target: str, planner: GraspPlanner, pri
     station = add_station(builder, true_world, meshcat, mode="physics")
     system = builder.AddNamedSystem("planner", PushGraspPlannerSystem(
         planner, station.plant, station.robot, capture_fraction=capture_fraction, feedback=feedback,
-        replan_fraction=replan_fraction, seed=seed))
+        replan_fraction=replan_fraction, seed=plan_seed, n_samples=n_samples))
     connect_planner(builder, station, system)
     estimator = sensors = None
     if feedback:
@@ -160,9 +164,10 @@ def grasped(loop: ClosedLoop, context, target: str) -> bool:
     X_Wh = np.array([*X_WH.translation()[:2], np.arctan2(zH[1], zH[0])])
     X_WO = se2.from_transform(X_WO3)
     otype = station.world.object(target).type
-    preshape = loop.planner.execution(loop.planner.GetMyContextFromRoot(context)).preshape
+    ex = loop.planner.execution(loop.planner.GetMyContextFromRoot(context))
     z_palm = X_WH.translation()[2] - station.world.object(target).z
-    zone = GraspZone.from_hand(hand_footprint(preshape, (-z_palm, otype.height - z_palm)).polygons)
+    closed = hand_footprint(ex.closed or ex.preshape, (-z_palm, otype.height - z_palm)).polygons
+    zone = GraspZone.from_hand(closed, margin=0.0)  # between the closed fingers, in front of the palm
     return bool(zone.grasped(se2.relative(X_Wh, X_WO), otype.center_of_mass[:2]))
 
 
@@ -189,11 +194,12 @@ def run_closed_loop(loop: ClosedLoop, target: str, max_s: float = MAX_SIM_S, ste
 
 def run_trial(world: WorldModel, target: str, planner: GraspPlanner, prior: Belief,
               X_WO_true: np.ndarray, *, feedback: bool, capture_fraction: float = 1.0, seed: int = 0,
-              meshcat=None) -> FeedbackTrial:
+              plan_seed: int = 0, n_samples: int = 50, meshcat=None) -> FeedbackTrial:
     """One execution in Drake's physics (see the module docstring)."""
     start = time.perf_counter()
     loop = build_closed_loop(world, target, planner, prior, X_WO_true, feedback=feedback,
-                             capture_fraction=capture_fraction, seed=seed, meshcat=meshcat)
+                             capture_fraction=capture_fraction, seed=seed, meshcat=meshcat,
+                             plan_seed=plan_seed, n_samples=n_samples)
     simulator, status, first_ok = run_closed_loop(loop, target)
     context = simulator.get_context()
     pushed = loop.planner.pushed(loop.planner.GetMyContextFromRoot(context))
