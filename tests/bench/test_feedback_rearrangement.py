@@ -53,8 +53,8 @@ def test_fig7_1_summary_reports_how_often_B_moved():
     assert out["per_P"]["0.5"]["success_rate"] == 1.0
 
 
-def test_the_command_refuses_the_part_it_lacks_and_bad_counts(capsys):
-    for args in (["--only", "push_grasp"], ["--draws", "-1"], ["--random", "x"]):
+def test_the_command_refuses_bad_counts(capsys):
+    for args in (["--only", "nothing"], ["--fig-draws", "-1"], ["--random", "x"], ["--plan-only", "200"]):
         with contextlib.suppress(SystemExit):
             assert main(["bench", "feedback", *args]) == 2
         err = capsys.readouterr().err
