@@ -45,8 +45,10 @@ import time
 from collections.abc import Callable, Sequence
 
 import numpy as np
+import shapely
 from pydrake.math import RigidTransform, RotationMatrix
 
+from drake_push.core import se2
 from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import PUSH_PRESHAPE, Preshape
 from drake_push.planning.goto import HeldObject
@@ -63,6 +65,7 @@ from drake_push.planning.rearrangement.action import (
 from drake_push.planning.rearrangement.context import GOTO_CHECKS, IK_RESTARTS, RearrangementContext
 from drake_push.planning.rearrangement.placement import Placement, is_round, stable_placements
 from drake_push.planning.volumes import Volume, object_volume
+from drake_push.plant.hand import hand_footprint
 
 #: The least height (m) the hand lifts the object before the transfer (and lowers it onto the
 #: placement), and the clearance (m) it keeps over the other objects on the support and under a
@@ -228,6 +231,9 @@ def _try_placement(ctx, obj, goal, avoid, g: ActionPlan, pl: Placement, model, h
     # view), so their voxels, which reach a few cm around the hand, are left out of this test.
     near = {*ctx.index.penetrated(held_shapes, tr.path, exclude=[obj]),
             *ctx.index.hit_by_volume(placed, exclude=[obj])}
+    opening = _opening_hits(ctx, obj, opened_preshape, X_WH_open, pl.z)
+    if opening:
+        return None, 4, f"the hand opening at the placement would hit {', '.join(opening)}"
     hit = sorted({*(set(g.penetrated) & set(avoid)), *(a for a in avoid if a in near)})
     penetrated = list(dict.fromkeys([*(n for n in g.penetrated if n not in avoid),
                                      *(n for n in ctx.movable if n in near and n not in avoid)]))
@@ -259,6 +265,20 @@ def _try_placement(ctx, obj, goal, avoid, g: ActionPlan, pl: Placement, model, h
 
 # ---------------------------------------------------------------------------------------------
 # geometry
+
+def _opening_hits(ctx: RearrangementContext, obj: str, preshape: Preshape, X_WH: RigidTransform,
+                  z_support: float) -> list[str]:
+    """The movable objects (not ``obj``) that the hand's footprint at ``preshape`` (the fingers
+    opened to release), at the palm-vertical hand pose X_WH over a support at ``z_support``,
+    overlaps in plan view: the opening fingers would shove them (``validate rearrangement``: a
+    can 12 cm from a placed bottle was shoved 8 cm)."""
+    p, z_H = X_WH.translation(), X_WH.rotation().matrix()[:, 2]
+    X_Wh = np.array([p[0], p[1], math.atan2(z_H[1], z_H[0])])
+    band = (z_support - p[2], 0.3)
+    prints = [shapely.Polygon(se2.transform_points(X_Wh, np.asarray(P)))
+              for P in hand_footprint(preshape, band).polygons]
+    return ctx.planar_hits(prints, (z_support, p[2] + band[1]), exclude=[obj])
+
 
 
 def _straight(ctx: RearrangementContext, model, X_WH: RigidTransform, up: float, distance: float,
