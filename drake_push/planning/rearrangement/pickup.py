@@ -145,9 +145,14 @@ def plan_pickup(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence
     lift[0] = q_grasp
 
     best = (-1, "")
+    shoving = None  # the first plan whose opening hand disturbs a neighbour: the last resort
     for k, pl in enumerate(placements[:max_placements]):
         plan, depth, reason = _try_placement(ctx, obj, goal, avoid, g, pl, model, held, lift, offsets,
                                              closed, seed + k, timings)
+        if plan is not None and plan.info["shoves"]:
+            shoving = shoving or plan
+            reason = f"the hand opening there would shove {', '.join(plan.info['shoves'])}"
+            plan, depth = None, 4
         if plan is not None and skip:  # Reconfigure's alternatives: another placement
             skip -= 1
             continue
@@ -157,6 +162,10 @@ def plan_pickup(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence
             return plan
         if depth > best[0]:
             best = (depth, f"placement {k} at ({pl.pose[0]:.2f}, {pl.pose[1]:.2f}) on {pl.support}: {reason}")
+    if shoving is not None and not skip:  # its neighbours are moved first
+        timings["total"] = time.perf_counter() - t0
+        shoving.timings = timings
+        return shoving
     tried = min(len(placements), max_placements)
     return _fail(obj, f"no placement of {tried} worked; deepest failure: {best[1]}", timings, t0)
 
@@ -232,8 +241,7 @@ def _try_placement(ctx, obj, goal, avoid, g: ActionPlan, pl: Placement, model, h
     near = {*ctx.index.penetrated(held_shapes, tr.path, exclude=[obj]),
             *ctx.index.hit_by_volume(placed, exclude=[obj])}
     opening = _opening_hits(ctx, obj, opened_preshape, X_WH_open, pl.z)
-    if opening:
-        return None, 4, f"the hand opening at the placement would hit {', '.join(opening)}"
+    near |= set(opening)
     hit = sorted({*(set(g.penetrated) & set(avoid)), *(a for a in avoid if a in near)})
     penetrated = list(dict.fromkeys([*(n for n in g.penetrated if n not in avoid),
                                      *(n for n in ctx.movable if n in near and n not in avoid)]))
@@ -259,7 +267,8 @@ def _try_placement(ctx, obj, goal, avoid, g: ActionPlan, pl: Placement, model, h
     plan = ActionPlan(success=True, planner="pickup", action="pickup", object=obj, segments=segments,
                       nu=np.stack(nu), in_hand=False, X_HO=None, volume_fn=volume, penetrated=penetrated,
                       info={"placement": p_final, "support": pl.support, "grasp": g.action, "X_HO": g.X_HO,
-                            "grasp_info": dict(g.info), "transfer_through_movable": tr.through_movable})
+                            "grasp_info": dict(g.info), "transfer_through_movable": tr.through_movable,
+                            "shoves": opening})
     return plan, 5, ""
 
 
@@ -271,7 +280,8 @@ def _opening_hits(ctx: RearrangementContext, obj: str, preshape: Preshape, X_WH:
     """The movable objects (not ``obj``) that the hand's footprint at ``preshape`` (the fingers
     opened to release), at the palm-vertical hand pose X_WH over a support at ``z_support``,
     overlaps in plan view: the opening fingers would shove them (``validate rearrangement``: a
-    can 12 cm from a placed bottle was shoved 8 cm)."""
+    can 12 cm from a placed bottle was shoved 8 cm). They count as disturbed; a placement that
+    disturbs none is preferred."""
     p, z_H = X_WH.translation(), X_WH.rotation().matrix()[:, 2]
     X_Wh = np.array([p[0], p[1], math.atan2(z_H[1], z_H[0])])
     band = (z_support - p[2], 0.3)
