@@ -360,6 +360,7 @@ def test_an_interrupt_masked_as_another_exception_still_exits_130(monkeypatch, c
         return 0
 
     monkeypatch.setattr(cli, "_main", masked)
+    before = signal.getsignal(signal.SIGINT)  # Python's default, or SIG_IGN in a background job
     assert cli.main(["demo"]) == 130
     assert capsys.readouterr().err == "drake-push: interrupted\n"
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the handlers restored
+    assert signal.getsignal(signal.SIGINT) is before  # the handlers restored
