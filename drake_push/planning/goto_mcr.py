@@ -127,10 +127,10 @@ class MinConstraintGoTo:
                 return free
 
         ignored = [n for n in self.names if n not in avoid]
-        goto._place_moved(moved)  # obstacles of the roadmap too
-        goto._place_reached(reached)
-        goto._set_ignored(ignored)
         try:
+            goto._place_moved(moved)  # obstacles of the roadmap too
+            goto._place_reached(reached)
+            goto._set_ignored(ignored)
             seed_path = None
             if seed_with_rrt:
                 tr = time.perf_counter()
