@@ -418,6 +418,10 @@ def _transform(X: np.ndarray, p: np.ndarray) -> np.ndarray:
 # the robot
 
 
+#: Configurations whose body poses :meth:`RobotShapes.body_poses` keeps (about 2 KB each).
+FK_CACHE_SIZE = 20_000
+
+
 class RobotShapes:
     """The robot's collision geometry (arm and hand) as covering points per body, for one voxel edge.
 
@@ -493,16 +497,32 @@ class RobotShapes:
         return out
 
     def body_poses(self, qs: np.ndarray) -> np.ndarray:
-        """X_WB (n, bodies, 4, 4) of the bodies at arm configurations ``qs`` (n, 7)."""
+        """X_WB (n, bodies, 4, 4) of the bodies at arm configurations ``qs`` (n, 7). Kept per
+        configuration (:data:`FK_CACHE_SIZE`): a search tests the same paths' configurations for
+        penetration and rasterises them again for the NGR, about 2.5 times each."""
         m = self.model
+        cache = self._fk_cache()
         out = np.empty((len(qs), len(self.bodies), 4, 4))
         for i, q in enumerate(qs):
-            full = m.full_q(q)
-            m.plant.SetPositionsInArray(m.robot.hand, self._q_hand, full)
-            m.plant.SetPositions(m._plant_context, full)
-            for j, body in enumerate(self.bodies):
-                out[i, j] = body.EvalPoseInWorld(m._plant_context).GetAsMatrix4()
+            key = np.asarray(q, dtype=float).tobytes()
+            known = cache.get(key)
+            if known is None:
+                full = m.full_q(q)
+                m.plant.SetPositionsInArray(m.robot.hand, self._q_hand, full)
+                m.plant.SetPositions(m._plant_context, full)
+                known = np.stack([b.EvalPoseInWorld(m._plant_context).GetAsMatrix4() for b in self.bodies])
+                if len(cache) >= FK_CACHE_SIZE:
+                    cache.clear()
+                cache[key] = known
+            out[i] = known
         return out
+
+    def _fk_cache(self) -> dict[bytes, np.ndarray]:
+        # one per body list and hand posture: copies with a held object share it, arm_only does not
+        key = (tuple(b.index() for b in self.bodies), self._q_hand.tobytes())
+        if getattr(self, "_fk_key", None) != key:
+            self._fk_key, self._fk = key, {}
+        return self._fk
 
     def world_points(self, qs: np.ndarray, grid: Grid | None = None, arm: bool | None = None,
                      box: tuple[np.ndarray, np.ndarray] | None = None, poses: np.ndarray | None = None

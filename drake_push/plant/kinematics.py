@@ -18,7 +18,7 @@ from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.planning import RobotDiagram, RobotDiagramBuilder, SceneGraphCollisionChecker
-from pydrake.solvers import SnoptSolver, Solve
+from pydrake.solvers import SnoptSolver, Solve, SolverOptions
 
 from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import (
@@ -67,6 +67,11 @@ TRACK_DAMPING = 1e-3
 #: The largest joint step (rad) of one Newton step: a bigger one means a near-singular posture,
 #: where the minimum-norm step is not what SNOPT's stay-close answer would be.
 TRACK_MAX_STEP = 0.15
+#: SNOPT's major iterations per IK solve. A reachable hand pose converges in a few ms (the
+#: rearrangement benchmark's 300 solves: at most 16 ms); an unreachable one ran to SNOPT's default
+#: 1000 iterations or its own infeasibility test, 30-50 ms each, most of a PickUp's placement
+#: search. With this limit the same solves succeed and a failure costs a fifth.
+IK_MAJOR_ITERATIONS = 100
 
 
 class RobotPlanningModel:
@@ -92,6 +97,8 @@ class RobotPlanningModel:
         self._q_hand = self.plant.GetPositions(self._plant_context, self.robot.hand).copy()
         self._checker: SceneGraphCollisionChecker | None = None
         self._snopt = SnoptSolver()
+        self._snopt_options = SolverOptions()
+        self._snopt_options.SetOption(SnoptSolver.id(), "Major iterations limit", IK_MAJOR_ITERATIONS)
         marker = np.zeros(self.plant.num_velocities())
         self.plant.SetVelocitiesInArray(self.robot.arm, np.ones(7), marker)
         self._arm_v = np.flatnonzero(marker)  # the arm's columns of the hand's Jacobian
@@ -159,7 +166,8 @@ class RobotPlanningModel:
         if stay_close > 0:
             prog.AddQuadraticErrorCost(stay_close * np.eye(7), q_near, q[arm])
         prog.SetInitialGuess(q, guess)
-        result = self._snopt.Solve(prog) if self._snopt.enabled() else Solve(prog)
+        result = (self._snopt.Solve(prog, None, self._snopt_options) if self._snopt.enabled()
+                  else Solve(prog))
         q_arm = result.GetSolution(q)[arm]
         if not result.is_success():
             return IkResult(False, q_arm, f"IK failed ({result.get_solution_result().name})")

@@ -3,17 +3,23 @@
 ``Reconfigure(o, G, NGR, move, avoid, r)``: for each action of the library (pushing actions before
 PickUp), plan it for ``o`` with goal ``G`` and the ``avoid`` objects untouchable, then a GoTo from
 its end to ``r`` (the start of the action planned before it, which executes after it) clear of the
-object where the action left it; the objects their volume penetrates join ``move``. Every kind's
-first plan is made before any is recursed on, and those adding the fewest objects to ``move`` are
-tried first (library order among equals; then each kind's alternatives): an action that disturbs
-nothing ends the search there, where the thesis' order would first clear what an earlier kind's
-plan disturbs. When ``move``
+object where the action left it; the objects their volume penetrates join ``move``. Plans are
+tried best first, fewest objects added to ``move`` first (then earlier alternatives, then library
+order), and planned lazily: a plan not made yet counts as adding nothing, so an action that
+disturbs nothing ends the search before the kinds after it are planned (where the thesis' order
+would first clear what an earlier kind's plan disturbs). When ``move``
 is empty this action executes first: a GoTo from the initial arm configuration to its start
 completes the plan (objects that GoTo would penetrate join ``move`` instead). Otherwise the
 volume joins the NGR, ``o`` joins ``avoid``, and each object of ``move`` in turn is planned
 recursively with goal ``StablePoses(i) - NGR`` and ``r`` the start of this action; the first
 that succeeds gives the plan, else the next action is tried (backtracking). Each object is moved
 at most once (monotone): an object in ``avoid`` is never penetrated.
+
+The search runs twice at most: a narrow pass, where a call skips a plan that leaves the same objects
+to move as one whose subtree already failed, and the alternatives after such a plan (another
+direction or grasp of the same action rarely frees what the first could not; the ordering one level
+up is the likelier fix), then, if that finds nothing within the budget, the whole search (Table
+4.1's scene 27: 9 Reconfigure calls -> 5).
 
 The search stops at a :class:`~drake_push.planning.rearrangement.context.Budget` (seconds and
 Reconfigure calls). A failure names the object that could not be moved and the reasons of its
@@ -110,9 +116,16 @@ class Reconfigure:
         self.ctx, self.library, self.budget = ctx, library, budget
         self.failure = _Failure()
         self.stopped: str | None = None
+        self.narrow = False
 
     def run(self, obj: str, goal: Goal) -> SearchResult:
+        # A narrow pass first, then (if it fails within the budget) the whole search; the context's
+        # memo keeps the first pass's action plans for the second.
+        self.narrow = True
         found = self._reconfigure(obj, goal, None, [], [], None, 0)
+        if found is None and not self.stopped:
+            self.narrow = False
+            found = self._reconfigure(obj, goal, None, [], [], None, 0)
         if found is None:
             return SearchResult(None, [], self.failure, self.stopped)
         steps, planning = found
@@ -131,41 +144,51 @@ class Reconfigure:
                 planned[j, k] = self._candidate(kind, fn, k, o, G, move, avoid, r, r_object)
             return planned[j, k]
 
-        # Plans are made kind by kind, first plans of every kind, then (unless one of those adds
-        # nothing to move) every kind's alternative; they are tried fewest added objects first
-        # (then by alternative and library order), then the alternatives not planned yet.
+        # Best first over (objects added to move, alternative, library order), planning lazily: a
+        # plan not made yet ranks as adding nothing, so an action that disturbs nothing ends the
+        # search without planning the kinds after it. (Ranking alternatives as adding what their
+        # kind's previous plan adds saved little time and moved more objects: Table 4.1's
+        # scene 81, 3 objects for 2.)
         pending = set(move)
         dead: dict[int, int] = {}  # entry -> the first alternative its kind has no plan for
-        for k in range(ALTERNATIVES):
+        tried: set[tuple[int, int]] = set()
+        failed_moves: set[frozenset[str]] = set()  # what the failed subtrees had to move
+        barren: set[tuple[int, int]] = set()  # plans whose subtree failed or would repeat one that did
+        while not self.stopped and not self._out_of_budget(reasons):
+            best = None
             for j in range(len(entries)):
-                if j in dead or self.stopped or self._out_of_budget(reasons):
-                    continue
-                c = candidate(j, k)
-                if c.action is None:
-                    if c.action_failed:
-                        dead[j] = k
-                    if k == 0 or not c.action_failed:
-                        reasons.append(c.reason)
-            if any(c.action is not None and not set(c.move) - pending for c in planned.values()):
+                for k in range(dead.get(j, ALTERNATIVES)):
+                    if (j, k) in tried:
+                        continue
+                    c = planned.get((j, k))
+                    if c is not None and c.action is None:
+                        continue
+                    if c is None and self.narrow and (j, k - 1) in barren:
+                        break  # narrow: its kind's last plan led to a dead end; so would this
+                    key = (0 if c is None else len(set(c.move) - pending), k, j)
+                    if best is None or key < best:
+                        best = key
+                    if c is None:
+                        break  # its later alternatives rank after this unplanned one
+            if best is None:
                 break
-        added = {jk: len(set(c.move) - pending) for jk, c in planned.items() if c.action is not None}
-        tries = sorted(added, key=lambda jk: (added[jk], jk[1], jk[0]))
-        tries += [(j, k) for k in range(ALTERNATIVES) for j in range(len(entries)) if (j, k) not in planned]
-        for j, k in tries if not self.stopped else []:
-            if k >= dead.get(j, ALTERNATIVES):
-                continue
-            if self._out_of_budget(reasons):
-                break
+            _, k, j = best
             fresh = (j, k) not in planned
             c = candidate(j, k)
             if c.action is None:
                 if c.action_failed:
                     dead[j] = k  # below any alternative already known to have no plan
-                elif fresh:
+                if fresh and (k == 0 or not c.action_failed):
                     reasons.append(c.reason)
                 continue
+            if fresh and set(c.move) - pending:
+                continue  # planned now: it ranks again among the others with what it adds
+            tried.add((j, k))
             kind = entries[j][0]
             a, g, move_next = c.action, c.goto, c.move
+            if self.narrow and frozenset(move_next) in failed_moves:
+                barren.add((j, k))
+                continue  # another plan leaving the same objects to move: the whole search's
             step = PlanningStep(object=o, goal=G, ngr=ngr, action=a, goto=g, depth=depth)
             here = [a] if g is None else [a, g]
             if c.first is not None and not move_next:
@@ -182,6 +205,8 @@ class Reconfigure:
                 if self.stopped:
                     break
             reasons.append(f"{kind}: could not clear {', '.join(move_next)} out of its way")
+            failed_moves.add(frozenset(move_next))
+            barren.add((j, k))
             if self.stopped:
                 break
         self.failure.note(o, depth, reasons)

@@ -109,3 +109,38 @@ def test_an_action_that_disturbs_nothing_goes_first(ctx):
                         movers=(("sweep", stub(ctx, {})),))
     r = Reconfigure(ctx, lib, Budget(30, 50)).run("target", InHand())
     assert [s.object for s in r.steps if s.action != "goto"] == ["can", "target"]
+
+
+def test_kinds_after_one_that_disturbs_nothing_are_not_planned(ctx):
+    # the first grasp disturbs nothing: the second is never planned (lazy best-first)
+    first, second = [], []
+    lib = ActionLibrary("t", grasp=(("push_grasp", stub(ctx, {}, calls=first)),
+                                    ("static_grasp", stub(ctx, {}, calls=second))),
+                        movers=(("sweep", stub(ctx, {})),))
+    r = Reconfigure(ctx, lib, Budget(30, 50)).run("target", InHand())
+    assert r.steps is not None, r.failure.text()
+    assert len(first) == 1 and second == []
+    # a first kind that disturbs the can: the second is planned and, adding nothing, taken first
+    first, second = [], []
+    lib = ActionLibrary("t", grasp=(("push_grasp", stub(ctx, {"target": ["can"]}, calls=first)),
+                                    ("static_grasp", stub(ctx, {}, calls=second))),
+                        movers=(("sweep", stub(ctx, {})),))
+    r = Reconfigure(ctx, lib, Budget(30, 50)).run("target", InHand())
+    assert len(first) == 1 and len(second) == 1
+    assert {s.object for s in r.steps if s.action != "goto"} == {"target"}
+
+
+def test_the_narrow_pass_skips_alternatives_that_repeat_a_dead_end(ctx):
+    # the grasp has two plans, both pushing the can, which cannot move: the narrow pass recurses on
+    # the can for the first only; the whole search after it, for both; the failure names the can
+    def grasp(c, o, goal, avoid, skip=0):
+        vol = c.volumes["can"]
+        return ActionPlan(success=True, action="push_grasp", object=o, planner="push_grasp",
+                          segments=[Segment(c.q_home, OPEN_HAND, "push", pushed=o)], volume=vol,
+                          penetrated=c.penetrated(vol, exclude=[o, *avoid]))
+    calls = []
+    lib = ActionLibrary("t", grasp=(("push_grasp", grasp),),
+                        movers=(("sweep", stub(ctx, {}, fails={"can"}, calls=calls)),))
+    r = Reconfigure(ctx, lib, Budget(30, 50)).run("target", InHand())
+    assert r.steps is None and r.failure.object == "can"
+    assert [o for o, _, _ in calls] == ["can"] * 3  # 1 in the narrow pass, 2 in the whole search
