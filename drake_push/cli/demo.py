@@ -98,7 +98,8 @@ def _run(args: argparse.Namespace) -> int:
     scenario = args.scenario or DEFAULT_SCENARIO
     html = output_path(args.html, "--html")
     result = run_any_demo(scenario, html)
-    out = result if isinstance(result, dict) else dc.asdict(result)
+    out = result if isinstance(result, dict) else {  # fields marked json=False hold objects, not figures
+        f.name: getattr(result, f.name) for f in dc.fields(result) if f.metadata.get("json", True)}
     emit(out, args.json, _table)
     sys.stdout.flush()
     return 1 if out.get("success") is False else 0  # a run that did not do what was planned

@@ -11,29 +11,19 @@ import numpy as np
 from pydrake.geometry import Rgba
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.trajectories import PiecewisePolynomial
 
 from drake_push.capture.region import region_outline
 from drake_push.core import se2
 from drake_push.core.errors import InputError
-from drake_push.core.robot_facts import WAM_HOME
 from drake_push.core.world import WorldModel
 from drake_push.demos import scenario_name
-from drake_push.demos.common import grasp_target
-from drake_push.planning.grasp_motion import (
-    APPROACH_S,
-    DESCEND_S,
-    PUSH_SPEED,
-    closed_preshape,
-    push_grasp_motion,
-)
+from drake_push.demos.common import add_estimates_source, grasp_target, pushed_objects, scenario_estimates
+from drake_push.planning.grasp_motion import PUSH_SPEED
 from drake_push.planning.grasp_scene import make_scene
-from drake_push.planning.push_grasp import GraspPlanner, plan_push_grasp
+from drake_push.planning.push_grasp import GraspPlanner
 from drake_push.planning.static_grasp import plan_static_grasp
-from drake_push.plant.kinematics import RobotPlanningModel
-from drake_push.plant.motion import Motion
-from drake_push.station import add_station, connect_robot_trajectory
-from drake_push.systems.plan_source import PlanarPoseSource
+from drake_push.station import add_station, connect_planner
+from drake_push.systems.planner_systems import PushGraspPlannerSystem
 from drake_push.viz.meshcat_replay import (
     WORLD_FRAME,
     Caption,
@@ -41,6 +31,7 @@ from drake_push.viz.meshcat_replay import (
     draw_pose_samples,
     fresh_meshcat,
     recording,
+    write_replay,
 )
 
 
@@ -59,6 +50,12 @@ class PushGraspDemoResult:
     sim_seconds: float
     wall_s: float
     static_grasp_possible: bool
+    #: How far the target moved in the diagram (mm), and how far from where the plan predicts
+    #: its nominal sample ends (mm): the pusher system and the planner's prediction agree.
+    target_moved_mm: float = 0.0
+    target_error_mm: float = 0.0
+    #: The plan the planner system made (its samples' predicted motion included): not printed.
+    plan: object = dc.field(default=None, repr=False, metadata={"json": False})
 
 
 
@@ -73,54 +70,55 @@ PATH_RGBA = (0.1, 0.1, 0.1, 1.0)
 
 def run_push_grasp_demo(world: WorldModel, html: str | Path, meshcat=None, seed: int = 0, *,
                         source: str | Path | None = None) -> PushGraspDemoResult:
-    """Plan a push-grasp of the scenario's ``task.grasp_target`` under its pose
-    uncertainty, run the kinematic diagram (plan source + predicted object motion)
-    while recording Meshcat, draw every uncertainty sample as a translucent copy that
-    moves along its own predicted push (the funnel into the hand is the chapter's point),
-    and write a standalone replay to ``html``. ``source``: the scenario file, for naming."""
+    """Plan and execute a push-grasp of the scenario's ``task.grasp_target`` under its pose
+    uncertainty inside the kinematic diagram: a :class:`PushGraspPlannerSystem` plans at
+    initialisation from the scenario's estimates (every object's uncertainty samples,
+    :func:`~drake_push.demos.common.scenario_estimates`) and drives the station; the target moves
+    as the quasi-static pusher predicts from the hand's motion (:class:`RearrangedObjects`). The
+    replay draws every uncertainty sample as a translucent copy moving along its own predicted
+    push (the funnel into the hand is the chapter's point) and is written to ``html``.
+    ``source``: the scenario file, for naming."""
     start = time.perf_counter()
     where = scenario_name(world, source)
     target = grasp_target(world, where)
     planner = GraspPlanner(world, target)
-    scene = make_scene(world, target, seed=seed)
-    plan = plan_push_grasp(planner, scene, predict=True)
-    if not plan.success:
-        raise InputError(f"{where}: no push-grasp: {plan.reason}")
-    static = plan_static_grasp(planner, scene)
-    motion = _grasp_motion(world, target, plan, planner.models[plan.preshape])
-    t_push0 = APPROACH_S + DESCEND_S
-
+    obj = world.object(target)
     meshcat = fresh_meshcat(meshcat)
     builder = DiagramBuilder()
     station = add_station(builder, world, meshcat, mode="kinematic")
-    connect_robot_trajectory(builder, station, motion.trajectory(station.plant, station.robot))
-    # objects: the target follows the predicted push of its nominal pose; the rest stay
-    path = plan.predicted_motion[0]  # sample 0 is the nominal pose
-    k = len(path)
-    t_obj = np.concatenate([[0.0], t_push0 + np.linspace(0, plan.push_distance / PUSH_SPEED, k)])
-    base = station.initial_object_poses().reshape(-1, 3)
-    cols = np.repeat(base[None], k + 1, axis=0)
-    i = station.object_names.index(target)
-    cols[1:, i] = path
-    cols[0, i] = path[0]
-    poses = PlanarPoseSource(PiecewisePolynomial.FirstOrderHold(t_obj, cols.reshape(k + 1, -1).T))
-    pose_source = builder.AddNamedSystem("object_motion", poses)
-    builder.Connect(pose_source.get_output_port(), station.object_poses_input)
-    diagram = builder.Build()
-    obj = world.object(target)
-    folders = draw_pose_samples(meshcat, obj.type, obj.z, plan.predicted_motion[:, 0], alpha=0.2,
-                                rgb=SAMPLE_RGB)
-    _draw_capture_region(meshcat, planner.regions[plan.preshape], plan, obj.z)
+    system = builder.AddNamedSystem("push_grasp_planner", PushGraspPlannerSystem(
+        planner, station.plant, station.robot, n_samples=obj.samples, seed=seed, predict=True))
+    connect_planner(builder, station, system)
+    estimates = add_estimates_source(builder, scenario_estimates(world, seed))
+    builder.Connect(estimates.get_output_port(), system.GetInputPort("object_estimates"))
+    objects = pushed_objects(builder, station, system.GetOutputPort("robot_positions"), pushed=target)
+    simulator = Simulator(builder.Build())
+    with recording(meshcat) as _:
+        simulator.Initialize()  # the planner system plans here
+        ex = system.execution(system.GetMyContextFromRoot(simulator.get_context()))
+        if not ex.status.ok:
+            raise InputError(f"{where}: no push-grasp: {ex.status.reason}")
+        plan = ex.result
+        folders = draw_pose_samples(meshcat, obj.type, obj.z, plan.predicted_motion[:, 0], alpha=0.2,
+                                    rgb=SAMPLE_RGB)
+        _draw_capture_region(meshcat, planner.regions[plan.preshape], plan, obj.z)
+        simulator.AdvanceTo(ex.t_end)
+        k = plan.predicted_motion.shape[1]
+        animate_pose_samples(meshcat, folders, ex.t_push + np.linspace(0, plan.push_distance / PUSH_SPEED, k),
+                             plan.predicted_motion, obj.z)
+    context = objects.GetMyContextFromRoot(simulator.get_context())
+    X_WO = objects.GetOutputPort("object_poses").Eval(context).reshape(-1, 3)
+    X_WO = X_WO[station.object_names.index(target)]
+    moved, error = (1000 * float(np.hypot(*(X_WO[:2] - p[:2])))
+                    for p in (obj.pose, plan.predicted_motion[0, -1]))
+    static = plan_static_grasp(planner, make_scene(world, target, seed=seed))
     caption = _caption(target, tuple(obj.type.rgba), plan, len(folders), static.success)
-    simulator = Simulator(diagram)
-    with recording(meshcat, html, caption) as replay:
-        simulator.AdvanceTo(motion.t_end)
-        animate_pose_samples(meshcat, folders, t_obj[1:], plan.predicted_motion, obj.z)
-    out = replay.path
+    out = write_replay(meshcat, html, caption)
     return PushGraspDemoResult(str(source if source is not None else where), str(out), True, "",
-                               plan.planning_s, planner.setup_s, plan.push_distance, plan.aperture,
-                               math.degrees(plan.direction), len(scene.goal_samples), float(motion.t_end),
-                               time.perf_counter() - start, static.success)
+                               ex.status.plan_s[0], planner.setup_s, plan.push_distance, plan.aperture,
+                               math.degrees(plan.direction), len(plan.predicted_motion), float(ex.t_end),
+                               time.perf_counter() - start, static.success, round(moved, 1), round(error, 1),
+                               plan)
 
 
 def capture_outline_W(region, X_Wh: np.ndarray, theta_hO: float, distance: float) -> np.ndarray:
@@ -162,10 +160,3 @@ def _caption(target: str, rgba: tuple, plan, n: int, static: bool) -> Caption:
          (f"capture region of this {100 * plan.push_distance:.0f} cm push: every sample starts inside it",
           REGION_RGBA),
          ("the palm centre's path during the push", PATH_RGBA), WORLD_FRAME))
-
-
-def _grasp_motion(world: WorldModel, target: str, plan, model: RobotPlanningModel) -> Motion:
-    """Home -> above the start (joint space) -> straight down -> the push -> the hand closes and
-    holds (:func:`drake_push.planning.grasp_motion.push_grasp_motion`)."""
-    width = 2 * float(world.object(target).type.footprint().bounding_radius)
-    return push_grasp_motion(plan, model, WAM_HOME, closed_preshape(width, plan.preshape)).motion

@@ -7,7 +7,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_push.core.errors import InputError
-from drake_push.core.robot_facts import Preshape
+from drake_push.core.robot_facts import HAND_PROXIMAL_JOINT_NAMES, HAND_SPREAD_JOINT_NAMES, Preshape
 from drake_push.plant.robot import WamBh280, set_hand
 
 
@@ -50,4 +50,16 @@ def desired_state_selector(plant: MultibodyPlant, instance, offset: int, n_total
         k = offset + joint.position_start() - start
         S[r, k] = 1.0
         S[rows + r, n_total + k] = 1.0
+    return S
+
+
+def preshape_selector(plant: MultibodyPlant, robot: WamBh280, offset: int, n_total: int) -> np.ndarray:
+    """Matrix (2, ``n_total``) taking the robot vector (``n_total`` positions, the hand's starting at
+    ``offset``, plant order) to the hand's preshape: spread, then proximal flex (rad) of finger 1
+    (what :class:`~drake_push.systems.rearrangement_source.RearrangedObjects` takes)."""
+    start = min(plant.get_joint(j).position_start() for j in plant.GetJointIndices(robot.hand)
+                if plant.get_joint(j).num_positions() > 0)
+    S = np.zeros((2, n_total))
+    for row, name in enumerate((HAND_SPREAD_JOINT_NAMES[0], HAND_PROXIMAL_JOINT_NAMES[0])):
+        S[row, offset + plant.GetJointByName(name, robot.hand).position_start() - start] = 1.0
     return S

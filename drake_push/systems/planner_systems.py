@@ -78,7 +78,9 @@ class Execution:
     a context shares it). ``trajectory``: the robot positions ``[arm, hand]`` over absolute time
     (None before the first plan); ``t_push``: when its push starts (s); ``planned``: the
     object poses X_WO the plan assumed; ``pushed``: push distance (m) executed by earlier pushes
-    (those cut short or backed off); ``push``/``grasp``: a push-grasp's feedback state and motion."""
+    (those cut short or backed off); ``push``/``grasp``: a push-grasp's feedback state and motion;
+    ``result``: what the planner returned (its plan, e.g. a
+    :class:`~drake_push.planning.grasp_plan.GraspPlan`), for those who draw or report it."""
 
     trajectory: PiecewisePolynomial | None = None
     status: PlanStatus = dc.field(default_factory=PlanStatus)
@@ -91,6 +93,7 @@ class Execution:
     push: FeedbackPush | None = None
     grasp: GraspMotion | None = None
     closed: Preshape | None = None
+    result: object | None = None
 
     def __deepcopy__(self, memo) -> Execution:
         return self  # immutable by convention: a context clone shares it
@@ -300,7 +303,8 @@ class StraightPushPlannerSystem(PlannerSystem):
         t_push = motion.times[motion.labels.index("push") - 1] if "push" in motion.labels else t
         return Execution(self._motion_trajectory(motion), PlanStatus(action="approach"), t_push=t_push,
                          t_push_end=t_push + float(plan.times[-1]), preshape=plan.preshape,
-                         planned={self._task.target: world.object(self._task.target).pose.copy()})
+                         planned={self._task.target: world.object(self._task.target).pose.copy()},
+                         result=plan)
 
 
 # --- push-grasp ------------------------------------------------------------------------------------
@@ -346,13 +350,15 @@ class PushGraspPlannerSystem(PlannerSystem):
     (or, at the push's planned end, when not every particle is captured). Without it the plan
     runs to its end (open loop). Before the push (either way), a new estimate of which the
     planned push captures less than ``replan_fraction`` makes it replan from the measured arm:
-    the plan's precondition.
+    the plan's precondition. With ``predict`` each plan (the execution's ``result``) also holds
+    its samples' predicted motion (``predicted_motion``), for drawing.
     """
 
     def __init__(self, planner: GraspPlanner, plant: MultibodyPlant, robot: WamBh280, *,
                  capture_fraction: float = 1.0, feedback: bool = False, replan_fraction: float = 0.5,
                  stop_fraction: float = STOP_FRACTION, max_replans: int = 2, n_samples: int = 50,
-                 speed: float = PUSH_SPEED, check_period: float = 0.04, seed: int = 0) -> None:
+                 speed: float = PUSH_SPEED, check_period: float = 0.04, seed: int = 0,
+                 predict: bool = False) -> None:
         super().__init__(plant, robot, check_period, max_replans=max_replans)
         self._planner = planner
         self._target = planner.target
@@ -360,6 +366,7 @@ class PushGraspPlannerSystem(PlannerSystem):
         self._feedback = bool(feedback)
         self._replan_fraction, self._stop_fraction = float(replan_fraction), float(stop_fraction)
         self._n_samples, self._speed, self._seed = int(n_samples), float(speed), int(seed)
+        self._predict = bool(predict)
         obj = planner.world.object(self._target)
         self._width = 2 * float(obj.type.footprint().bounding_radius)
         self._lag = self._speed * check_period + CONTACT_SLACK
@@ -400,7 +407,7 @@ class PushGraspPlannerSystem(PlannerSystem):
         others = {name: b.particles for name, b in estimates.beliefs.items() if name != self._target}
         scene = make_scene(_world_with(self._planner.world, estimates), self._target, goal_samples=goal,
                            obstacle_samples=others, seed=self._seed)
-        plan = plan_push_grasp(self._planner, scene, capture_fraction=self._fraction)
+        plan = plan_push_grasp(self._planner, scene, capture_fraction=self._fraction, predict=self._predict)
         if not plan.success:
             return self.hold(q_arm, preshape, t, PlanStatus(ok=False, reason=plan.reason))
         closed = closed_preshape(self._width, plan.preshape)
@@ -410,7 +417,7 @@ class PushGraspPlannerSystem(PlannerSystem):
         return Execution(self._motion_trajectory(grasp.motion), PlanStatus(action="approach"),
                          t_push=grasp.t_push, t_push_end=grasp.t_push + plan.push_distance / self._speed,
                          preshape=plan.preshape, planned={self._target: belief.mean()}, push=push,
-                         grasp=grasp, closed=closed)
+                         grasp=grasp, closed=closed, result=plan)
 
     def pushed(self, context: Context) -> float:
         """Push distance (m) executed so far: earlier pushes and the current one up to now."""
@@ -506,7 +513,8 @@ class ClutterGraspPlannerSystem(PlannerSystem):
         motion.hold(CLOSE_S, closed, label="close").hold(HOLD_S, label="hold")
         planned = {n: world.objects[n].pose.copy() for n in scene.names if world.objects[n].movable}
         return Execution(self._motion_trajectory(motion), PlanStatus(action="approach"), t_push=t_push,
-                         t_push_end=t_push + distance / self._speed, preshape=scene.preshape, planned=planned)
+                         t_push_end=t_push + distance / self._speed, preshape=scene.preshape, planned=planned,
+                         result=grasp)
 
 
 #: The remaining push's colour in replays.

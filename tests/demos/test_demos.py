@@ -115,3 +115,40 @@ def test_the_scenario_is_read_once(tmp_path, monkeypatch):
     demos.run_any_demo(path, tmp_path / "x.html")
     assert loads == [path] and seen["source"] == path
     assert seen["world"].scenario.task.push is not None
+
+
+def test_the_push_grasp_demo_plans_inside_the_diagram(tmp_path):
+    """The default demo's planner system plans at initialisation and drives the kinematic
+    station; the target, moved by the quasi-static pusher from the hand's motion, ends where the
+    plan predicts its nominal sample ends."""
+    from drake_push.demos import DEFAULT_SCENARIO
+    from drake_push.demos.push_grasp import run_push_grasp_demo
+    from drake_push.scenario.resolve import load_world
+
+    result = run_push_grasp_demo(load_world(DEFAULT_SCENARIO), tmp_path / "pg.html")
+    assert result.success and result.plan is not None and result.plan.success
+    assert result.target_moved_mm > 10.0, result  # the push moves it ...
+    assert result.target_error_mm < 2.0, result  # ... as the plan predicted
+
+
+def test_the_kinematic_straight_push_moves_only_the_target(demo_replay):
+    _, result = demo_replay
+    moved = result.object_displacement_mm
+    assert moved["target"] > 5.0, moved  # the quasi-static pusher moved it
+    assert all(v == 0.0 for k, v in moved.items() if k != "target"), moved
+
+
+def test_the_preshape_selector_reads_spread_and_flex_from_the_robot_vector():
+    import numpy as np
+    from pydrake.multibody.plant import MultibodyPlant
+
+    from drake_push.core.robot_facts import Preshape
+    from drake_push.plant.robot import add_wam_bh280
+    from drake_push.plant.trajectory import preshape_selector, robot_trajectory
+
+    plant = MultibodyPlant(0.0)
+    robot = add_wam_bh280(plant)
+    plant.Finalize()
+    for pre in (Preshape(0.0, 0.5), Preshape(0.7, 1.2)):
+        q = robot_trajectory(plant, robot, [0.0], np.zeros((1, 7)), [pre]).value(0.0).ravel()
+        np.testing.assert_allclose(preshape_selector(plant, robot, 7, len(q)) @ q, [pre.spread, pre.proximal])

@@ -82,19 +82,17 @@ return Object.keys(samples.children).sort((p, q) => p - q).map(k => {
 
 @pytest.fixture(scope="module")
 def push_grasp_replay(tmp_path_factory):
-    """The default push-grasp demo's replay, and the plan it shows (the demo is deterministic)."""
+    """The default push-grasp demo's replay, the plan it shows and a planner of the same scene."""
     from drake_push import DIAGRAMS_DIR
     from drake_push.demos.push_grasp import run_push_grasp_demo
-    from drake_push.planning.grasp_scene import make_scene
-    from drake_push.planning.push_grasp import GraspPlanner, plan_push_grasp
+    from drake_push.planning.push_grasp import GraspPlanner
     from drake_push.scenario.resolve import load_world
 
     world = load_world(DIAGRAMS_DIR / "push_grasp_clutter.yaml")
     html = tmp_path_factory.mktemp("push_grasp") / "push_grasp.html"
-    run_push_grasp_demo(world, html)
-    target = world.scenario.task.grasp_target
-    planner = GraspPlanner(world, target)
-    plan = plan_push_grasp(planner, make_scene(world, target, seed=0), predict=True)
+    result = run_push_grasp_demo(world, html)  # the plan its planner system made in the diagram
+    planner = GraspPlanner(world, world.scenario.task.grasp_target)
+    plan = result.plan
     return html, plan, planner
 
 
