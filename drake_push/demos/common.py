@@ -27,7 +27,7 @@ from drake_push.station import Station
 from drake_push.systems import ObjectPositionsOverride
 from drake_push.systems.held_objects import NOTHING
 from drake_push.systems.planner_io import ObjectEstimates
-from drake_push.systems.rearrangement_source import RearrangedObjects
+from drake_push.systems.rearrangement_source import EVERY, RearrangedObjects
 from drake_push.viz.meshcat_replay import Caption, recording
 
 
@@ -86,11 +86,12 @@ def add_estimates_source(builder: DiagramBuilder, estimates: ObjectEstimates, na
     return builder.AddNamedSystem(name, ConstantValueSource(AbstractValue.Make(estimates)))
 
 
-def pushed_objects(builder: DiagramBuilder, station: Station, robot_positions: OutputPort, pushed: str
-                   ) -> RearrangedObjects:
-    """Kinematic mode: ``pushed`` moves as the quasi-static model predicts from the hand's motion
-    (``robot_positions``: arm then hand, as the station takes them), the hand's footprint from its
-    current preshape; every other object stays. Wired into the station's object poses."""
+def pushed_objects(builder: DiagramBuilder, station: Station, robot_positions: OutputPort,
+                   pushed: str | None = None) -> RearrangedObjects:
+    """Kinematic mode: ``pushed`` (None: every object the hand meets) moves as the quasi-static
+    model predicts from the hand's motion (``robot_positions``: arm then hand, as the station takes
+    them), the hand's footprint from its current preshape; the others stay. Wired into the
+    station's object poses."""
     plant, robot = station.plant, station.robot
     objects = builder.AddNamedSystem("pushed_objects", RearrangedObjects(
         plant, robot, station.world, station.object_names,
@@ -101,7 +102,7 @@ def pushed_objects(builder: DiagramBuilder, station: Station, robot_positions: O
                                       MatrixGain(preshape_selector(plant, robot, n_arm, n)))
     builder.Connect(robot_positions, preshape.get_input_port())
     builder.Connect(preshape.get_output_port(), objects.GetInputPort("preshape"))
-    which = {"held": NOTHING, "pushed": station.object_names.index(pushed)}
+    which = {"held": NOTHING, "pushed": EVERY if pushed is None else station.object_names.index(pushed)}
     for port, index in which.items():
         source = builder.AddNamedSystem(f"pushed_objects_{port}", ConstantVectorSource([float(index)]))
         builder.Connect(source.get_output_port(), objects.GetInputPort(port))

@@ -67,10 +67,13 @@ TRACK_DAMPING = 1e-3
 #: The largest joint step (rad) of one Newton step: a bigger one means a near-singular posture,
 #: where the minimum-norm step is not what SNOPT's stay-close answer would be.
 TRACK_MAX_STEP = 0.15
-#: SNOPT's major iterations per IK solve. A reachable hand pose converges in a few ms (the
-#: rearrangement benchmark's 300 solves: at most 16 ms); an unreachable one ran to SNOPT's default
-#: 1000 iterations or its own infeasibility test, 30-50 ms each, most of a PickUp's placement
-#: search. With this limit the same solves succeed and a failure costs a fifth.
+#: SNOPT's major iterations per IK solve for models that ask for a limit (``ik_iterations``), such
+#: as rearrangement's: there a reachable hand pose converges in a few ms (the benchmark's 300
+#: solves: at most 16 ms) and an unreachable one ran to SNOPT's default 1000 iterations or its own
+#: infeasibility test, 30-50 ms each, most of a PickUp's placement search; with this limit the
+#: same solves succeed and a failure costs a fifth. Not the default: some reachable poses need
+#: more (the search demo's reach into the cabinet, whose limited solve failed and whose restart
+#: from a random seed then landed on another IK branch, a 3.5 rad joint jump along its path).
 IK_MAJOR_ITERATIONS = 100
 
 
@@ -79,10 +82,12 @@ class RobotPlanningModel:
 
     Builds a :class:`pydrake.planning.RobotDiagram` of ``world`` with every
     object welded at its current pose (planning happens for one arrangement at
-    a time) and the hand held at ``preshape``. Only the 7 arm joints vary.
+    a time) and the hand held at ``preshape``. Only the 7 arm joints vary. ``ik_iterations``:
+    a cap on SNOPT's major iterations per IK solve (see :data:`IK_MAJOR_ITERATIONS`).
     """
 
-    def __init__(self, world, preshape: Preshape = OPEN_HAND, include_objects: bool = True) -> None:
+    def __init__(self, world, preshape: Preshape = OPEN_HAND, include_objects: bool = True,
+                 ik_iterations: int | None = None) -> None:
         builder = RobotDiagramBuilder(time_step=0.0)
         self.robot: WamBh280 = add_plant_contents(builder.plant(), world, weld_objects=True,
                                                   include_objects=include_objects)
@@ -97,8 +102,9 @@ class RobotPlanningModel:
         self._q_hand = self.plant.GetPositions(self._plant_context, self.robot.hand).copy()
         self._checker: SceneGraphCollisionChecker | None = None
         self._snopt = SnoptSolver()
-        self._snopt_options = SolverOptions()
-        self._snopt_options.SetOption(SnoptSolver.id(), "Major iterations limit", IK_MAJOR_ITERATIONS)
+        self._snopt_options = SolverOptions()  # ik_iterations: SNOPT's major iterations (None: its default)
+        if ik_iterations is not None:
+            self._snopt_options.SetOption(SnoptSolver.id(), "Major iterations limit", int(ik_iterations))
         marker = np.zeros(self.plant.num_velocities())
         self.plant.SetVelocitiesInArray(self.robot.arm, np.ones(7), marker)
         self._arm_v = np.flatnonzero(marker)  # the arm's columns of the hand's Jacobian

@@ -34,6 +34,9 @@ from drake_push.planning.rearrangement.playback import Timeline
 from drake_push.plant.hand import hand_footprint
 from drake_push.systems.held_objects import NOTHING, planar_poses, pose_to_vector, vector_to_pose
 
+#: ``pushed`` for "every object the hand meets" (RearrangedObjects).
+EVERY = -2
+
 #: Heights of the hand's contact band are rounded to this (m), so footprints are cached.
 BAND_STEP = 0.005
 
@@ -104,15 +107,17 @@ class RearrangedObjects(LeafSystem):
 
     Input ``robot_positions`` (rad): arm then hand, as the station's ``robot_positions`` input
     takes them; the hand pose X_WH comes from them by forward kinematics of ``plant``. Inputs
-    ``held`` and ``pushed`` (size 1 each): object indices (in ``object_names``) or -1, e.g. from
-    :class:`RearrangementPlanSource`. Input ``preshape`` (size 2): spread and proximal (rad), for
+    ``held`` and ``pushed`` (size 1 each): object indices (in ``object_names``) or -1 (none), e.g.
+    from :class:`RearrangementPlanSource`; ``pushed`` may also be :data:`EVERY` (-2): the hand
+    pushes whichever objects it meets (each against the hand alone), as in a grasp through clutter.
+    Input ``preshape`` (size 2): spread and proximal (rad), for
     the hand's pushing footprint.
 
     State (discrete, updated every ``period`` s and on forced updates): per object [qw, qx, qy,
     qz, x, y, z] of X_WO (7 N), X_HO of the held object (7), the held index (1), the planar hand
     pose h (x m, y m, push direction rad) at the previous update (3) and whether it is valid (1).
     Each update first grasps or releases (a new ``held`` is grasped where it stands, a released
-    object stays where the hand left it), then pushes the ``pushed`` object (if not held) along
+    object stays where the hand left it), then pushes the ``pushed`` object(s) (if not held) along
     the hand's straight planar motion since the previous update, with the hand's footprint in
     the band of heights the object spans.
 
@@ -195,22 +200,28 @@ class RearrangedObjects(LeafSystem):
         hand = se2.from_transform(X_WH, axis=2)  # h: +x along the palm normal
         pushed = round(float(self.get_input_port(2).Eval(context)[0]))
         moved = x[m + 11] > 0.5 and not np.allclose(hand, x[m + 8:m + 11])
-        if pushed != NOTHING and pushed != wanted and moved:
-            if not 0 <= pushed < n:
-                raise InputError(f"RearrangedObjects: pushed = {pushed}, not an object index (0..{n - 1})")
+        if pushed != NOTHING and pushed != EVERY and not 0 <= pushed < n:
+            raise InputError(f"RearrangedObjects: pushed = {pushed}, not an object index (0..{n - 1}),"
+                             f" {NOTHING} or {EVERY}")
+        if pushed != NOTHING and moved:
             preshape = Preshape(*self.get_input_port(3).Eval(context))
-            pusher = self._pusher(pushed, preshape, X_WH.translation()[2])
-            if pusher is not None:
-                X = vector_to_pose(x[7 * pushed:7 * pushed + 7])
-                X_WO = np.array([*X.translation()[:2], RollPitchYaw(X.rotation()).yaw_angle()])
-                o = self._objects[pushed]
-                r = simulate_push(o.type.footprint(), pusher, np.stack([x[m + 8:m + 11], hand]), X_WO,
-                                  mu_c=self._mu[pushed], c=self._c[pushed], max_step=self._max_step)
-                x[7 * pushed:7 * pushed + 7] = pose_to_vector(se2.to_transform(r.final_poses[0],
-                                                                                X.translation()[2]))
+            for i in range(n) if pushed == EVERY else (pushed,):
+                if i != wanted:
+                    self._push(i, x, np.stack([x[m + 8:m + 11], hand]), preshape, X_WH.translation()[2])
         x[m + 8:m + 11] = hand
         x[m + 11] = 1.0
         discrete_state.set_value(self._state, x)
+
+    def _push(self, i: int, x: np.ndarray, path: np.ndarray, preshape: Preshape, palm_z: float) -> None:
+        """Object ``i``'s pose in the state vector ``x``, pushed along the planar hand ``path`` (2, 3)."""
+        pusher = self._pusher(i, preshape, palm_z)
+        if pusher is None:
+            return
+        X = vector_to_pose(x[7 * i:7 * i + 7])
+        X_WO = np.array([*X.translation()[:2], RollPitchYaw(X.rotation()).yaw_angle()])
+        r = simulate_push(self._objects[i].type.footprint(), pusher, path, X_WO, mu_c=self._mu[i],
+                          c=self._c[i], max_step=self._max_step)
+        x[7 * i:7 * i + 7] = pose_to_vector(se2.to_transform(r.final_poses[0], X.translation()[2]))
 
     def _calc_planar(self, context: Context, output: BasicVector) -> None:
         poses = self._poses(context, context.get_discrete_state(self._state).get_value())

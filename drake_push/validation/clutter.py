@@ -87,7 +87,7 @@ def execution_of(scene, grasp, speed: float = SPEED) -> Execution:
     return Execution(motion, push_end, obj_t, out, ev.X_Wh_end)
 
 
-def _hand_planar(plant, context, robot) -> np.ndarray:
+def hand_planar(plant, context, robot) -> np.ndarray:
     """The planar hand frame h (x, y, push direction) of the simulated hand."""
     X = robot.hand_frame.CalcPoseInWorld(context)
     zH = X.rotation().matrix()[:, 2]
@@ -95,7 +95,7 @@ def _hand_planar(plant, context, robot) -> np.ndarray:
     return np.array([p[0], p[1], math.atan2(zH[1], zH[0])])
 
 
-def _object_planar(plant, context, name: str) -> np.ndarray:
+def object_planar(plant, context, name: str) -> np.ndarray:
     X = plant.GetBodyByName(name).EvalPoseInWorld(context)
     return np.array([*X.translation()[:2], RollPitchYaw(X.rotation()).yaw_angle()])
 
@@ -131,7 +131,7 @@ def simulate_execution(scene, execution: Execution, meshcat=None, html: str | Pa
         start = time.perf_counter()
         simulator.AdvanceTo(execution.push_end_s)
         if mode == "physics":
-            out.update(_grasp_outcome(scene, execution, station, context))
+            out.update(grasp_outcome(scene, execution, station, context))
         simulator.AdvanceTo(execution.motion.t_end)
         out["sim_wall_s"] = time.perf_counter() - start
     out["moved_mm"] = _moved_mm(world, station, context, execution)
@@ -146,20 +146,20 @@ def _moved_mm(world, station, context, execution: Execution) -> dict[str, float]
     pc = station.plant.GetMyContextFromRoot(context)
     out = {}
     for name in station.object_names:
-        end = (_object_planar(station.plant, pc, name) if station.mode == "physics"
+        end = (object_planar(station.plant, pc, name) if station.mode == "physics"
                else execution.object_poses[name][-1])
         out[name] = round(1000 * float(np.hypot(*(end[:2] - world.objects[name].pose[:2]))), 1)
     return out
 
 
-def _grasp_outcome(scene, execution: Execution, station, context) -> dict:
+def grasp_outcome(scene, execution: Execution, station, context) -> dict:
     """The simulated grasp at the end of the push: the target in the hand frame, the hand's error
     from its planned pose, the grasp criterion, and each obstacle's error from its prediction."""
     plant, robot = station.plant, station.robot
     out: dict = {}
     pc = plant.GetMyContextFromRoot(context)
-    X_h = _hand_planar(plant, pc, robot)
-    target = _object_planar(plant, pc, scene.target)
+    X_h = hand_planar(plant, pc, robot)
+    target = object_planar(plant, pc, scene.target)
     out["target_in_hand"] = se2.relative(X_h, target[None])[0]
     out["hand_err_mm"] = 1000 * float(np.hypot(*(X_h[:2] - execution.hand_end[:2])))
     out["target_grasped"] = bool(scene.zone.grasped(out["target_in_hand"][None], scene.com)[0])
@@ -168,7 +168,7 @@ def _grasp_outcome(scene, execution: Execution, station, context) -> dict:
         if name == scene.target:
             continue
         predicted = execution.object_poses[name][-1]
-        errs[name] = 1000 * float(np.hypot(*(_object_planar(plant, pc, name)[:2] - predicted[:2])))
+        errs[name] = 1000 * float(np.hypot(*(object_planar(plant, pc, name)[:2] - predicted[:2])))
     out["obstacle_err_mm"] = errs
     return out
 

@@ -152,3 +152,20 @@ def test_the_preshape_selector_reads_spread_and_flex_from_the_robot_vector():
     for pre in (Preshape(0.0, 0.5), Preshape(0.7, 1.2)):
         q = robot_trajectory(plant, robot, [0.0], np.zeros((1, 7)), [pre]).value(0.0).ravel()
         np.testing.assert_allclose(preshape_selector(plant, robot, 7, len(q)) @ q, [pre.spread, pre.proximal])
+
+
+def test_the_clutter_grasp_demo_plans_inside_the_diagram(tmp_path):
+    """Kinematic: the obstacles the plan moves are moved by the quasi-static pusher from the
+    hand's motion and the others stay; physics: the same plan, executed from home by the planner
+    system, ends with the bottle grasped."""
+    from drake_push import DIAGRAMS_DIR
+    from drake_push.demos.clutter_grasp import run_clutter_demo
+    from drake_push.scenario.resolve import load_world
+
+    kin = run_clutter_demo(load_world(DIAGRAMS_DIR / "clutter_shelf.yaml"), tmp_path / "k.html")
+    planned = set(kin["moved"]) - {"target"}
+    assert planned, kin
+    assert all(kin["moved_mm"][n] > 10.0 for n in planned), kin
+    assert all(v == 0.0 for n, v in kin["moved_mm"].items() if n not in planned | {"target"}), kin
+    phys = run_clutter_demo(load_world(DIAGRAMS_DIR / "clutter_shelf_physics.yaml"), tmp_path / "p.html")
+    assert phys["mode"] == "physics" and phys["target_grasped"] is True, phys

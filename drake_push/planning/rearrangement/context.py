@@ -51,7 +51,7 @@ from drake_push.planning.volumes import (
     union,
 )
 from drake_push.plant.hand import hand_footprint
-from drake_push.plant.kinematics import RobotPlanningModel
+from drake_push.plant.kinematics import IK_MAJOR_ITERATIONS, RobotPlanningModel
 
 #: The hand's preshape while sweeping: the fingers flexed so their outer side is one long flat side.
 SWEEP_PRESHAPE = Preshape(0.0, 1.0)
@@ -197,7 +197,8 @@ class RearrangementContext:
         does not depend on the fingers, so any built model serves IK at any preshape).
         """
         if preshape not in self._models:
-            self._models[preshape] = RobotPlanningModel(self.fixed_world, preshape)
+            self._models[preshape] = RobotPlanningModel(self.fixed_world, preshape,
+                                                        ik_iterations=IK_MAJOR_ITERATIONS)
         return self._models[preshape]
 
     @property
