@@ -199,33 +199,3 @@ def run_bench(scenes: int = SCENES_PER_CATEGORY, seed: int = 0,
     return {"cells": cells_out, "checks": checks(cells_out), "capture_fraction": capture_fraction,
             "draws": draws, "particles": PARTICLES, "seed": seed, "scenes_dir": str(directory),
             "wall_s": time.perf_counter() - start, "rows": rows}
-
-
-def plot(out: dict, path: str | Path) -> Path:
-    """Success rate and mean executed push distance per cell, open loop beside feedback (Fig. 6.1's
-    point: the feedback push is shorter)."""
-    import matplotlib  # matplotlib loads only when a figure is drawn
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # matplotlib loads only when a figure is drawn
-
-    from drake_push.viz.figures import save_figure  # (reason: loads matplotlib)
-
-    cells = out["push_grasp"]["cells"]
-    names = list(dict.fromkeys(f"{c['clutter']}\nsigma{c['sigma']}" for c in cells))
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
-    for m, (mode, colour) in enumerate((("open_loop", "tab:orange"), ("feedback", "tab:blue"))):
-        by = {f"{c['clutter']}\nsigma{c['sigma']}": c for c in cells if c["mode"] == mode}
-        x = np.arange(len(names)) + (m - 0.5) * 0.38
-        for ax, key in zip(axes, ("success_rate", "push_distance_mean"), strict=True):
-            ax.bar(x, [by[n][key] or 0.0 if n in by else 0.0 for n in names], 0.38, color=colour,
-                   label=mode.replace("_", " "))
-    axes[0].set(ylabel="success rate over draws", ylim=(0, 1.05), title="object in the hand at the end")
-    axes[1].set(ylabel="executed push (m)", title="mean executed push distance")
-    for ax in axes:
-        ax.set_xticks(np.arange(len(names)), names)
-        ax.legend()
-    fig.tight_layout()
-    written = save_figure(fig, path)
-    plt.close(fig)
-    return written

@@ -402,7 +402,8 @@ def _feedback_args(parser: argparse.ArgumentParser) -> None:
                         help="rearrangement: further random scenes only planned per P (default %(default)s)")
     parser.add_argument("--rows", action="store_true", help="include the per-draw rows in the JSON")
     parser.add_argument("-o", "--plot", default=None, metavar="PNG",
-                        help="write a figure: success and executed push distance, open loop vs feedback")
+                        help="write a figure: push-grasp success and executed push, open loop vs feedback;"
+                        " rearrangement success, scenes solved and objects moved vs P")
 
 
 def _feedback_table(out: dict) -> str:
@@ -453,8 +454,10 @@ def _feedback_run(args: argparse.Namespace) -> int:
         if args.rows:
             part["runs"] = runs
         out["rearrangement"] = part
-    if plot is not None and "push_grasp" in out:
-        out["plot"] = str(pg_bench.plot(out, plot))
+    if plot is not None:
+        from drake_push.viz.feedback_plot import plot_feedback  # loaded on use: matplotlib is slow to load
+
+        out["plot"] = str(plot_feedback(out, plot))
     emit(out, args.json, _feedback_table)
     return 0
 
