@@ -24,12 +24,11 @@ from drake_push.core import se2
 from drake_push.core.errors import InputError
 from drake_push.core.world import WorldModel
 from drake_push.demos import scenario_name
-from drake_push.demos.common import route_object_positions
+from drake_push.demos.rearrangement import connect_rearrangement_planner
 from drake_push.scenario.rearrangement import rearrangement_task
 from drake_push.station import add_station
 from drake_push.systems.camera_estimator import CameraPoseEstimator, depth_camera_of, render_labels
 from drake_push.systems.rearrangement_planner import RearrangementPlannerSystem
-from drake_push.systems.rearrangement_source import RearrangedObjects
 from drake_push.viz.meshcat_replay import WORLD_FRAME, Caption, fresh_meshcat, recording
 
 #: The demo's acceptance probability (thesis ch. 7: below 1 the robot pushes and looks).
@@ -91,20 +90,10 @@ def build_feedback_diagram(world: WorldModel, truth: WorldModel, meshcat=None, *
     planner = builder.AddNamedSystem("planner", RearrangementPlannerSystem(
         world, plant, robot, names, goal_object, goal, planner=planner_name, goto=goto, p_leave=p_leave,
         seed=seed, budget_s=budget_s))
-    objects = builder.AddNamedSystem("rearranged_objects", RearrangedObjects(
-        plant, robot, truth, names, period=0.01))
+    connect_rearrangement_planner(builder, station, planner, truth)
     estimator = builder.AddNamedSystem("camera_estimator", CameraPoseEstimator(
         world, depth_camera_of(station.camera), render_labels(plant, station.scene_graph, names), seed=seed,
         prior_until=PRIOR_S))
-    builder.Connect(planner.GetOutputPort("robot_positions"), station.robot_positions_input)
-    builder.Connect(planner.GetOutputPort("robot_positions"), objects.GetInputPort("robot_positions"))
-    builder.Connect(planner.GetOutputPort("arm_position_command"),  # kinematic: the arm is where commanded
-                    planner.GetInputPort("measured_arm_positions"))
-    builder.Connect(planner.GetOutputPort("held"), objects.GetInputPort("held"))
-    builder.Connect(planner.GetOutputPort("pushed"), objects.GetInputPort("pushed"))
-    builder.Connect(planner.GetOutputPort("hand_preshape"), objects.GetInputPort("preshape"))
-    builder.Connect(objects.GetOutputPort("object_poses"), station.object_poses_input)
-    route_object_positions(builder, station, objects.GetOutputPort("object_positions"))
     builder.Connect(station.camera.label_image_output_port(), estimator.GetInputPort("label_image"))
     builder.Connect(station.camera.depth_image_32F_output_port(), estimator.GetInputPort("depth_image"))
     builder.Connect(estimator.GetOutputPort("object_estimates"), planner.GetInputPort("object_estimates"))

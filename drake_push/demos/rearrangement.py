@@ -25,14 +25,16 @@ from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import OPEN_HAND
 from drake_push.core.world import WorldModel
 from drake_push.demos import scenario_name
-from drake_push.demos.common import route_object_positions
+from drake_push.demos.common import add_estimates_source, route_object_positions
 from drake_push.planning.rearrangement.action import AwayGoal, InHand, PoseGoal, RearrangementPlan
 from drake_push.planning.rearrangement.playback import Timeline, rearrangement_motion
 from drake_push.plant.kinematics import RobotPlanningModel
 from drake_push.plant.robot import set_hand
 from drake_push.station import Station, add_station, connect_robot_trajectory
+from drake_push.systems.planner_io import ObjectEstimates
+from drake_push.systems.rearrangement_planner import RearrangementPlannerSystem
 from drake_push.systems.rearrangement_source import RearrangedObjects, RearrangementPlanSource
-from drake_push.viz.meshcat_replay import WORLD_FRAME, Caption, fresh_meshcat, recording
+from drake_push.viz.meshcat_replay import WORLD_FRAME, Caption, fresh_meshcat, recording, write_replay
 from drake_push.viz.rearrangement_replay import add_caption_overlay, animate_visibility, draw_reasoning
 
 #: An object counts as moved beyond these (m, rad).
@@ -90,6 +92,46 @@ def _diagram(world: WorldModel, plan: RearrangementPlan, mode: str, meshcat: Mes
     return builder.Build(), station, timeline, motion, objects
 
 
+def _planner_diagram(world: WorldModel, meshcat: Meshcat | None, seed: int, budget_s: float) -> tuple:
+    """The kinematic station driven by a :class:`RearrangementPlannerSystem` that plans the
+    scenario's task inside the diagram from the scenario's own poses and uncertainty (it reads no
+    estimates); returns (diagram, station, planner system, objects system)."""
+    from drake_push.scenario.rearrangement import rearrangement_task  # reason: on use
+
+    goal_object, goal, planner, goto = rearrangement_task(world)
+    builder = DiagramBuilder()
+    station = add_station(builder, world, meshcat, mode="kinematic")
+    system = builder.AddNamedSystem("rearrangement_planner", RearrangementPlannerSystem(
+        world, station.plant, station.robot, station.object_names, goal_object, goal, planner=planner,
+        goto=goto, seed=seed, budget_s=budget_s))
+    builder.Connect(add_estimates_source(builder, ObjectEstimates()).get_output_port(),
+                    system.GetInputPort("object_estimates"))
+    objects = connect_rearrangement_planner(builder, station, system, world)
+    return builder.Build(), station, system, objects
+
+
+def connect_rearrangement_planner(builder: DiagramBuilder, station: Station, system, truth: WorldModel
+                                  ) -> RearrangedObjects:
+    """Kinematic mode: ``system`` (a :class:`RearrangementPlannerSystem`) drives the station (its
+    arm command is the measured arm) and a :class:`RearrangedObjects` moving the objects of
+    ``truth`` (pushed by the quasi-static model, held with the hand), wired into the station's
+    object poses; returns that objects system."""
+    plant, robot = station.plant, station.robot
+    objects = builder.AddNamedSystem("rearranged_objects", RearrangedObjects(
+        plant, robot, truth, station.object_names,
+        period=min(truth.scenario.simulation.publish_period, 0.01)))
+    builder.Connect(system.GetOutputPort("robot_positions"), station.robot_positions_input)
+    builder.Connect(system.GetOutputPort("robot_positions"), objects.GetInputPort("robot_positions"))
+    builder.Connect(system.GetOutputPort("arm_position_command"),  # kinematic: the arm is where commanded
+                    system.GetInputPort("measured_arm_positions"))
+    builder.Connect(system.GetOutputPort("held"), objects.GetInputPort("held"))
+    builder.Connect(system.GetOutputPort("pushed"), objects.GetInputPort("pushed"))
+    builder.Connect(system.GetOutputPort("hand_preshape"), objects.GetInputPort("preshape"))
+    builder.Connect(objects.GetOutputPort("object_poses"), station.object_poses_input)
+    route_object_positions(builder, station, objects.GetOutputPort("object_positions"))
+    return objects
+
+
 def _final_poses(station: Station, context, objects) -> np.ndarray:
     """(N, 3) planar poses of the movable objects at the end, in ``station.object_names`` order."""
     if objects is not None:
@@ -135,34 +177,37 @@ def run_rearrangement(world: WorldModel, *, mode: str | None = None, html: str |
                       speeds: dict | None = None) -> RearrangementDemoResult:
     """Plan the scenario's rearrangement task (or take ``plan``), play it in the station in
     ``mode`` ("kinematic" or "physics"; default the scenario's ``object_mode``), record the
-    replay to ``html`` (None: no Meshcat) and report what moved. ``speeds``: keyword arguments
-    of :func:`rearrangement_motion` (joint_speed, hand_speed, push_speed, grip_s)."""
+    replay to ``html`` (None: no Meshcat) and report what moved. Kinematic without ``plan``: a
+    :class:`RearrangementPlannerSystem` plans inside the diagram at initialisation and plays its
+    plan; otherwise the plan (given, or planned first) plays from a
+    :class:`RearrangementPlanSource`. ``speeds``: keyword arguments of
+    :func:`rearrangement_motion` (joint_speed, hand_speed, push_speed, grip_s; the planner system
+    plays at the defaults)."""
     start = time.perf_counter()
     where = scenario_name(world, source)
     mode = mode or world.scenario.simulation.object_mode
     if mode not in ("kinematic", "physics"):
         raise InputError(f"{where}: mode must be 'kinematic' or 'physics', got {mode!r}")
-    planning_s = 0.0
-    if plan is None:
-        # The planners and the task are loaded on use: only a run without ``plan`` needs them.
-        from drake_push.planning.rearrangement.planners import plan_rearrangement  # reason: on use
-        from drake_push.scenario.rearrangement import rearrangement_task  # reason: on use
-        goal_object, goal, planner, goto = rearrangement_task(world)
-        t = time.perf_counter()
-        plan = plan_rearrangement(world, goal_object, goal, planner=planner, goto=goto, seed=seed,
-                                  budget_s=budget_s)
-        planning_s = time.perf_counter() - t
-        if not plan.success:
-            raise InputError(f"{where}: no rearrangement plan: {plan.reason}")
-    else:
-        planning_s = float(plan.timings.get("total", 0.0))
-    if not plan.steps:
-        raise InputError(f"{where}: the rearrangement plan has no actions to play")
     if html is not None:
         meshcat = fresh_meshcat(meshcat)
     elif meshcat is not None:
         meshcat.Delete()
-    diagram, station, timeline, motion, objects = _diagram(world, plan, mode, meshcat, dict(speeds or {}))
+    system = plan is None and mode == "kinematic"  # plan inside the diagram
+    if plan is None and not system:  # physics: plan first, then play the plan
+        # The planners and the task are loaded on use: only a run without ``plan`` needs them.
+        from drake_push.planning.rearrangement.planners import plan_rearrangement  # reason: on use
+        from drake_push.scenario.rearrangement import rearrangement_task  # reason: on use
+        goal_object, goal, planner, goto = rearrangement_task(world)
+        plan = plan_rearrangement(world, goal_object, goal, planner=planner, goto=goto, seed=seed,
+                                  budget_s=budget_s)
+        if not plan.success:
+            raise InputError(f"{where}: no rearrangement plan: {plan.reason}")
+    if system:
+        diagram, station, planner_system, objects = _planner_diagram(world, meshcat, seed, budget_s)
+    else:
+        if not plan.steps:
+            raise InputError(f"{where}: the rearrangement plan has no actions to play")
+        diagram, station, timeline, motion, objects = _diagram(world, plan, mode, meshcat, dict(speeds or {}))
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
     if mode == "physics":
@@ -170,21 +215,33 @@ def run_rearrangement(world: WorldModel, *, mode: str | None = None, html: str |
         station.plant.SetPositions(pc, station.robot.arm, motion.q_arm[0])
         p0 = motion.preshapes[0]
         set_hand(station.plant, pc, station.robot, p0.spread, p0.proximal)
-    if meshcat is not None:
-        draw_reasoning(meshcat, world, plan, timeline)
-    t_end = motion.t_end + SETTLE_S
-    caption = Caption(
-        f"{plan.planner} rearrangement to reach {plan.goal_object}",
-        ("During each action (listed bottom left) its planning step's reasoning is drawn:",),
-        (("negative goal region (NGR) the action's object must leave", (0.85, 0.1, 0.1, 0.25)),
-         ("the moved object's pose samples at the action's start (fainter) and end", (0.5, 0.5, 0.5, 0.3)),
-         WORLD_FRAME))
-    with recording(meshcat, html, caption) as replay:
+    with recording(meshcat) as _:
+        if system:
+            simulator.Initialize()  # the planner system plans here
+            state = planner_system.plan_state(planner_system.GetMyContextFromRoot(context))
+            if state.played is None:
+                raise InputError(f"{where}: no rearrangement plan: {state.status.reason}")
+            plan, timeline, planning_s = state.played.plan, state.played.timeline, state.status.plan_s[0]
+            if not plan.steps:
+                raise InputError(f"{where}: the rearrangement plan has no actions to play")
+            t_end = timeline.t_end + SETTLE_S
+        else:
+            planning_s, t_end = float(plan.timings.get("total", 0.0)), motion.t_end + SETTLE_S
+        if meshcat is not None:
+            draw_reasoning(meshcat, world, plan, timeline)
         simulator.AdvanceTo(t_end)
         if meshcat is not None:
             animate_visibility(meshcat, timeline)
-    if replay.path is not None:
-        add_caption_overlay(replay.path, timeline, f"{plan.planner} rearrangement of {plan.goal_object}")
+    path = None
+    if html is not None and meshcat is not None:
+        caption = Caption(
+            f"{plan.planner} rearrangement to reach {plan.goal_object}",
+            ("During each action (listed bottom left) its planning step's reasoning is drawn:",),
+            (("negative goal region (NGR) the action's object must leave", (0.85, 0.1, 0.1, 0.25)),
+             ("the moved object's pose samples at the action's start (fainter) and end",
+              (0.5, 0.5, 0.5, 0.3)), WORLD_FRAME))
+        path = write_replay(meshcat, html, caption)
+        add_caption_overlay(path, timeline, f"{plan.planner} rearrangement of {plan.goal_object}")
 
     initial = station.initial_object_poses().reshape(-1, 3)
     final = _final_poses(station, context, objects)
@@ -199,7 +256,7 @@ def run_rearrangement(world: WorldModel, *, mode: str | None = None, html: str |
     planned = list(dict.fromkeys([*plan.moved, *(i.object for i in (*timeline.pushes, *timeline.holds))]))
     return RearrangementDemoResult(
         scenario=str(source if source is not None else where),
-        html=str(replay.path) if replay.path is not None else None, mode=mode, planner=plan.planner,
+        html=str(path) if path is not None else None, mode=mode, planner=plan.planner,
         goal_object=plan.goal_object, goal=plan.goal.describe() if plan.goal is not None else "",
         goal_reached=_goal_reached(plan, world, station, context, final, timeline, objects),
         steps=list(timeline.captions), planned_to_move=planned, moved=moved,

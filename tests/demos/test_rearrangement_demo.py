@@ -99,3 +99,24 @@ def test_each_action_folder_is_visible_during_its_action(replay):
     assert keys["02"][-1][1] is True  # the last action's drawings stay at the end
     assert keys["01"][1][0] == pytest.approx(keys["00"][1][0])  # one shows as the other hides
     assert keys["02"][1][0] == pytest.approx(keys["01"][2][0])
+
+
+def test_the_scenario_demo_plans_inside_the_diagram(tmp_path):
+    """A rearrangement scenario's kinematic demo plans with its RearrangementPlannerSystem at
+    initialisation and plays that plan: Fig. 4.7's sweep of the box, then the can in the hand,
+    nothing moved that the plan did not allow; a scenario it cannot plan for is a one-line error."""
+    from drake_push import DIAGRAMS_DIR
+    from drake_push.demos.rearrangement import run_rearrangement_demo
+    from drake_push.scenario.resolve import load_world
+
+    path = DIAGRAMS_DIR / "rearrange_fig4_7.yaml"
+    r = run_rearrangement_demo(load_world(path), tmp_path / "r.html", source=path)
+    assert r.goal_reached is True and r.moved_unplanned == [] and r.planning_s > 0, r
+    assert any("sweep box" in s for s in r.steps) and "box" in r.moved, r.steps
+    assert (tmp_path / "r.html").exists()
+    text = path.read_text().replace("planner: pushing", "planner: pick_and_place")
+    assert text != path.read_text()
+    bad = tmp_path / "pnp.yaml"
+    bad.write_text(text)
+    with pytest.raises(InputError, match=r"^pnp\.yaml: no rearrangement plan: "):
+        run_rearrangement_demo(load_world(bad), tmp_path / "x.html", source=bad)
