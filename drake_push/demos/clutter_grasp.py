@@ -11,14 +11,19 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import WAM_HOME
 from drake_push.core.world import WorldModel
 from drake_push.demos import scenario_name
-from drake_push.demos.common import add_estimates_source, grasp_target, pushed_objects, start_arm
+from drake_push.demos.common import (
+    feed_estimates,
+    first_plan,
+    grasp_target,
+    known_poses,
+    pushed_objects,
+    start_arm,
+)
 from drake_push.planning.clutter_grasp import ClutterScene
 from drake_push.station import add_station, connect_planner
-from drake_push.systems.planner_io import ObjectEstimates
 from drake_push.systems.planner_systems import ClutterGraspPlannerSystem
 from drake_push.validation.clutter import execution_of, grasp_outcome, object_planar
 from drake_push.viz.meshcat_replay import WORLD_FRAME, Caption, fresh_meshcat, recording, write_replay
@@ -43,19 +48,14 @@ def run_clutter_demo(world: WorldModel, html: str | Path, meshcat=None, *,
     system = builder.AddNamedSystem("clutter_grasp_planner", ClutterGraspPlannerSystem(
         world, target, station.plant, station.robot, dbs=scene.dbs))
     connect_planner(builder, station, system)
-    known = ObjectEstimates.exact({name: obj.pose for name, obj in world.objects.items()})
-    builder.Connect(add_estimates_source(builder, known).get_output_port(),
-                    system.GetInputPort("object_estimates"))
+    feed_estimates(builder, system, known_poses(world))
     objects = pushed_objects(builder, station, system.GetOutputPort("robot_positions")) \
         if mode == "kinematic" else None
     simulator = Simulator(builder.Build())
     start_arm(simulator, station, WAM_HOME)
     out: dict = {}
     with recording(meshcat) as _:
-        simulator.Initialize()  # the planner system plans here
-        ex = system.execution(system.GetMyContextFromRoot(simulator.get_context()))
-        if not ex.status.ok:
-            raise InputError(f"{where}: no clutter-grasp: {ex.status.reason}")
+        ex = first_plan(simulator, system, where, "clutter-grasp")
         grasp = ex.result
         simulator.AdvanceTo(ex.t_push_end)
         if mode == "physics":

@@ -81,9 +81,28 @@ def scenario_estimates(world: WorldModel, seed: int = 0) -> ObjectEstimates:
     return ObjectEstimates(beliefs)
 
 
-def add_estimates_source(builder: DiagramBuilder, estimates: ObjectEstimates, name: str = "object_estimates"):
-    """A source of fixed :class:`ObjectEstimates` (an open-loop planner system's input)."""
-    return builder.AddNamedSystem(name, ConstantValueSource(AbstractValue.Make(estimates)))
+def feed_estimates(builder: DiagramBuilder, system, estimates: ObjectEstimates,
+                   name: str = "object_estimates"):
+    """A source of fixed :class:`ObjectEstimates` (an open-loop planner system's input) wired into
+    ``system``'s ``object_estimates`` input; returns the source."""
+    source = builder.AddNamedSystem(name, ConstantValueSource(AbstractValue.Make(estimates)))
+    builder.Connect(source.get_output_port(), system.GetInputPort("object_estimates"))
+    return source
+
+
+def known_poses(world: WorldModel) -> ObjectEstimates:
+    """Every object at its scenario pose, known exactly."""
+    return ObjectEstimates.exact({name: obj.pose for name, obj in world.objects.items()})
+
+
+def first_plan(simulator: Simulator, system, where: str, what: str):
+    """Initialises ``simulator`` (a planner system plans in its initialisation event) and returns
+    the system's execution; an InputError "``where``: no ``what``: <reason>" when it found none."""
+    simulator.Initialize()
+    ex = system.execution(system.GetMyContextFromRoot(simulator.get_context()))
+    if not ex.status.ok:
+        raise InputError(f"{where}: no {what}: {ex.status.reason}")
+    return ex
 
 
 def pushed_objects(builder: DiagramBuilder, station: Station, robot_positions: OutputPort,

@@ -14,10 +14,15 @@ from pydrake.systems.framework import DiagramBuilder
 
 from drake_push.capture.region import region_outline
 from drake_push.core import se2
-from drake_push.core.errors import InputError
 from drake_push.core.world import WorldModel
 from drake_push.demos import scenario_name
-from drake_push.demos.common import add_estimates_source, grasp_target, pushed_objects, scenario_estimates
+from drake_push.demos.common import (
+    feed_estimates,
+    first_plan,
+    grasp_target,
+    pushed_objects,
+    scenario_estimates,
+)
 from drake_push.planning.grasp_motion import PUSH_SPEED
 from drake_push.planning.grasp_scene import make_scene
 from drake_push.planning.push_grasp import GraspPlanner
@@ -89,15 +94,11 @@ def run_push_grasp_demo(world: WorldModel, html: str | Path, meshcat=None, seed:
     system = builder.AddNamedSystem("push_grasp_planner", PushGraspPlannerSystem(
         planner, station.plant, station.robot, n_samples=obj.samples, seed=seed, predict=True))
     connect_planner(builder, station, system)
-    estimates = add_estimates_source(builder, scenario_estimates(world, seed))
-    builder.Connect(estimates.get_output_port(), system.GetInputPort("object_estimates"))
+    feed_estimates(builder, system, scenario_estimates(world, seed))
     objects = pushed_objects(builder, station, system.GetOutputPort("robot_positions"), pushed=target)
     simulator = Simulator(builder.Build())
     with recording(meshcat) as _:
-        simulator.Initialize()  # the planner system plans here
-        ex = system.execution(system.GetMyContextFromRoot(simulator.get_context()))
-        if not ex.status.ok:
-            raise InputError(f"{where}: no push-grasp: {ex.status.reason}")
+        ex = first_plan(simulator, system, where, "push-grasp")
         plan = ex.result
         folders = draw_pose_samples(meshcat, obj.type, obj.z, plan.predicted_motion[:, 0], alpha=0.2,
                                     rgb=SAMPLE_RGB)

@@ -25,7 +25,7 @@ from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import OPEN_HAND
 from drake_push.core.world import WorldModel
 from drake_push.demos import scenario_name
-from drake_push.demos.common import add_estimates_source, route_object_positions
+from drake_push.demos.common import feed_estimates, route_object_positions
 from drake_push.planning.rearrangement.action import AwayGoal, InHand, PoseGoal, RearrangementPlan
 from drake_push.planning.rearrangement.playback import Timeline, rearrangement_motion
 from drake_push.plant.kinematics import RobotPlanningModel
@@ -104,8 +104,7 @@ def _planner_diagram(world: WorldModel, meshcat: Meshcat | None, seed: int, budg
     system = builder.AddNamedSystem("rearrangement_planner", RearrangementPlannerSystem(
         world, station.plant, station.robot, station.object_names, goal_object, goal, planner=planner,
         goto=goto, seed=seed, budget_s=budget_s))
-    builder.Connect(add_estimates_source(builder, ObjectEstimates()).get_output_port(),
-                    system.GetInputPort("object_estimates"))
+    feed_estimates(builder, system, ObjectEstimates())
     objects = connect_rearrangement_planner(builder, station, system, world)
     return builder.Build(), station, system, objects
 

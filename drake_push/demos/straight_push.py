@@ -22,9 +22,8 @@ from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import WAM_HOME
 from drake_push.core.world import WorldModel
 from drake_push.demos import scenario_name
-from drake_push.demos.common import add_estimates_source, pushed_objects, start_arm
+from drake_push.demos.common import feed_estimates, first_plan, known_poses, pushed_objects, start_arm
 from drake_push.station import add_station, connect_planner
-from drake_push.systems.planner_io import ObjectEstimates
 from drake_push.systems.planner_systems import StraightPushPlannerSystem
 from drake_push.viz.meshcat_replay import WORLD_FRAME, Caption, fresh_meshcat, recording, write_replay
 
@@ -66,9 +65,7 @@ def run_demo(world: WorldModel, html_path: str | Path, meshcat=None, *, source: 
     system = builder.AddNamedSystem("straight_push_planner", StraightPushPlannerSystem(
         world, push, station.plant, station.robot))
     connect_planner(builder, station, system)
-    known = ObjectEstimates.exact({name: obj.pose for name, obj in world.objects.items()})
-    builder.Connect(add_estimates_source(builder, known).get_output_port(),
-                    system.GetInputPort("object_estimates"))
+    feed_estimates(builder, system, known_poses(world))
     objects = None
     if mode == "kinematic":
         commands = system.GetOutputPort("robot_positions")
@@ -76,10 +73,7 @@ def run_demo(world: WorldModel, html_path: str | Path, meshcat=None, *, source: 
     simulator = Simulator(builder.Build())
     start_arm(simulator, station, WAM_HOME)
     with recording(meshcat) as _:
-        simulator.Initialize()  # the planner system plans here
-        ex = system.execution(system.GetMyContextFromRoot(simulator.get_context()))
-        if not ex.status.ok:
-            raise InputError(f"{where}: no feasible push: {ex.status.reason}")
+        ex = first_plan(simulator, system, where, "feasible push")
         simulator.AdvanceTo(ex.t_end)
     caption = Caption(
         f"Straight push of {push.target} ({mode} mode)",
