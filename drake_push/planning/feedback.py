@@ -9,8 +9,9 @@ asks the plan's capture region (precomputed once per plan; one vectorised query,
 for each particle's minimum push distance from there:
 
 * every particle (weight fraction at least ``stop_fraction``) captured by the rest of the
-  planned push: the push's end moves to the largest such distance (it never moves out again),
-  and the push stops when the hand reaches it ("stop");
+  planned push (``tolerance`` m more allowed): the push's end moves to the largest such distance
+  (never beyond the planned end, and it never moves out again), and the push stops when the
+  hand reaches it ("stop");
 * the captured weight below ``replan_fraction`` (or, at the push's planned end, below
   ``stop_fraction``): the belief has left what the remaining push can capture, so the hand
   backs off and the planner plans again from the belief ("replan");
@@ -62,6 +63,10 @@ class FeedbackPush:
     #: m a particle may sit inside the hand and still count as touching it: an estimate is an
     #: update old while the hand moves on, and contact is read within the sensors' distance.
     lag: float = 0.0
+    #: m a particle's needed push may exceed the remaining push and still count as captured by
+    #: it (for the replan and stop decisions; the stop point itself is the needed push): e.g. the
+    #: region's PUSH_MARGIN, the safety push its distances add beyond what the model needs.
+    tolerance: float = 0.0
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.replan_fraction <= self.stop_fraction <= 1.0:
@@ -89,7 +94,7 @@ class FeedbackPush:
         d = self.needed(s, particles)
         w = np.full(len(d), 1.0 / len(d)) if weights is None else np.asarray(weights, dtype=float)
         w = w / w.sum()
-        inside = d <= self.distance - s + 1e-9  # what the rest of the checked push captures
+        inside = d <= self.distance - s + self.tolerance + 1e-9  # what the rest of the push captures
         captured = float(w[inside].sum())
         needed = float(d[inside].max()) if inside.any() else math.nan
         end = self.end

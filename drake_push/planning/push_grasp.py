@@ -171,7 +171,8 @@ def plan_push_grasp(planner: GraspPlanner, scene: GraspScene, max_arm_tries: int
     preference) replaces the planner's own candidate directions. ``capture_fraction`` P in (0, 1]:
     a candidate passes the capture stage when its region holds at least P of the goal samples
     (thesis ch. 6.1: start a push that feedback will finish; 1 is the conservative Algorithm 1),
-    its push distance is the largest over the captured ones and only they count as pushed."""
+    its push distance is the shortest that captures that many (:func:`push_distance`), and only
+    the samples it captures count as pushed."""
     if not 0.0 < capture_fraction <= 1.0:
         raise InputError(f"capture fraction must be in (0, 1], got {capture_fraction}")
     start, cpu = time.perf_counter(), time.process_time()
@@ -250,6 +251,24 @@ class PlanarStages:
         return "ik", "push ends beyond the arm's reach", 0.0
 
 
+def push_distance(d: np.ndarray, capture_fraction: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """The push distance of candidates from their samples' minimum push distances ``d``
+    (..., n) (inf: not captured), and which samples (..., n) that push captures.
+
+    P = 1 (Algorithm 1): the largest over the samples, inf unless every one is captured. P < 1
+    (thesis ch. 6.1): the shortest push that captures ceil(P n) of them (the P-quantile of d),
+    not the largest over every capturable one: the feedback stops the push once the belief is
+    captured and backs off when it leaves what the push captures, so the plan need not sweep,
+    nor push the object, any farther."""
+    n = d.shape[-1]
+    if capture_fraction >= 1.0:
+        D = np.where(np.isfinite(d).all(axis=-1), d.max(axis=-1, initial=-np.inf), np.inf)
+        return D, np.isfinite(d)
+    need = max(1, math.ceil(capture_fraction * n - 1e-9))
+    D = np.partition(d, need - 1, axis=-1)[..., need - 1]
+    return D, d <= np.where(np.isfinite(D), D, -np.inf)[..., None]
+
+
 def planar_stages(planner: GraspPlanner, scene: GraspScene, directions: np.ndarray | None = None,
                   capture_fraction: float = 1.0) -> PlanarStages:
     """Back-off, capture, hand sweep, object sweep and reach of every candidate of
@@ -267,10 +286,9 @@ def planar_stages(planner: GraspPlanner, scene: GraspScene, directions: np.ndarr
         region = planner.regions[p]
         X_Wh0, X0, clear = lines.X_Wh0[pi], lines.X_h0O[pi], lines.clear[pi]
         d = region.min_push_distance(X0.reshape(-1, 3)).reshape(N, K, n)
-        inside = np.isfinite(d)
-        need = n if capture_fraction >= 1.0 else max(1, math.ceil(capture_fraction * n - 1e-9))
-        captured = clear & (inside.sum(axis=2) >= need)
-        D = np.where(captured, np.where(np.isfinite(d), d, 0.0).max(axis=2), np.nan)
+        D, inside = push_distance(d, capture_fraction)
+        captured = clear & np.isfinite(D)
+        D = np.where(captured, D, np.nan)
         stage = np.where(clear, np.where(captured, PLANAR_OK, OUTSIDE), BESIDE)
         hits = HitLog(scene.obstacle_names)
         # hand sweeps of the captured candidates
@@ -286,7 +304,8 @@ def planar_stages(planner: GraspPlanner, scene: GraspScene, directions: np.ndarr
             Ds = D[sel[:, 0], sel[:, 1]]
             env = region.envelope_of(Xs.reshape(-1, 3)).reshape(len(sel), n, 3)
             boxes = object_sweep_boxes(X_Wh0[sel[:, 0], sel[:, 1]], Xs, env, Ds, R).reshape(-1, 4, 2)
-            # an uncaptured sample (P < 1) is the feedback's to handle, not the sweep's
+            # a sample the planned push does not capture (P < 1) is the feedback's to handle
+            # (it backs off and replans when the belief goes there), not the sweep's
             moved = (pushed(Xs, lines.xc[pi][sel[:, 0], sel[:, 1]], Ds)
                      & inside[sel[:, 0], sel[:, 1]]).ravel()
             owner = np.repeat(np.arange(len(sel)), n)[moved]

@@ -31,6 +31,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 from pydrake.trajectories import PiecewisePolynomial
 
+from drake_push.capture.region import PUSH_MARGIN
 from drake_push.core.robot_facts import PUSH_PRESHAPE, WAM_HOME, Preshape
 from drake_push.core.world import WorldModel
 from drake_push.estimation.filters import Belief, systematic_resample
@@ -67,6 +68,13 @@ STOP_FRACTION = 0.95
 #: m a particle may overlap the measured hand and count as touching it, beyond the hand's motion
 #: over one check (the estimate it reads is an update old): the sensors read contact within 2 mm.
 CONTACT_SLACK = 0.003
+
+#: m a particle's needed push may exceed the remaining push and count as captured by it: the
+#: capture regions' PUSH_MARGIN, the safety push their distances add beyond what the quasi-static
+#: model needs. Without it, a plan made for a few samples (one, the mean, at sigma1) of a belief
+#: whose particles spread a millimetre captures about half of them, and the push is abandoned
+#: (backed off and replanned) for particles the model says it captures.
+CAPTURE_TOLERANCE = PUSH_MARGIN
 
 #: How far (m, rad) an estimate may move from the pose a plan was made for before the push starts.
 TOL_XY, TOL_THETA = 0.01, 0.1
@@ -406,7 +414,8 @@ class PushGraspPlannerSystem(PlannerSystem):
         closed = closed_preshape(self._width, plan.preshape)
         grasp = push_grasp_motion(plan, self._planner.models[plan.preshape], q_arm, closed, t, self._speed)
         push = FeedbackPush(self._planner.regions[plan.preshape], plan.X_Wh_start, plan.push_distance,
-                            self._stop_fraction, self._replan_fraction, lag=self._lag)
+                            self._stop_fraction, self._replan_fraction, lag=self._lag,
+                            tolerance=CAPTURE_TOLERANCE)
         return Execution(self._motion_trajectory(grasp.motion), PlanStatus(action="approach"),
                          t_push=grasp.t_push, t_push_end=grasp.t_push + plan.push_distance / self._speed,
                          preshape=plan.preshape, planned={self._target: belief.mean()}, push=push,

@@ -68,6 +68,40 @@ def test_fractions_are_checked(region):
         FeedbackPush(region, X_WH0, 0.3, stop_fraction=0.5, replan_fraction=0.6)
 
 
+def test_push_distance_of_a_fraction_is_its_quantile_not_the_longest_capturable():
+    from drake_push.planning.push_grasp import push_distance
+
+    d = np.array([[0.1, 0.4, np.inf, 0.2], [0.3, 0.1, 0.2, 0.05]])
+    D, inside = push_distance(d, 1.0)  # Algorithm 1: every sample, the longest push
+    np.testing.assert_allclose(D, [np.inf, 0.3])
+    np.testing.assert_array_equal(inside, np.isfinite(d))
+    D, inside = push_distance(d, 0.5)  # 2 of 4: the second shortest
+    np.testing.assert_allclose(D, [0.2, 0.1])
+    np.testing.assert_array_equal(inside, [[True, False, False, True], [False, True, False, True]])
+    D, _ = push_distance(d, 0.75)
+    np.testing.assert_allclose(D, [0.4, 0.2])
+    D, _ = push_distance(np.array([[np.inf, np.inf, 0.1]]), 0.5)  # 1 of 3 captured: not 2
+    assert not np.isfinite(D[0])
+
+
+def test_tolerance_keeps_a_push_whose_particles_need_a_little_more(region):
+    """Particles a few mm farther than the plan assumed need a few mm more push than is left:
+    without tolerance the push is abandoned at its end; with the regions' margin it stops there."""
+    from drake_push.capture.region import PUSH_MARGIN
+
+    exact = FeedbackPush(region, X_WH0, 0.0).needed(0.0, _ahead(0.2, n=1))[0]
+    particles = _ahead(0.203, n=10, spread=0.001)
+    strict = FeedbackPush(region, X_WH0, float(exact))
+    check, _ = strict.check(float(exact), particles)
+    assert check.action == feedback.REPLAN and check.captured < 0.5
+    tolerant = FeedbackPush(region, X_WH0, float(exact), tolerance=PUSH_MARGIN)
+    check, _ = tolerant.check(0.0, particles)
+    assert check.action == feedback.PUSH and check.captured == pytest.approx(1.0)
+    assert check.end == pytest.approx(exact)  # never beyond the planned end
+    check, _ = tolerant.check(float(exact), particles)
+    assert check.action == feedback.STOP
+
+
 def test_moved_beyond():
     X = np.array([0.7, 0.0, 0.1])
     assert not moved_beyond(X, X + np.array([0.005, 0.005, 0.05]), 0.01, 0.1)
@@ -95,7 +129,18 @@ def test_capture_fraction_accepts_a_push_for_part_of_the_samples():
     relaxed = plan_push_grasp(planner, scene, capture_fraction=0.6)
     assert relaxed.success, relaxed.reason
     d = planner.regions[relaxed.preshape].min_push_distance(se2.relative(relaxed.X_Wh_start, goal))
-    assert np.sum(np.isfinite(d)) >= 12 and relaxed.push_distance == pytest.approx(np.nanmax(np.where(
-        np.isfinite(d), d, np.nan)))
+    # the push is the shortest that captures 0.6 of the 20 samples (those at the pose), not the
+    # longest any capturable sample needs
+    assert np.sum(d <= relaxed.push_distance + 1e-9) >= 12
+    assert relaxed.push_distance == pytest.approx(np.sort(d)[11])
     with pytest.raises(InputError, match="capture fraction"):
         plan_push_grasp(planner, scene, capture_fraction=0.0)
+    # 12 samples at the pose and 8 of them 8 cm farther along the preferred (radial) direction:
+    # Algorithm 1 pushes on for the far ones; P = 0.6 plans the push the near ones need
+    u = pose[:2] / np.linalg.norm(pose[:2])
+    far = np.vstack([np.repeat(pose[None], 12, axis=0),
+                     np.repeat(pose[None] + [*(0.08 * u), 0.0], 8, axis=0)])
+    scene = make_scene(world, "target", goal_samples=far)
+    strict, relaxed = plan_push_grasp(planner, scene), plan_push_grasp(planner, scene, capture_fraction=0.6)
+    assert strict.success and relaxed.success
+    assert relaxed.push_distance < strict.push_distance - 0.05

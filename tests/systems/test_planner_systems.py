@@ -204,3 +204,32 @@ def test_clutter_grasp_plans_from_the_estimates(world, station):
     simulator.AdvanceTo(0.15)
     status = _status(system, context)
     assert not status.ok and status.reason and status.replans == 1 and status.action == "hold"
+
+
+
+def test_particles_needing_a_little_more_push_than_planned_make_no_replan(world, planner, station):
+    """Particles that need 3 mm more push than the plan's (as a plan from one sample, the mean at
+    sigma1, sees the filter's particles a millimetre around it): within the regions' margin, so
+    neither the precondition before the push nor the push's end makes it back off and replan."""
+    from drake_push.systems.planner_systems import PushGraspPlannerSystem
+
+    system = PushGraspPlannerSystem(planner, station.plant, station.robot, feedback=True)
+    simulator, context = _start(system, ObjectEstimates({"target": _spread(world.object("target").pose)},
+                                                        stamp=0))
+    own = system.GetMyContextFromRoot(context)
+    ex = system.execution(own)
+    D = ex.push.distance
+    xs = np.linspace(0.0, 0.5, 5001)  # along the push line from the hand's start
+    d = ex.push.needed(0.0, se2.compose(ex.push.X_Wh0, np.column_stack([xs, 0 * xs, 0 * xs])))
+    x = xs[np.flatnonzero(np.isfinite(d) & (d > D + 0.003))[0]]
+    X = se2.compose(ex.push.X_Wh0, np.column_stack([np.full(10, x), np.linspace(-5e-4, 5e-4, 10),
+                                                   np.zeros(10)]))
+    need = ex.push.needed(0.0, X)
+    assert np.all((need > D) & (need < D + 0.006))  # not captured by the planned push, nearly
+    for stamp, t in ((1, 0.5), (2, ex.t_push + 0.05)):  # before the push, then during it
+        simulator.AdvanceTo(t)
+        system.GetInputPort("object_estimates").FixValue(context, AbstractValue.Make(
+            ObjectEstimates({"target": _belief(X)}, stamp=stamp)))
+    simulator.AdvanceTo(ex.t_push_end + 0.2)
+    status = _status(system, context)
+    assert status.ok and status.replans == 0 and status.action in ("close", "done"), status
