@@ -36,7 +36,8 @@ from drake_push.bench.push_grasp import THESIS, inside_samples, write_scene
 from drake_push.bench.settings import CLUTTER, SCENES_PER_CATEGORY
 from drake_push.core.errors import InputError
 from drake_push.core.uncertainty import sigma_level
-from drake_push.planning.push_grasp import GraspPlanner
+from drake_push.planning.grasp_candidates import N_DIRECTIONS
+from drake_push.planning.push_grasp import OFFSETS, GraspPlanner
 from drake_push.runner import run_cases
 from drake_push.scenario.resolve import load_world
 from drake_push.validation.feedback_grasp import (
@@ -72,13 +73,15 @@ class Case:
     modes: tuple[str, ...] = MODES
     capture_fraction: float = CAPTURE_FRACTION
     particles: int = PARTICLES
+    n_directions: int | None = None  # the search space of both modes (None: the planner's)
+    offsets: tuple[float, ...] | None = None
 
 
 def run_scene(case: Case) -> list[dict]:
     """Every mode and draw of one scene at its levels: one row per draw (or one per mode that
     found no first plan)."""
     world = load_world(case.path)
-    full = GraspPlanner(world, "target")
+    full = GraspPlanner(world, "target", n_directions=case.n_directions, offsets=case.offsets)
     pose = world.object("target").pose
     rows = []
     for sigma in case.sigmas:
@@ -95,8 +98,8 @@ def run_scene(case: Case) -> list[dict]:
                              "plan_s": [plan.planning_s]})
                 continue
             planner = full if mode == "open_loop" else GraspPlanner(  # the filter's preshape only
-                world, "target", proximals=(plan.preshape.proximal,),
-                models={plan.preshape: full.models[plan.preshape]})
+                world, "target", proximals=(plan.preshape.proximal,), n_directions=case.n_directions,
+                offsets=case.offsets, models={plan.preshape: full.models[plan.preshape]})
             for k, truth in enumerate(truths):
                 trial = run_trial(world, "target", planner, prior, truth, feedback=mode == "feedback",
                                   capture_fraction=fraction, seed=case.seed + k, plan_seed=case.seed,
@@ -179,8 +182,11 @@ def parse_cells(texts: list[str] | None) -> tuple[tuple[str, int], ...]:
 def run_bench(scenes: int = SCENES_PER_CATEGORY, seed: int = 0,
               scenes_dir: str | Path = "out/push_grasp_scenes", workers: int = 1, dask: str | None = None,
               cells: tuple[tuple[str, int], ...] = CELLS,
-              draws: int = DRAWS, capture_fraction: float = CAPTURE_FRACTION, first_scene: int = 0) -> dict:
-    """The push-grasp half of the feedback benchmark: ``{"cells": [...], "checks": {...}, ...}``."""
+              draws: int = DRAWS, capture_fraction: float = CAPTURE_FRACTION, first_scene: int = 0,
+              n_directions: int | None = None, offsets: tuple[float, ...] | None = None) -> dict:
+    """The push-grasp half of the feedback benchmark: ``{"cells": [...], "checks": {...}, ...}``.
+    ``n_directions`` and ``offsets``: the search space of both modes (as ``bench push-grasp``'s
+    ``--directions`` / ``--offsets``; None: the planner's default)."""
     if not 0.0 < capture_fraction <= 1.0:
         raise InputError(f"--capture-fraction must be in (0, 1], got {capture_fraction}")
     start = time.perf_counter()
@@ -190,7 +196,7 @@ def run_bench(scenes: int = SCENES_PER_CATEGORY, seed: int = 0,
         sigmas = tuple(s for c, s in cells if c == clutter)
         if sigmas:
             cases += [Case(clutter, i, seed, str(write_scene(clutter, i, directory, seed)), sigmas, draws,
-                           capture_fraction=capture_fraction)
+                           capture_fraction=capture_fraction, n_directions=n_directions, offsets=offsets)
                       for i in range(first_scene, first_scene + scenes)]
     results = run_cases(run_scene, cases, workers=workers, dask_address=dask,
                         desc="feedback push-grasp scenes")
@@ -198,6 +204,7 @@ def run_bench(scenes: int = SCENES_PER_CATEGORY, seed: int = 0,
     cells_out = summarise(rows)
     return {"cells": cells_out, "checks": checks(cells_out), "capture_fraction": capture_fraction,
             "draws": draws, "particles": PARTICLES, "seed": seed, "scenes_dir": str(directory),
+            "search": {"directions": n_directions or N_DIRECTIONS, "offsets": list(offsets or OFFSETS)},
             "wall_s": time.perf_counter() - start, "rows": rows}
 
 

@@ -392,6 +392,10 @@ def _feedback_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--capture-fraction", type=float_in(0.0, 1.0, "", lo_open=True), default=None,
                         help="push-grasp: fraction P of the samples the feedback plan must capture "
                              "(default 0.7)")
+    parser.add_argument("--directions", type=int, default=None,
+                        help="push-grasp: pushing directions searched in both modes (default: the planner's)")
+    parser.add_argument("--offsets", type=float, nargs=2, metavar=("MAX", "STEP"), default=None,
+                        help="push-grasp: lateral offsets searched in both modes: 0, +-STEP, ... +-MAX (m)")
     parser.add_argument("--scenes-dir", default="out/push_grasp_scenes",
                         help="where the generated scenario YAML files go (default %(default)s)")
     parser.add_argument("--fig-draws", type=int_in(0, 1000), default=5,
@@ -414,7 +418,9 @@ def _feedback_table(out: dict) -> str:
                 "replans_mean"]
         lines += [f"push-grasp with contact feedback (P = {pg['capture_fraction']:g}, {pg['draws']} draws "
                   "per scene, Drake physics)", format_table(pg["cells"], cols), "",
-                  format_goals(pg["checks"]), f"wall {pg['wall_s']:.1f} s"]
+                  format_goals(pg["checks"]),
+                  f"search: {pg['search']['directions']} directions, offsets {pg['search']['offsets']} m; "
+                  f"wall {pg['wall_s']:.1f} s"]
     r = out.get("rearrangement") or {}
     if r.get("rows"):
         lines += ["", f"rearrangement with feedback, random set: {len(r['random_scenes'])} scenes executed, "
@@ -438,8 +444,13 @@ def _feedback_run(args: argparse.Namespace) -> int:
     if args.only != "rearrangement":
         scenes_dir = output_dir(args.scenes_dir, "--scenes-dir")
         fraction = pg_bench.CAPTURE_FRACTION if args.capture_fraction is None else args.capture_fraction
+        from drake_push.bench.push_grasp import search_offsets  # loaded on use
+
+        if args.directions is not None and not 1 <= args.directions <= 360:
+            raise InputError(f"--directions must be in [1, 360], got {args.directions}")
+        offsets = search_offsets(*args.offsets) if args.offsets else None
         pg = pg_bench.run_bench(args.scenes, args.seed, scenes_dir, args.workers, args.dask, cells,
-                                args.draws, fraction)
+                                args.draws, fraction, n_directions=args.directions, offsets=offsets)
         if not args.rows:
             pg.pop("rows")
         out["push_grasp"] = pg

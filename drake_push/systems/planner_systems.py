@@ -354,7 +354,8 @@ class PushGraspPlannerSystem(PlannerSystem):
     (or, at the push's planned end, when not every particle is captured). Without it the plan
     runs to its end (open loop). Before the push (either way), a new estimate of which the
     planned push captures less than ``replan_fraction`` makes it replan from the measured arm:
-    the plan's precondition.
+    the plan's precondition. ``replan_fraction`` is at most ``capture_fraction`` (a plan for P
+    of the samples would otherwise fail its own precondition).
     """
 
     def __init__(self, planner: GraspPlanner, plant: MultibodyPlant, robot: WamBh280, *,
@@ -366,7 +367,9 @@ class PushGraspPlannerSystem(PlannerSystem):
         self._target = planner.target
         self._fraction = float(capture_fraction)
         self._feedback = bool(feedback)
-        self._replan_fraction, self._stop_fraction = float(replan_fraction), float(stop_fraction)
+        # a plan that captures P of the belief must not fail its own precondition (P < replan_fraction)
+        self._replan_fraction = min(float(replan_fraction), self._fraction)
+        self._stop_fraction = float(stop_fraction)
         self._n_samples, self._speed, self._seed = int(n_samples), float(speed), int(seed)
         obj = planner.world.object(self._target)
         self._width = 2 * float(obj.type.footprint().bounding_radius)

@@ -41,3 +41,22 @@ def test_cells_are_checked():
     proc = subprocess.run([sys.executable, "-m", "drake_push.cli", "bench", "feedback", "--cells", "lots:2"],
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2 and proc.stderr.strip().count("\n") == 0 and "CLUTTER:SIGMA" in proc.stderr
+
+
+def test_search_space_options_reach_both_modes(tmp_path, monkeypatch):
+    seen = []
+    real = bench.GraspPlanner
+
+    def spy(*args, **kw):
+        seen.append((kw.get("n_directions"), kw.get("offsets")))
+        return real(*args, **kw)
+
+    monkeypatch.setattr(bench, "GraspPlanner", spy)
+    out = bench.run_bench(scenes=1, cells=(("high", 3),), draws=1, scenes_dir=tmp_path, n_directions=4,
+                          offsets=(0.0, 0.01, -0.01))
+    assert out["search"] == {"directions": 4, "offsets": [0.0, 0.01, -0.01]}
+    assert seen and all(s == (4, (0.0, 0.01, -0.01)) for s in seen)
+    cmd = [sys.executable, "-m", "drake_push.cli", "bench", "feedback", "--only", "push_grasp",
+           "--directions", "0"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and "--directions" in proc.stderr

@@ -233,3 +233,28 @@ def test_particles_needing_a_little_more_push_than_planned_make_no_replan(world,
     simulator.AdvanceTo(ex.t_push_end + 0.2)
     status = _status(system, context)
     assert status.ok and status.replans == 0 and status.action in ("close", "done"), status
+
+
+def test_a_plan_for_a_fraction_below_the_replan_fraction_keeps_its_own_precondition(
+        world, planner, station):
+    """P = 0.3 of a belief in three clusters 0.3 m apart (8, 6 and 6 of 20 particles) plans a push
+    that captures one of them (0.3 or 0.4, below the default replan fraction 0.5): the same
+    belief, estimated again before the push, must not make it replan."""
+    from drake_push.systems.planner_systems import PushGraspPlannerSystem
+
+    pose = world.object("target").pose
+    X = np.vstack([np.repeat(pose[None], 8, axis=0), np.repeat(pose[None] + [0.0, 0.3, 0.0], 6, axis=0),
+                   np.repeat(pose[None] - [0.0, 0.3, 0.0], 6, axis=0)])
+    system = PushGraspPlannerSystem(planner, station.plant, station.robot, feedback=True,
+                                    capture_fraction=0.3)
+    simulator, context = _start(system, ObjectEstimates({"target": _belief(X)}, stamp=0))
+    own = system.GetMyContextFromRoot(context)
+    ex = system.execution(own)
+    assert _status(system, context).ok
+    check, _ = ex.push.check(0.0, X)
+    assert 0.3 <= check.captured < 0.5
+    simulator.AdvanceTo(0.5)
+    system.GetInputPort("object_estimates").FixValue(context, AbstractValue.Make(
+        ObjectEstimates({"target": _belief(X)}, stamp=1)))
+    simulator.AdvanceTo(1.0)
+    assert _status(system, context).replans == 0
