@@ -274,48 +274,73 @@ def planar_stages(planner: GraspPlanner, scene: GraspScene, directions: np.ndarr
     """Back-off, capture, hand sweep, object sweep and reach of every candidate of
     ``planner``'s search space (or of its ``directions`` only), vectorised over directions,
     offsets and goal samples (per preshape one capture-region query, one batch of swept-hand
-    and one of swept-object overlap tests). ``capture_fraction``: see :func:`plan_push_grasp`."""
+    and one of swept-object overlap tests). ``capture_fraction``: see :func:`plan_push_grasp`;
+    below 1, a candidate takes the longest push that captures every capturable sample where its
+    sweeps and reach allow it (the most the plan itself captures), else the P-quantile push
+    (:func:`push_distance`: what the feedback needs to start with)."""
     lines = candidate_lines(planner, scene, directions, allow_beside=capture_fraction < 1.0)
     dirs = lines.directions
     N, K = len(dirs), len(lines.offsets)
     n = len(scene.goal_samples)
-    R = scene.target_type.footprint().bounding_radius
-    z = scene.support_z + scene.push_height
     out: dict[str, list] = {k: [] for k in ("d", "D", "stage", "hits")}
     for pi, p in enumerate(planner.preshapes):
-        region = planner.regions[p]
-        X_Wh0, X0, clear = lines.X_Wh0[pi], lines.X_h0O[pi], lines.clear[pi]
-        d = region.min_push_distance(X0.reshape(-1, 3)).reshape(N, K, n)
+        X0, clear = lines.X_h0O[pi], lines.clear[pi]
+        d = planner.regions[p].min_push_distance(X0.reshape(-1, 3)).reshape(N, K, n)
         D, inside = push_distance(d, capture_fraction)
         captured = clear & np.isfinite(D)
         D = np.where(captured, D, np.nan)
         stage = np.where(clear, np.where(captured, PLANAR_OK, OUTSIDE), BESIDE)
         hits = HitLog(scene.obstacle_names)
-        # hand sweeps of the captured candidates
-        sel = np.argwhere(stage == PLANAR_OK)
-        if len(sel) and scene._tree is not None:
-            groups = planner.swept[p].world(X_Wh0[sel[:, 0], sel[:, 1]], D[sel[:, 0], sel[:, 1]])
-            hit = record_hits(scene, polygon_hits(scene, groups), len(sel), hits, sel)
-            stage[sel[hit, 0], sel[hit, 1]] = HAND_HIT
-        # object sweeps of those the hand's sweep missed
-        sel = np.argwhere(stage == PLANAR_OK)
-        if len(sel) and scene._tree is not None:
-            Xs = X0[sel[:, 0], sel[:, 1]]  # (M, n, 3)
-            Ds = D[sel[:, 0], sel[:, 1]]
-            env = region.envelope_of(Xs.reshape(-1, 3)).reshape(len(sel), n, 3)
-            boxes = object_sweep_boxes(X_Wh0[sel[:, 0], sel[:, 1]], Xs, env, Ds, R).reshape(-1, 4, 2)
-            # a sample the planned push does not capture (P < 1) is the feedback's to handle
-            # (it backs off and replans when the belief goes there), not the sweep's
-            moved = (pushed(Xs, lines.xc[pi][sel[:, 0], sel[:, 1]], Ds)
-                     & inside[sel[:, 0], sel[:, 1]]).ravel()
-            owner = np.repeat(np.arange(len(sel)), n)[moved]
-            pairs = polygon_hits(scene, [boxes[moved]], [owner])
-            hit = record_hits(scene, pairs, len(sel), hits, sel)
-            stage[sel[hit, 0], sel[hit, 1]] = OBJECT_HIT
-        # reach of both ends of the hand path
-        reach = planner.reachable(X_Wh0[..., :2], X_Wh0[..., 2], np.where(np.isfinite(D), D, 0.0), z)
-        stage = np.where((stage == PLANAR_OK) & ~reach, UNREACHABLE, stage)
+        if capture_fraction < 1.0:
+            finite = np.isfinite(d)
+            longest = np.where(captured, np.where(finite, d, -np.inf).max(axis=2), np.nan)
+            long_stage = _sweep_stages(planner, scene, lines, pi, longest, finite, stage.copy(),
+                                       HitLog(scene.obstacle_names))
+            ok = long_stage == PLANAR_OK
+            stage = np.where(ok, BESIDE, stage)  # settled: kept out of the quantile's tests
+            stage = _sweep_stages(planner, scene, lines, pi, D, inside, stage, hits)
+            stage = np.where(ok, PLANAR_OK, stage)
+            D = np.where(ok, longest, D)
+        else:
+            stage = _sweep_stages(planner, scene, lines, pi, D, inside, stage, hits)
         for key, val in zip(out, (d, D, stage, hits), strict=True):
             out[key].append(val)
     return PlanarStages(planner, dirs, lines.offsets, lines.X_Wh0, lines.X_h0O,
                         order=lines.order(len(planner.preshapes)), **out)
+
+
+def _sweep_stages(planner: GraspPlanner, scene: GraspScene, lines, pi: int, D: np.ndarray, inside: np.ndarray,
+                  stage: np.ndarray, hits: HitLog) -> np.ndarray:
+    """The hand sweep, object sweep and reach stages of preshape ``pi``'s candidates still at
+    PLANAR_OK in ``stage`` (N, K), for push distances D (N, K) that capture the samples
+    ``inside`` (N, K, n); returns the updated stage codes (hits logged in ``hits``)."""
+    p = planner.preshapes[pi]
+    X_Wh0, X0 = lines.X_Wh0[pi], lines.X_h0O[pi]
+    n = X0.shape[2]
+    R = scene.target_type.footprint().bounding_radius
+    z = scene.support_z + scene.push_height
+    stage = stage.copy()
+    # hand sweeps of the captured candidates
+    sel = np.argwhere(stage == PLANAR_OK)
+    if len(sel) and scene._tree is not None:
+        groups = planner.swept[p].world(X_Wh0[sel[:, 0], sel[:, 1]], D[sel[:, 0], sel[:, 1]])
+        hit = record_hits(scene, polygon_hits(scene, groups), len(sel), hits, sel)
+        stage[sel[hit, 0], sel[hit, 1]] = HAND_HIT
+    # object sweeps of those the hand's sweep missed
+    sel = np.argwhere(stage == PLANAR_OK)
+    if len(sel) and scene._tree is not None:
+        Xs = X0[sel[:, 0], sel[:, 1]]  # (M, n, 3)
+        Ds = D[sel[:, 0], sel[:, 1]]
+        env = planner.regions[p].envelope_of(Xs.reshape(-1, 3)).reshape(len(sel), n, 3)
+        boxes = object_sweep_boxes(X_Wh0[sel[:, 0], sel[:, 1]], Xs, env, Ds, R).reshape(-1, 4, 2)
+        # a sample the planned push does not capture (P < 1) is the feedback's to handle
+        # (it backs off and replans when the belief goes there), not the sweep's
+        moved = (pushed(Xs, lines.xc[pi][sel[:, 0], sel[:, 1]], Ds)
+                 & inside[sel[:, 0], sel[:, 1]]).ravel()
+        owner = np.repeat(np.arange(len(sel)), n)[moved]
+        pairs = polygon_hits(scene, [boxes[moved]], [owner])
+        hit = record_hits(scene, pairs, len(sel), hits, sel)
+        stage[sel[hit, 0], sel[hit, 1]] = OBJECT_HIT
+    # reach of both ends of the hand path
+    reach = planner.reachable(X_Wh0[..., :2], X_Wh0[..., 2], np.where(np.isfinite(D), D, 0.0), z)
+    return np.where((stage == PLANAR_OK) & ~reach, UNREACHABLE, stage)

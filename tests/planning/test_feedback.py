@@ -135,12 +135,26 @@ def test_capture_fraction_accepts_a_push_for_part_of_the_samples():
     assert relaxed.push_distance == pytest.approx(np.sort(d)[11])
     with pytest.raises(InputError, match="capture fraction"):
         plan_push_grasp(planner, scene, capture_fraction=0.0)
-    # 12 samples at the pose and 8 of them 8 cm farther along the preferred (radial) direction:
-    # Algorithm 1 pushes on for the far ones; P = 0.6 plans the push the near ones need
+    # 12 samples at the pose and 8 farther along the preferred (radial) direction. 8 cm farther:
+    # the longest push, every sample captured, is free, and P = 0.6 takes it as Algorithm 1 does.
+    # 35 cm farther: that push ends beyond the arm's reach (P = 1 finds no plan), and P = 0.6
+    # plans the shorter push the near ones need, leaving the far ones to the feedback.
     u = pose[:2] / np.linalg.norm(pose[:2])
-    far = np.vstack([np.repeat(pose[None], 12, axis=0),
-                     np.repeat(pose[None] + [*(0.08 * u), 0.0], 8, axis=0)])
-    scene = make_scene(world, "target", goal_samples=far)
-    strict, relaxed = plan_push_grasp(planner, scene), plan_push_grasp(planner, scene, capture_fraction=0.6)
-    assert strict.success and relaxed.success
-    assert relaxed.push_distance < strict.push_distance - 0.05
+    line = GraspPlanner(world, "target", with_arm=False, proximals=(0.5,), offsets=(0.0,))
+    radial = np.array([math.atan2(u[1], u[0])])  # the one line through both clusters
+    for far, reach in ((0.08, True), (0.35, False)):
+        goal = np.vstack([np.repeat(pose[None], 12, axis=0),
+                          np.repeat(pose[None] + [*(far * u), 0.0], 8, axis=0)])
+        scene = make_scene(world, "target", goal_samples=goal)
+        strict = plan_push_grasp(line, scene, directions=radial)
+        relaxed = plan_push_grasp(line, scene, directions=radial, capture_fraction=0.6)
+        assert relaxed.success and strict.success == reach, (strict.reason, relaxed.reason)
+        d = line.regions[relaxed.preshape].min_push_distance(se2.relative(relaxed.X_Wh_start, goal))
+        assert np.all(np.isfinite(d))
+        if reach:
+            assert relaxed.push_distance == pytest.approx(strict.push_distance)
+            assert np.all(d <= relaxed.push_distance + 1e-9)
+        else:
+            assert "reach" in strict.reason
+            assert relaxed.push_distance == pytest.approx(np.sort(d)[11])
+            assert np.sum(d <= relaxed.push_distance + 1e-9) == 12
