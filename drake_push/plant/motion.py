@@ -163,6 +163,15 @@ def approach_from_above(model: RobotPlanningModel, q_home: np.ndarray, X_start: 
         X_above = RigidTransform(X_start.rotation(), X_start.translation() + np.array([0.0, 0.0, lift]))
         down = model.straight_path(X_above, [0.0, 0.0, -1.0], lift, step=step, q_seed=q_start,
                                    max_joint_step=max_joint_step)
+        if down.success and not _joins(down.q[-1], q_start, max_joint_step):
+            # The path down found another arm posture (e.g. the wrist turned over) at the bottom:
+            # joining it to q_start would swing the arm through the scene in one step. Plan it
+            # upwards from q_start instead, so that it ends on the plan's own posture.
+            up = model.straight_path(X_start, [0.0, 0.0, 1.0], lift, step=step, q_seed=q_start,
+                                     max_joint_step=max_joint_step)
+            down = dc.replace(up, q=up.q[::-1]) if up.success and _joins(up.q[0], q_start, max_joint_step) \
+                else dc.replace(down, success=False, reason="the descent ends on another arm posture than "
+                                "the plan's first configuration")
         if down.success:
             descent = np.vstack([down.q[:-1], q_start[None]])  # joins the plan's first q exactly
             break
@@ -178,6 +187,11 @@ def approach_from_above(model: RobotPlanningModel, q_home: np.ndarray, X_start: 
             return Approach(False, f"approach collides (segment {bad} of the move from home)",
                             transfer, descent, lift)
     return Approach(True, "", transfer, descent, lift)
+
+
+def _joins(q: np.ndarray, q_start: np.ndarray, max_joint_step: float) -> bool:
+    """Whether ``q`` is within one path step (``max_joint_step`` rad per joint) of ``q_start``."""
+    return bool(np.max(np.abs(np.asarray(q, float) - q_start)) <= max_joint_step)
 
 
 def plan_motion(approach: Approach, preshape: Preshape, duration: float,
