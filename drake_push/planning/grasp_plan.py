@@ -42,6 +42,8 @@ class GraspPlan(PlanResult):
     failures: dict[str, int] = dc.field(default_factory=dict)
     #: predicted motion of the goal object's samples: (n, k, 3) X_WO along the push
     predicted_motion: np.ndarray | None = None
+    #: the fraction of the goal samples the plan's capture region had to hold (1: all of them)
+    capture_fraction: float = 1.0
 
     @property
     def planning_cpu_s(self) -> float:

@@ -201,10 +201,41 @@ def plan_push_grasp(planner: GraspPlanner, scene: GraspScene, max_arm_tries: int
                 per_direction[chunk[di]] += 1
                 continue
             plan = found_plan("pg", planner.apertures, cand, D, X_Wh0, arm_plan, n, arm, fails, start, cpu)
+            plan.capture_fraction = float(capture_fraction)
             if predict:
                 plan.predicted_motion = predict_motion(planner, scene, plan)
             return plan
     return fails.failed_plan("pg", "push-grasp", n, arm, start, cpu)
+
+
+#: The capture fractions :func:`plan_relaxed` tries, most conservative first, down to its floor.
+RELAXED_FRACTIONS = (1.0, 0.85, 0.7, 0.5, 0.3)
+
+
+def relaxed_fractions(floor: float) -> tuple[float, ...]:
+    """RELAXED_FRACTIONS at or above ``floor``, then ``floor`` itself: the capture fractions
+    :func:`plan_relaxed` tries, in order."""
+    if not 0.0 < floor <= 1.0:
+        raise InputError(f"capture fraction must be in (0, 1], got {floor}")
+    return tuple(dict.fromkeys([*(f for f in RELAXED_FRACTIONS if f >= floor - 1e-9), float(floor)]))
+
+
+def plan_relaxed(planner: GraspPlanner, scene: GraspScene, capture_fraction: float = 1.0, **kwargs
+                 ) -> GraspPlan:
+    """:func:`plan_push_grasp` at the largest capture fraction of :func:`relaxed_fractions`
+    (``capture_fraction``: the floor) that finds a plan (thesis ch. 6.1: relax the constraint that
+    the capture region hold all the uncertainty only as far as a plan needs, and let feedback
+    finish the push). The conservative plan (every sample captured) wins wherever there is one;
+    a push for fewer of the samples is started only where none captures more. The plan's
+    ``capture_fraction`` says which fraction found it; its timings are those of every call."""
+    plans = []
+    for fraction in relaxed_fractions(capture_fraction):
+        plans.append(plan_push_grasp(planner, scene, capture_fraction=fraction, **kwargs))
+        if plans[-1].success:
+            break
+    plan = plans[-1]
+    plan.timings = {k: sum(p.timings.get(k, 0.0) for p in plans) for k in ("total", "cpu")}
+    return plan
 
 
 #: Stage codes of :class:`PlanarStages` (the arm comes after PLANAR_OK).

@@ -53,7 +53,7 @@ from drake_push.planning.grasp_motion import (
     push_grasp_motion,
 )
 from drake_push.planning.grasp_scene import make_scene
-from drake_push.planning.push_grasp import GraspPlanner, plan_push_grasp
+from drake_push.planning.push_grasp import GraspPlanner, plan_push_grasp, plan_relaxed
 from drake_push.planning.push_task import PushTask
 from drake_push.planning.straight_push import plan_straight_push, straight_push_motion
 from drake_push.plant.motion import Motion, approach_from_above, plan_motion
@@ -345,8 +345,9 @@ class PushGraspPlannerSystem(PlannerSystem):
     Ports as :class:`PlannerSystem`, and ``push_line``: during a push, the palm centre's place on
     the push line and the push's current end (x, y, x, y in W, m; nan otherwise), what
     :class:`RemainingPushVisualizer` draws. The plan's capture region must hold ``capture_fraction``
-    of the samples (1: the conservative planner). With ``feedback``, every ``check_period`` s
-    during the push a new estimate is tested against the plan's capture region
+    of the samples (1: the conservative planner); with ``relax``, the largest fraction down to it
+    that finds a plan (:func:`~drake_push.planning.push_grasp.plan_relaxed`). With ``feedback``,
+    every ``check_period`` s during the push a new estimate is tested against the plan's capture region
     (:class:`~drake_push.planning.feedback.FeedbackPush`, at the measured hand's place on the
     line): the push stops, closes and holds as soon as every particle is captured (``stop_fraction``
     of the weight), and backs off along its own path and replans (at most
@@ -354,21 +355,22 @@ class PushGraspPlannerSystem(PlannerSystem):
     (or, at the push's planned end, when not every particle is captured). Without it the plan
     runs to its end (open loop). Before the push (either way), a new estimate of which the
     planned push captures less than ``replan_fraction`` makes it replan from the measured arm:
-    the plan's precondition. ``replan_fraction`` is at most ``capture_fraction`` (a plan for P
-    of the samples would otherwise fail its own precondition).
+    the plan's precondition. A plan's replan fraction is at most the fraction that found it (a
+    plan for P of the samples would otherwise fail its own precondition).
     """
 
     def __init__(self, planner: GraspPlanner, plant: MultibodyPlant, robot: WamBh280, *,
                  capture_fraction: float = 1.0, feedback: bool = False, replan_fraction: float = 0.5,
                  stop_fraction: float = STOP_FRACTION, max_replans: int = 2, n_samples: int = 50,
-                 speed: float = PUSH_SPEED, check_period: float = 0.04, seed: int = 0) -> None:
+                 speed: float = PUSH_SPEED, check_period: float = 0.04, seed: int = 0,
+                 relax: bool = True) -> None:
         super().__init__(plant, robot, check_period, max_replans=max_replans)
+        self._relax = bool(relax)
         self._planner = planner
         self._target = planner.target
         self._fraction = float(capture_fraction)
         self._feedback = bool(feedback)
-        # a plan that captures P of the belief must not fail its own precondition (P < replan_fraction)
-        self._replan_fraction = min(float(replan_fraction), self._fraction)
+        self._replan_fraction = float(replan_fraction)
         self._stop_fraction = float(stop_fraction)
         self._n_samples, self._speed, self._seed = int(n_samples), float(speed), int(seed)
         obj = planner.world.object(self._target)
@@ -411,14 +413,16 @@ class PushGraspPlannerSystem(PlannerSystem):
         others = {name: b.particles for name, b in estimates.beliefs.items() if name != self._target}
         scene = make_scene(_world_with(self._planner.world, estimates), self._target, goal_samples=goal,
                            obstacle_samples=others, seed=self._seed)
-        plan = plan_push_grasp(self._planner, scene, capture_fraction=self._fraction)
+        plan = (plan_relaxed if self._relax else plan_push_grasp)(self._planner, scene,
+                                                                  capture_fraction=self._fraction)
         if not plan.success:
             return self.hold(q_arm, preshape, t, PlanStatus(ok=False, reason=plan.reason))
         closed = closed_preshape(self._width, plan.preshape)
         grasp = push_grasp_motion(plan, self._planner.models[plan.preshape], q_arm, closed, t, self._speed)
+        # a plan for P of the belief must not fail its own precondition (P below the replan fraction)
         push = FeedbackPush(self._planner.regions[plan.preshape], plan.X_Wh_start, plan.push_distance,
-                            self._stop_fraction, self._replan_fraction, lag=self._lag,
-                            tolerance=CAPTURE_TOLERANCE)
+                            self._stop_fraction, min(self._replan_fraction, plan.capture_fraction),
+                            lag=self._lag, tolerance=CAPTURE_TOLERANCE)
         return Execution(self._motion_trajectory(grasp.motion), PlanStatus(action="approach"),
                          t_push=grasp.t_push, t_push_end=grasp.t_push + plan.push_distance / self._speed,
                          preshape=plan.preshape, planned={self._target: belief.mean()}, push=push,
@@ -447,7 +451,7 @@ class PushGraspPlannerSystem(PlannerSystem):
         decision, push = ex.push.check(s_hand, belief.particles, belief.weights)
         can_replan = decision.action == feedback.REPLAN and ex.status.replans < self._max_replans
         if t < ex.t_push:  # the precondition: the planned push still captures enough of the belief
-            if decision.captured < self._replan_fraction and ex.status.replans < self._max_replans:
+            if decision.captured < ex.push.replan_fraction and ex.status.replans < self._max_replans:
                 return self.replan(ex, estimates, self._measured.Eval(context), t)
             return dc.replace(ex, stamp=estimates.stamp)
         if not self._feedback:

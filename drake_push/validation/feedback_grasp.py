@@ -37,7 +37,7 @@ from drake_push.estimation.observation import SensorNoise
 from drake_push.estimation.trial import EstimationConfig, build_models
 from drake_push.planning.grasp_motion import APPROACH_S, DESCEND_S
 from drake_push.planning.grasp_scene import make_scene
-from drake_push.planning.push_grasp import GraspPlanner, plan_push_grasp
+from drake_push.planning.push_grasp import GraspPlanner, plan_relaxed
 from drake_push.plant.hand import hand_footprint
 from drake_push.station import Station, add_station, connect_planner
 from drake_push.systems.contact_sensors import ContactSensors
@@ -216,4 +216,4 @@ def first_plan(planner: GraspPlanner, world: WorldModel, target: str, prior: Bel
     the filter's models)."""
     rng = np.random.default_rng([seed, 0])
     scene = make_scene(world, target, goal_samples=planning_samples(prior, n_samples, rng), seed=seed)
-    return plan_push_grasp(planner, scene, capture_fraction=capture_fraction)
+    return plan_relaxed(planner, scene, capture_fraction=capture_fraction)

@@ -158,3 +158,40 @@ def test_capture_fraction_accepts_a_push_for_part_of_the_samples():
             assert "reach" in strict.reason
             assert relaxed.push_distance == pytest.approx(np.sort(d)[11])
             assert np.sum(d <= relaxed.push_distance + 1e-9) == 12
+
+
+def test_relaxed_planning_takes_the_largest_fraction_that_finds_a_plan():
+    """plan_relaxed: the conservative plan where there is one (identical to Algorithm 1's), else
+    the first of the relaxed fractions that plans; the floor itself is always tried."""
+    from drake_push.bench.push_grasp import scene_dict
+    from drake_push.planning.grasp_scene import make_scene
+    from drake_push.planning.push_grasp import GraspPlanner, plan_push_grasp, plan_relaxed, relaxed_fractions
+    from drake_push.scenario.resolve import build_world
+    from drake_push.scenario.schema import dumps_scenario, loads_scenario
+
+    assert relaxed_fractions(1.0) == (1.0,)
+    assert relaxed_fractions(0.6) == (1.0, 0.85, 0.7, 0.6)
+    assert relaxed_fractions(0.3) == (1.0, 0.85, 0.7, 0.5, 0.3)
+    with pytest.raises(InputError, match="capture fraction"):
+        relaxed_fractions(0.0)
+    world = build_world(loads_scenario(dumps_scenario(scene_dict("none", 0))))
+    planner = GraspPlanner(world, "target", with_arm=False, proximals=(0.5,))
+    pose = world.object("target").pose
+    near = make_scene(world, "target", goal_samples=np.repeat(pose[None], 5, axis=0))
+    strict, relaxed = plan_push_grasp(planner, near), plan_relaxed(planner, near, capture_fraction=0.3)
+    assert strict.success and relaxed.success and relaxed.capture_fraction == 1.0
+    assert relaxed.push_distance == strict.push_distance and relaxed.direction == strict.direction
+    # 12 of 20 samples at the pose and 4 + 4 at 0.3 m along x and y: no push captures them all
+    # nor 0.85 of them; one captures 0.7 (the near ones and one far cluster)
+    goal = np.vstack([np.repeat(pose[None], 12, axis=0), np.repeat(pose[None] + [0.3, 0.0, 0.0], 4, axis=0),
+                      np.repeat(pose[None] + [0.0, 0.3, 0.0], 4, axis=0)])
+    scene = make_scene(world, "target", goal_samples=goal)
+    relaxed = plan_relaxed(planner, scene, capture_fraction=0.6)
+    assert relaxed.success and relaxed.capture_fraction == 0.7
+    for fraction in relaxed_fractions(0.6):
+        plan = plan_push_grasp(planner, scene, capture_fraction=fraction)
+        if fraction > relaxed.capture_fraction:
+            assert not plan.success
+        elif fraction == relaxed.capture_fraction:
+            assert plan.success and plan.push_distance == relaxed.push_distance
+    assert not plan_relaxed(planner, scene, capture_fraction=1.0).success

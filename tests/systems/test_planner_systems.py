@@ -246,7 +246,7 @@ def test_a_plan_for_a_fraction_below_the_replan_fraction_keeps_its_own_precondit
     X = np.vstack([np.repeat(pose[None], 8, axis=0), np.repeat(pose[None] + [0.0, 0.3, 0.0], 6, axis=0),
                    np.repeat(pose[None] - [0.0, 0.3, 0.0], 6, axis=0)])
     system = PushGraspPlannerSystem(planner, station.plant, station.robot, feedback=True,
-                                    capture_fraction=0.3)
+                                    capture_fraction=0.3, relax=False)  # P = 0.3 exactly
     simulator, context = _start(system, ObjectEstimates({"target": _belief(X)}, stamp=0))
     own = system.GetMyContextFromRoot(context)
     ex = system.execution(own)
