@@ -104,3 +104,37 @@ def test_approach_falls_back_to_a_joint_move():
     motion = plan_motion(plain, PUSH_PRESHAPE, 2.0, 1.0)
     assert motion.times == [0.0, 3.0]  # the joint move takes the descent's time too
     assert isinstance(plain, Approach)
+
+
+def test_a_descent_ending_on_another_posture_is_planned_upwards_from_the_plan():
+    """A path down whose bottom is another arm posture than the plan's first configuration (a
+    wrist turned over: joining it would swing the arm in one step) is replaced by the path up
+    from that configuration; where neither joins, a lower lift is tried."""
+    q = np.full(7, 0.2)
+    flipped = q + np.array([0, 0, 0, 0, 3.0, 3.0, 0])
+
+    class Model:  # down: ends flipped; up: starts at q, unless ``up_ok`` is False
+        def __init__(self, up_ok: bool) -> None:
+            self.up_ok, self.calls = up_ok, []
+
+        def straight_path(self, X, direction, distance, **kwargs):
+            self.calls.append((float(direction[2]), distance))
+            path = np.linspace(q, q + 0.1, 4)  # up: from the plan's configuration
+            if direction[2] < 0:  # down: every step small, the last one on the other posture
+                return PathResult(True, np.linspace(flipped + 0.1, flipped, 4), [])
+            if not self.up_ok and distance > 0.06:
+                return PathResult(False, path[:1], [], "joint jump", 1)
+            return PathResult(True, path, [])
+
+    X = push_hand_pose([0.6, 0, 0.85], 0.0)
+    up = Model(True)
+    approach = approach_from_above(up, WAM_HOME, X, q, lifts=(0.15, 0.05), max_joint_step=0.3)
+    assert approach.success and approach.lift == 0.15 and up.calls == [(-1.0, 0.15), (1.0, 0.15)]
+    np.testing.assert_array_equal(approach.descent[-1], q)
+    assert np.max(np.abs(np.diff(approach.descent, axis=0))) <= 0.3  # no jump at the bottom
+    np.testing.assert_allclose(approach.descent[0], q + 0.1)  # the top of the path up
+    low = Model(False)
+    approach = approach_from_above(low, WAM_HOME, X, q, lifts=(0.15, 0.05), max_joint_step=0.3)
+    assert approach.success and approach.lift == 0.05
+    none = approach_from_above(Model(False), WAM_HOME, X, q, lifts=(0.15,), max_joint_step=0.3)
+    assert not none.success and "another arm posture" in none.reason
