@@ -86,7 +86,8 @@ class Execution:
     a context shares it). ``trajectory``: the robot positions ``[arm, hand]`` over absolute time
     (None before the first plan); ``t_push``: when its push starts (s); ``planned``: the
     object poses X_WO the plan assumed; ``pushed``: push distance (m) executed by earlier pushes
-    (those cut short or backed off); ``push``/``grasp``: a push-grasp's feedback state and motion."""
+    (those cut short or backed off); ``push``/``grasp``: a push-grasp's feedback state and motion;
+    ``may_replan``: whether the feedback may abandon the push for a new plan."""
 
     trajectory: PiecewisePolynomial | None = None
     status: PlanStatus = dc.field(default_factory=PlanStatus)
@@ -99,6 +100,7 @@ class Execution:
     push: FeedbackPush | None = None
     grasp: GraspMotion | None = None
     closed: Preshape | None = None
+    may_replan: bool = True
 
     def __deepcopy__(self, memo) -> Execution:
         return self  # immutable by convention: a context clone shares it
@@ -350,9 +352,12 @@ class PushGraspPlannerSystem(PlannerSystem):
     every ``check_period`` s during the push a new estimate is tested against the plan's capture region
     (:class:`~drake_push.planning.feedback.FeedbackPush`, at the measured hand's place on the
     line): the push stops, closes and holds as soon as every particle is captured (``stop_fraction``
-    of the weight), and backs off along its own path and replans (at most
-    ``max_replans`` times) when less than ``replan_fraction`` of the belief is still capturable
-    (or, at the push's planned end, when not every particle is captured). Without it the plan
+    of the weight), and, for a plan made for a fraction P < 1 of the samples, backs off along
+    its own path and replans (at most ``max_replans`` times) when less than ``replan_fraction``
+    of the belief is still capturable (or, at the push's planned end, when not every particle is
+    captured); where that replan finds no plan, the push goes on to its planned end and closes. A
+    plan that captures every sample is never abandoned (its own push is the open-loop promise;
+    feedback only stops it early). Without it the plan
     runs to its end (open loop). Before the push (either way), a new estimate of which the
     planned push captures less than ``replan_fraction`` makes it replan from the measured arm:
     the plan's precondition. A plan's replan fraction is at most the fraction that found it (a
@@ -426,7 +431,7 @@ class PushGraspPlannerSystem(PlannerSystem):
         return Execution(self._motion_trajectory(grasp.motion), PlanStatus(action="approach"),
                          t_push=grasp.t_push, t_push_end=grasp.t_push + plan.push_distance / self._speed,
                          preshape=plan.preshape, planned={self._target: belief.mean()}, push=push,
-                         grasp=grasp, closed=closed)
+                         grasp=grasp, closed=closed, may_replan=plan.capture_fraction < 1.0)
 
     def pushed(self, context: Context) -> float:
         """Push distance (m) executed so far: earlier pushes and the current one up to now."""
@@ -449,7 +454,8 @@ class PushGraspPlannerSystem(PlannerSystem):
         s_hand = s if t < ex.t_push else float(np.clip(
             self.measured_progress(ex, self._measured.Eval(context)), 0.0, ex.push.distance))
         decision, push = ex.push.check(s_hand, belief.particles, belief.weights)
-        can_replan = decision.action == feedback.REPLAN and ex.status.replans < self._max_replans
+        can_replan = (decision.action == feedback.REPLAN and ex.status.replans < self._max_replans
+                      and ex.may_replan)
         if t < ex.t_push:  # the precondition: the planned push still captures enough of the belief
             if decision.captured < ex.push.replan_fraction and ex.status.replans < self._max_replans:
                 return self.replan(ex, estimates, self._measured.Eval(context), t)
@@ -465,12 +471,13 @@ class PushGraspPlannerSystem(PlannerSystem):
         if can_replan:
             back = back_off_motion(ex.grasp, q_now, s, ex.push.distance, ex.preshape, t)
             new = self.timed_plan(estimates, back.q_end, back.t_end, ex.status)
-            if new.grasp is None:  # no plan from the new belief: back off, then hold there
-                new = dc.replace(new, trajectory=self._motion_trajectory(
-                    joined(back, Motion.start(back.q_end, ex.preshape, back.t_end).hold(HOLD_S))))
-            else:
+            if new.grasp is not None:
                 new = dc.replace(new, trajectory=self._motion_trajectory(joined(back, new.grasp.motion)))
-            return dc.replace(new, pushed=ex.pushed + s)
+                return dc.replace(new, pushed=ex.pushed + s)
+            # No plan from the new belief: holding is a sure failure, so the push goes on to its
+            # planned end and closes (the chance its plan gave), with no further replans.
+            ex = dc.replace(ex, may_replan=False, status=dc.replace(
+                ex.status, replans=new.status.replans, plan_s=new.status.plan_s))
         if t >= ex.t_push_end:  # the push is over: its own close follows, no more checks
             return dc.replace(ex, push=None, pushed=ex.pushed + s)
         return ex

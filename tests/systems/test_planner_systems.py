@@ -153,21 +153,44 @@ def test_feedback_stops_the_push_once_every_particle_is_captured(world, planner,
     np.testing.assert_allclose(system.GetOutputPort("robot_positions").Eval(context)[:7], q0)  # the arm stays
 
 
-def test_feedback_backs_off_and_replans_when_the_belief_leaves_the_region(world, planner, station):
-    system, simulator, context, own, ex = _pushing(world, planner, station)
+def _leave(system, simulator, context, own, ex, lateral: float):
+    """The belief jumps to ``lateral`` m beside the hand, 0.1 m ahead; 0.05 s later: (time of the
+    jump, push done before it, status, execution)."""
     s = system.pushed(own)
-    beside = se2.compose(ex.push.hand_pose(s), np.array([0.1, 0.35, 0.0]))  # far beside the hand
+    beside = se2.compose(ex.push.hand_pose(s), np.array([0.1, lateral, 0.0]))
     system.GetInputPort("object_estimates").FixValue(context, AbstractValue.Make(
         ObjectEstimates({"target": _belief(beside)}, stamp=1)))
     t = context.get_time()
     simulator.AdvanceTo(t + 0.05)
-    status = _status(system, context)
-    assert status.replans == 1 and len(status.plan_s) == 2
-    after = system.execution(own)
-    # the new trajectory starts where the push was, with the back-off
+    return t, s, _status(system, context), system.execution(own)
+
+
+def test_feedback_backs_off_and_replans_when_the_belief_leaves_the_region(world, planner, station):
+    # a plan for P < 1 of the samples (a plan for all of them is never abandoned: the next test)
+    system, simulator, context, own, ex = _pushing(world, planner, station, capture_fraction=0.7, relax=False)
+    assert ex.may_replan
+    t, s, status, after = _leave(system, simulator, context, own, ex, 0.12)
+    assert status.ok and status.replans == 1 and len(status.plan_s) == 2
+    # the new trajectory starts where the push was, with the back-off, then the new plan's approach
     assert after.trajectory.start_time() == pytest.approx(t, abs=0.05)
-    assert after.t_push > t + 1.0 or not status.ok
+    assert after.t_push > t + 1.0
     assert after.pushed == pytest.approx(s, abs=0.005)
+
+
+def test_a_replan_that_finds_nothing_or_a_plan_for_every_sample_finishes_the_push(world, planner, station):
+    """Holding is a sure failure: where the replan finds no plan the push goes on to its planned
+    end (no more replans), and a plan that captures every sample never backs off (its push is the
+    open-loop promise)."""
+    for kw, replans in (({"capture_fraction": 0.7, "relax": False}, 1), ({}, 0)):
+        system, simulator, context, own, ex = _pushing(world, planner, station, **kw)
+        assert ex.may_replan == (replans == 1)
+        _, _, status, after = _leave(system, simulator, context, own, ex, 1.5)  # beyond reach
+        assert status.ok and status.replans == replans and len(status.plan_s) == 1 + replans
+        assert not after.may_replan and after.trajectory is ex.trajectory and after.t_push == ex.t_push
+        simulator.AdvanceTo(ex.t_end + 0.1)
+        status = _status(system, context)
+        assert status.ok and status.finished and status.replans == replans
+        assert system.pushed(own) == pytest.approx(ex.push.distance)
 
 
 def test_straight_push_replans_when_the_target_moves_before_the_push(world, station):
