@@ -19,7 +19,9 @@ the end (:mod:`drake_push.validation.feedback_grasp`: the bottle or can between 
 fingers, upright). A cell: ``scenes`` (scenes run), ``planned_scenes`` (with a first plan),
 ``succeeded_scenes`` (scenes whose every draw ended with the object in the hand),
 ``success_rate`` (grasped draws over the draws of planned scenes; None when none was planned),
-``push_distance_mean`` (m, executed, every push of a draw), ``execution_s_mean`` (simulated s
+``push_distance_mean`` (m, executed, every push of a draw), ``push_distance_paired_mean`` (the
+same over the ``paired_scenes`` both modes executed: a cell's mean alone compares different
+scenes where feedback plans more of them), ``execution_s_mean`` (simulated s
 from the start to the end of the grasp), ``plan_s_mean`` (s, every planning call),
 ``first_plan_s_mean`` and ``replan_s_mean``, ``replans_mean``.
 """
@@ -129,12 +131,17 @@ def summarise(rows: list[dict]) -> list[dict]:
         planned = sorted({r["scene"] for r in executed})
         succeeded = [s for s in planned if all(r["grasped"] for r in executed if r["scene"] == s)]
         calls = [t for r in sel for t in r["plan_s"]]
+        both = set.intersection(*({r["scene"] for r in rows if r["draw"] is not None
+                                   and (r["clutter"], r["sigma"], r["mode"]) == (clutter, sigma, m)}
+                                  for m in MODES))
         cells.append({
             "clutter": clutter, "sigma": sigma, "mode": mode, "scenes": len(scenes),
             "planned_scenes": len(planned), "succeeded_scenes": len(succeeded),
             "success_rate": _mean([float(r["grasped"]) for r in executed]),
             "push_distance_mean": _mean([r["push_distance"] for r in executed]),
             "planned_push_mean": _mean([r["planned_push"] for r in executed]),
+            "push_distance_paired_mean": _mean([r["push_distance"] for r in executed if r["scene"] in both]),
+            "paired_scenes": len(both),
             "execution_s_mean": _mean([r["execution_s"] for r in executed]),
             "plan_s_mean": _mean(calls),
             "first_plan_s_mean": _mean([r["plan_s"][0] for r in sel if r["plan_s"]]),
@@ -162,6 +169,9 @@ def checks(cells: list[dict]) -> dict[str, bool]:
                 c["push_distance_mean"], o["push_distance_mean"]):
             shorter = c["push_distance_mean"] < o["push_distance_mean"]
             out[f"{clutter}_sigma{sigma}_feedback_push_shorter"] = shorter
+            if None not in (c["push_distance_paired_mean"], o["push_distance_paired_mean"]):
+                out[f"{clutter}_sigma{sigma}_feedback_push_shorter_same_scenes"] = bool(
+                    c["push_distance_paired_mean"] < o["push_distance_paired_mean"])
     return out
 
 

@@ -414,7 +414,8 @@ def _feedback_table(out: dict) -> str:
     if "push_grasp" in out:
         pg = out["push_grasp"]
         cols = ["clutter", "sigma", "mode", "scenes", "planned_scenes", "succeeded_scenes", "goal_scenes",
-                "thesis_pg_scenes", "success_rate", "push_distance_mean", "execution_s_mean", "plan_s_mean",
+                "thesis_pg_scenes", "success_rate", "push_distance_mean", "push_distance_paired_mean",
+                "execution_s_mean", "plan_s_mean",
                 "replans_mean"]
         lines += [f"push-grasp with contact feedback (P = {pg['capture_fraction']:g}, {pg['draws']} draws "
                   "per scene, Drake physics)", format_table(pg["cells"], cols), "",

@@ -29,6 +29,10 @@ def test_one_tiny_cell(tmp_path):
     assert 0 < r["push_distance"] <= r["planned_push"] + 0.15 * (1 + r["replans"])
     assert r["execution_s"] > 3.0 and len(r["plan_s"]) == 1 + r["replans"]
     assert cells["feedback"]["push_distance_mean"] == pytest.approx(r["push_distance"])
+    both = {c["mode"]: c["planned_scenes"] for c in cells.values()} == {"open_loop": 1, "feedback": 1}
+    for c in cells.values():  # over the scenes both modes executed
+        assert c["paired_scenes"] == int(both)
+        assert c["push_distance_paired_mean"] == (c["push_distance_mean"] if both else None)
     assert "none_sigma4_feedback_ge_8_scenes_success_ge_0.95" in out["checks"]
     json.dumps(out)  # the CLI's --json
 
