@@ -87,7 +87,8 @@ class Execution:
     (None before the first plan); ``t_push``: when its push starts (s); ``planned``: the
     object poses X_WO the plan assumed; ``pushed``: push distance (m) executed by earlier pushes
     (those cut short or backed off); ``push``/``grasp``: a push-grasp's feedback state and motion;
-    ``may_replan``: whether the feedback may abandon the push for a new plan."""
+    ``may_replan``: whether the feedback may abandon the push for a new plan; ``replan_failed``: a
+    replan found no plan (the execution goes on with its plan, and replans no more)."""
 
     trajectory: PiecewisePolynomial | None = None
     status: PlanStatus = dc.field(default_factory=PlanStatus)
@@ -101,6 +102,7 @@ class Execution:
     grasp: GraspMotion | None = None
     closed: Preshape | None = None
     may_replan: bool = True
+    replan_failed: bool = False
 
     def __deepcopy__(self, memo) -> Execution:
         return self  # immutable by convention: a context clone shares it
@@ -355,7 +357,8 @@ class PushGraspPlannerSystem(PlannerSystem):
     of the weight), and, for a plan made for a fraction P < 1 of the samples, backs off along
     its own path and replans (at most ``max_replans`` times) when less than ``replan_fraction``
     of the belief is still capturable (or, at the push's planned end, when not every particle is
-    captured); where that replan finds no plan, the push goes on to its planned end and closes. A
+    captured); where that replan finds no plan, the push goes on to its planned end and closes
+    if it still captures some of the belief (else it backs off and holds, with the reason). A
     plan that captures every sample is never abandoned (its own push is the open-loop promise;
     feedback only stops it early). Without it the plan
     runs to its end (open loop). Before the push (either way), a new estimate of which the
@@ -454,11 +457,14 @@ class PushGraspPlannerSystem(PlannerSystem):
         s_hand = s if t < ex.t_push else float(np.clip(
             self.measured_progress(ex, self._measured.Eval(context)), 0.0, ex.push.distance))
         decision, push = ex.push.check(s_hand, belief.particles, belief.weights)
-        can_replan = (decision.action == feedback.REPLAN and ex.status.replans < self._max_replans
-                      and ex.may_replan)
+        replans_left = ex.status.replans < self._max_replans and not ex.replan_failed
+        can_replan = decision.action == feedback.REPLAN and replans_left and ex.may_replan
         if t < ex.t_push:  # the precondition: the planned push still captures enough of the belief
-            if decision.captured < ex.push.replan_fraction and ex.status.replans < self._max_replans:
-                return self.replan(ex, estimates, self._measured.Eval(context), t)
+            if decision.captured < ex.push.replan_fraction and replans_left:
+                new = self.replan(ex, estimates, self._measured.Eval(context), t)
+                if new.status.ok or decision.captured <= 0.0:
+                    return new
+                return self._replan_failed(ex, new)  # holding is a sure failure: the plan goes on
             return dc.replace(ex, stamp=estimates.stamp)
         if not self._feedback:
             return None
@@ -474,13 +480,22 @@ class PushGraspPlannerSystem(PlannerSystem):
             if new.grasp is not None:
                 new = dc.replace(new, trajectory=self._motion_trajectory(joined(back, new.grasp.motion)))
                 return dc.replace(new, pushed=ex.pushed + s)
-            # No plan from the new belief: holding is a sure failure, so the push goes on to its
-            # planned end and closes (the chance its plan gave), with no further replans.
-            ex = dc.replace(ex, may_replan=False, status=dc.replace(
-                ex.status, replans=new.status.replans, plan_s=new.status.plan_s))
+            if decision.captured <= 0.0:  # nothing the push could still capture: back off, hold there
+                new = dc.replace(new, trajectory=self._motion_trajectory(
+                    joined(back, Motion.start(back.q_end, ex.preshape, back.t_end).hold(HOLD_S))))
+                return dc.replace(new, pushed=ex.pushed + s)
+            # No plan from the new belief, but the push still captures some of it: holding is a
+            # sure failure, so the push goes on to its planned end and closes, replanning no more.
+            ex = self._replan_failed(ex, new)
         if t >= ex.t_push_end:  # the push is over: its own close follows, no more checks
             return dc.replace(ex, push=None, pushed=ex.pushed + s)
         return ex
+
+    @staticmethod
+    def _replan_failed(ex: Execution, failed: Execution) -> Execution:
+        """``ex`` going on after its replan ``failed``: that call counted, no more replans."""
+        return dc.replace(ex, replan_failed=True, stamp=failed.stamp, status=dc.replace(
+            ex.status, replans=failed.status.replans, plan_s=failed.status.plan_s))
 
 
 # --- clutter-grasp ---------------------------------------------------------------------------------

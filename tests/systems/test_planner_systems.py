@@ -153,13 +153,16 @@ def test_feedback_stops_the_push_once_every_particle_is_captured(world, planner,
     np.testing.assert_allclose(system.GetOutputPort("robot_positions").Eval(context)[:7], q0)  # the arm stays
 
 
-def _leave(system, simulator, context, own, ex, lateral: float):
-    """The belief jumps to ``lateral`` m beside the hand, 0.1 m ahead; 0.05 s later: (time of the
-    jump, push done before it, status, execution)."""
+def _leave(system, simulator, context, own, ex, lateral: float, near: np.ndarray | None = None,
+           n_near: int = 0):
+    """The belief jumps to ``lateral`` m beside the hand, 0.1 m ahead (and ``n_near`` of its 10
+    particles to ``near``); 0.05 s later: (time of the jump, push done before it, status, execution)."""
     s = system.pushed(own)
     beside = se2.compose(ex.push.hand_pose(s), np.array([0.1, lateral, 0.0]))
+    X = np.vstack([np.repeat(np.asarray(near if n_near else beside)[None], n_near, axis=0),
+                   np.repeat(beside[None], 10 - n_near, axis=0)])
     system.GetInputPort("object_estimates").FixValue(context, AbstractValue.Make(
-        ObjectEstimates({"target": _belief(beside)}, stamp=1)))
+        ObjectEstimates({"target": _belief(X)}, stamp=1)))
     t = context.get_time()
     simulator.AdvanceTo(t + 0.05)
     return t, s, _status(system, context), system.execution(own)
@@ -178,19 +181,26 @@ def test_feedback_backs_off_and_replans_when_the_belief_leaves_the_region(world,
 
 
 def test_a_replan_that_finds_nothing_or_a_plan_for_every_sample_finishes_the_push(world, planner, station):
-    """Holding is a sure failure: where the replan finds no plan the push goes on to its planned
-    end (no more replans), and a plan that captures every sample never backs off (its push is the
-    open-loop promise)."""
+    """Where the replan finds no plan and the push still captures part of the belief (4 of 10
+    particles where the plan was made for), the push goes on to its planned end (holding is a sure
+    failure), with no more replans; a plan that captures every sample never backs off (its push is
+    the open-loop promise); with nothing of the belief left to the push, it backs off and holds."""
+    pose = world.object("target").pose
     for kw, replans in (({"capture_fraction": 0.7, "relax": False}, 1), ({}, 0)):
         system, simulator, context, own, ex = _pushing(world, planner, station, **kw)
         assert ex.may_replan == (replans == 1)
-        _, _, status, after = _leave(system, simulator, context, own, ex, 1.5)  # beyond reach
+        _, _, status, after = _leave(system, simulator, context, own, ex, 1.5, pose, 4)  # far: beyond reach
         assert status.ok and status.replans == replans and len(status.plan_s) == 1 + replans
-        assert not after.may_replan and after.trajectory is ex.trajectory and after.t_push == ex.t_push
+        assert after.replan_failed == (replans == 1) and after.may_replan == (replans == 1)
+        assert after.trajectory is ex.trajectory and after.t_push == ex.t_push
         simulator.AdvanceTo(ex.t_end + 0.1)
         status = _status(system, context)
         assert status.ok and status.finished and status.replans == replans
         assert system.pushed(own) == pytest.approx(ex.push.distance)
+    system, simulator, context, own, ex = _pushing(world, planner, station, capture_fraction=0.7, relax=False)
+    _, _, status, after = _leave(system, simulator, context, own, ex, 1.5)
+    assert not status.ok and status.action == "hold" and status.reason and status.replans == 1
+    assert after.trajectory is not ex.trajectory
 
 
 def test_straight_push_replans_when_the_target_moves_before_the_push(world, station):
