@@ -9,9 +9,11 @@ samples of it, :func:`~drake_push.systems.planner_systems.planning_samples`):
 
 * ``open_loop``: the conservative planner (every sample captured), executed to its end with no
   sensing;
-* ``feedback``: the planner accepts a push whose capture region holds ``capture_fraction`` of
-  the samples; the MPF, fed by the hand's contact sensors, updates the belief, and the planner
-  system stops the push once every particle is captured, or backs off and replans
+* ``feedback``: the planner accepts a push whose capture region holds the largest fraction of
+  the samples, from 1 down to ``capture_fraction``, that finds a plan
+  (:func:`~drake_push.planning.push_grasp.plan_relaxed`; a row's ``plan_fraction``); the MPF,
+  fed by the hand's contact sensors, updates the belief, and the planner system stops the push
+  once every particle is captured, or (a plan for fewer samples) backs off and replans
   (:mod:`drake_push.validation.feedback_grasp`).
 
 Each executed draw is one Drake simulation of the whole arm; success is the grasp criterion at
@@ -108,6 +110,7 @@ def run_scene(case: Case) -> list[dict]:
                                   n_samples=level.samples)
                 rows.append({**base, "draw": k, "planned": trial.planned, "grasped": trial.grasped,
                              "reason": trial.reason, "planned_push": plan.push_distance,
+                             "plan_fraction": plan.capture_fraction,
                              "push_distance": trial.push_distance, "execution_s": trial.execution_s,
                              "plan_s": list(trial.plan_s), "replans": trial.replans, "wall_s": trial.wall_s,
                              "true_pose": [float(v) for v in truth], "final_pose": trial.final_pose})
