@@ -9,9 +9,11 @@ samples of it, :func:`~drake_push.systems.planner_systems.planning_samples`):
 
 * ``open_loop``: the conservative planner (every sample captured), executed to its end with no
   sensing;
-* ``feedback``: the planner accepts a push whose capture region holds ``capture_fraction`` of
-  the samples; the MPF, fed by the hand's contact sensors, updates the belief, and the planner
-  system stops the push once every particle is captured, or backs off and replans
+* ``feedback``: the planner accepts a push whose capture region holds the largest fraction of
+  the samples, from 1 down to ``capture_fraction``, that finds a plan
+  (:func:`~drake_push.planning.push_grasp.plan_relaxed`; a row's ``plan_fraction``); the MPF,
+  fed by the hand's contact sensors, updates the belief, and the planner system stops the push
+  once every particle is captured, or (a plan for fewer samples) backs off and replans
   (:mod:`drake_push.validation.feedback_grasp`).
 
 Each executed draw is one Drake simulation of the whole arm; success is the grasp criterion at
@@ -19,7 +21,9 @@ the end (:mod:`drake_push.validation.feedback_grasp`: the bottle or can between 
 fingers, upright). A cell: ``scenes`` (scenes run), ``planned_scenes`` (with a first plan),
 ``succeeded_scenes`` (scenes whose every draw ended with the object in the hand),
 ``success_rate`` (grasped draws over the draws of planned scenes; None when none was planned),
-``push_distance_mean`` (m, executed, every push of a draw), ``execution_s_mean`` (simulated s
+``push_distance_mean`` (m, executed, every push of a draw), ``push_distance_paired_mean`` (the
+same over the ``paired_scenes`` both modes executed: a cell's mean alone compares different
+scenes where feedback plans more of them), ``execution_s_mean`` (simulated s
 from the start to the end of the grasp), ``plan_s_mean`` (s, every planning call),
 ``first_plan_s_mean`` and ``replan_s_mean``, ``replans_mean``.
 """
@@ -36,7 +40,8 @@ from drake_push.bench.push_grasp import THESIS, inside_samples, write_scene
 from drake_push.bench.settings import CLUTTER, SCENES_PER_CATEGORY
 from drake_push.core.errors import InputError
 from drake_push.core.uncertainty import sigma_level
-from drake_push.planning.push_grasp import GraspPlanner
+from drake_push.planning.grasp_candidates import N_DIRECTIONS
+from drake_push.planning.push_grasp import OFFSETS, GraspPlanner
 from drake_push.runner import run_cases
 from drake_push.scenario.resolve import load_world
 from drake_push.validation.feedback_grasp import (
@@ -72,13 +77,15 @@ class Case:
     modes: tuple[str, ...] = MODES
     capture_fraction: float = CAPTURE_FRACTION
     particles: int = PARTICLES
+    n_directions: int | None = None  # the search space of both modes (None: the planner's)
+    offsets: tuple[float, ...] | None = None
 
 
 def run_scene(case: Case) -> list[dict]:
     """Every mode and draw of one scene at its levels: one row per draw (or one per mode that
     found no first plan)."""
     world = load_world(case.path)
-    full = GraspPlanner(world, "target")
+    full = GraspPlanner(world, "target", n_directions=case.n_directions, offsets=case.offsets)
     pose = world.object("target").pose
     rows = []
     for sigma in case.sigmas:
@@ -95,14 +102,15 @@ def run_scene(case: Case) -> list[dict]:
                              "plan_s": [plan.planning_s]})
                 continue
             planner = full if mode == "open_loop" else GraspPlanner(  # the filter's preshape only
-                world, "target", proximals=(plan.preshape.proximal,),
-                models={plan.preshape: full.models[plan.preshape]})
+                world, "target", proximals=(plan.preshape.proximal,), n_directions=case.n_directions,
+                offsets=case.offsets, models={plan.preshape: full.models[plan.preshape]})
             for k, truth in enumerate(truths):
                 trial = run_trial(world, "target", planner, prior, truth, feedback=mode == "feedback",
                                   capture_fraction=fraction, seed=case.seed + k, plan_seed=case.seed,
                                   n_samples=level.samples)
                 rows.append({**base, "draw": k, "planned": trial.planned, "grasped": trial.grasped,
                              "reason": trial.reason, "planned_push": plan.push_distance,
+                             "plan_fraction": plan.capture_fraction,
                              "push_distance": trial.push_distance, "execution_s": trial.execution_s,
                              "plan_s": list(trial.plan_s), "replans": trial.replans, "wall_s": trial.wall_s,
                              "true_pose": [float(v) for v in truth], "final_pose": trial.final_pose})
@@ -126,12 +134,17 @@ def summarise(rows: list[dict]) -> list[dict]:
         planned = sorted({r["scene"] for r in executed})
         succeeded = [s for s in planned if all(r["grasped"] for r in executed if r["scene"] == s)]
         calls = [t for r in sel for t in r["plan_s"]]
+        both = set.intersection(*({r["scene"] for r in rows if r["draw"] is not None
+                                   and (r["clutter"], r["sigma"], r["mode"]) == (clutter, sigma, m)}
+                                  for m in MODES))
         cells.append({
             "clutter": clutter, "sigma": sigma, "mode": mode, "scenes": len(scenes),
             "planned_scenes": len(planned), "succeeded_scenes": len(succeeded),
             "success_rate": _mean([float(r["grasped"]) for r in executed]),
             "push_distance_mean": _mean([r["push_distance"] for r in executed]),
             "planned_push_mean": _mean([r["planned_push"] for r in executed]),
+            "push_distance_paired_mean": _mean([r["push_distance"] for r in executed if r["scene"] in both]),
+            "paired_scenes": len(both),
             "execution_s_mean": _mean([r["execution_s"] for r in executed]),
             "plan_s_mean": _mean(calls),
             "first_plan_s_mean": _mean([r["plan_s"][0] for r in sel if r["plan_s"]]),
@@ -159,6 +172,9 @@ def checks(cells: list[dict]) -> dict[str, bool]:
                 c["push_distance_mean"], o["push_distance_mean"]):
             shorter = c["push_distance_mean"] < o["push_distance_mean"]
             out[f"{clutter}_sigma{sigma}_feedback_push_shorter"] = shorter
+            if None not in (c["push_distance_paired_mean"], o["push_distance_paired_mean"]):
+                out[f"{clutter}_sigma{sigma}_feedback_push_shorter_same_scenes"] = bool(
+                    c["push_distance_paired_mean"] < o["push_distance_paired_mean"])
     return out
 
 
@@ -179,8 +195,11 @@ def parse_cells(texts: list[str] | None) -> tuple[tuple[str, int], ...]:
 def run_bench(scenes: int = SCENES_PER_CATEGORY, seed: int = 0,
               scenes_dir: str | Path = "out/push_grasp_scenes", workers: int = 1, dask: str | None = None,
               cells: tuple[tuple[str, int], ...] = CELLS,
-              draws: int = DRAWS, capture_fraction: float = CAPTURE_FRACTION, first_scene: int = 0) -> dict:
-    """The push-grasp half of the feedback benchmark: ``{"cells": [...], "checks": {...}, ...}``."""
+              draws: int = DRAWS, capture_fraction: float = CAPTURE_FRACTION, first_scene: int = 0,
+              n_directions: int | None = None, offsets: tuple[float, ...] | None = None) -> dict:
+    """The push-grasp half of the feedback benchmark: ``{"cells": [...], "checks": {...}, ...}``.
+    ``n_directions`` and ``offsets``: the search space of both modes (as ``bench push-grasp``'s
+    ``--directions`` / ``--offsets``; None: the planner's default)."""
     if not 0.0 < capture_fraction <= 1.0:
         raise InputError(f"--capture-fraction must be in (0, 1], got {capture_fraction}")
     start = time.perf_counter()
@@ -190,7 +209,7 @@ def run_bench(scenes: int = SCENES_PER_CATEGORY, seed: int = 0,
         sigmas = tuple(s for c, s in cells if c == clutter)
         if sigmas:
             cases += [Case(clutter, i, seed, str(write_scene(clutter, i, directory, seed)), sigmas, draws,
-                           capture_fraction=capture_fraction)
+                           capture_fraction=capture_fraction, n_directions=n_directions, offsets=offsets)
                       for i in range(first_scene, first_scene + scenes)]
     results = run_cases(run_scene, cases, workers=workers, dask_address=dask,
                         desc="feedback push-grasp scenes")
@@ -198,4 +217,5 @@ def run_bench(scenes: int = SCENES_PER_CATEGORY, seed: int = 0,
     cells_out = summarise(rows)
     return {"cells": cells_out, "checks": checks(cells_out), "capture_fraction": capture_fraction,
             "draws": draws, "particles": PARTICLES, "seed": seed, "scenes_dir": str(directory),
+            "search": {"directions": n_directions or N_DIRECTIONS, "offsets": list(offsets or OFFSETS)},
             "wall_s": time.perf_counter() - start, "rows": rows}

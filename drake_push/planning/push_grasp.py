@@ -171,7 +171,8 @@ def plan_push_grasp(planner: GraspPlanner, scene: GraspScene, max_arm_tries: int
     preference) replaces the planner's own candidate directions. ``capture_fraction`` P in (0, 1]:
     a candidate passes the capture stage when its region holds at least P of the goal samples
     (thesis ch. 6.1: start a push that feedback will finish; 1 is the conservative Algorithm 1),
-    its push distance is the largest over the captured ones and only they count as pushed."""
+    its push distance is the shortest that captures that many (:func:`push_distance`), and only
+    the samples it captures count as pushed."""
     if not 0.0 < capture_fraction <= 1.0:
         raise InputError(f"capture fraction must be in (0, 1], got {capture_fraction}")
     start, cpu = time.perf_counter(), time.process_time()
@@ -200,10 +201,41 @@ def plan_push_grasp(planner: GraspPlanner, scene: GraspScene, max_arm_tries: int
                 per_direction[chunk[di]] += 1
                 continue
             plan = found_plan("pg", planner.apertures, cand, D, X_Wh0, arm_plan, n, arm, fails, start, cpu)
+            plan.capture_fraction = float(capture_fraction)
             if predict:
                 plan.predicted_motion = predict_motion(planner, scene, plan)
             return plan
     return fails.failed_plan("pg", "push-grasp", n, arm, start, cpu)
+
+
+#: The capture fractions :func:`plan_relaxed` tries, most conservative first, down to its floor.
+RELAXED_FRACTIONS = (1.0, 0.85, 0.7, 0.5, 0.3)
+
+
+def relaxed_fractions(floor: float) -> tuple[float, ...]:
+    """RELAXED_FRACTIONS at or above ``floor``, then ``floor`` itself: the capture fractions
+    :func:`plan_relaxed` tries, in order."""
+    if not 0.0 < floor <= 1.0:
+        raise InputError(f"capture fraction must be in (0, 1], got {floor}")
+    return tuple(dict.fromkeys([*(f for f in RELAXED_FRACTIONS if f >= floor - 1e-9), float(floor)]))
+
+
+def plan_relaxed(planner: GraspPlanner, scene: GraspScene, capture_fraction: float = 1.0, **kwargs
+                 ) -> GraspPlan:
+    """:func:`plan_push_grasp` at the largest capture fraction of :func:`relaxed_fractions`
+    (``capture_fraction``: the floor) that finds a plan (thesis ch. 6.1: relax the constraint that
+    the capture region hold all the uncertainty only as far as a plan needs, and let feedback
+    finish the push). The conservative plan (every sample captured) wins wherever there is one;
+    a push for fewer of the samples is started only where none captures more. The plan's
+    ``capture_fraction`` says which fraction found it; its timings are those of every call."""
+    plans = []
+    for fraction in relaxed_fractions(capture_fraction):
+        plans.append(plan_push_grasp(planner, scene, capture_fraction=fraction, **kwargs))
+        if plans[-1].success:
+            break
+    plan = plans[-1]
+    plan.timings = {k: sum(p.timings.get(k, 0.0) for p in plans) for k in ("total", "cpu")}
+    return plan
 
 
 #: Stage codes of :class:`PlanarStages` (the arm comes after PLANAR_OK).
@@ -250,53 +282,96 @@ class PlanarStages:
         return "ik", "push ends beyond the arm's reach", 0.0
 
 
+def push_distance(d: np.ndarray, capture_fraction: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """The push distance of candidates from their samples' minimum push distances ``d``
+    (..., n) (inf: not captured), and which samples (..., n) that push captures.
+
+    P = 1 (Algorithm 1): the largest over the samples, inf unless every one is captured. P < 1
+    (thesis ch. 6.1): the shortest push that captures ceil(P n) of them (the P-quantile of d),
+    not the largest over every capturable one: the feedback stops the push once the belief is
+    captured and backs off when it leaves what the push captures, so the plan need not sweep,
+    nor push the object, any farther."""
+    n = d.shape[-1]
+    if capture_fraction >= 1.0:
+        D = np.where(np.isfinite(d).all(axis=-1), d.max(axis=-1, initial=-np.inf), np.inf)
+        return D, np.isfinite(d)
+    need = max(1, math.ceil(capture_fraction * n - 1e-9))
+    D = np.partition(d, need - 1, axis=-1)[..., need - 1]
+    return D, d <= np.where(np.isfinite(D), D, -np.inf)[..., None]
+
+
 def planar_stages(planner: GraspPlanner, scene: GraspScene, directions: np.ndarray | None = None,
                   capture_fraction: float = 1.0) -> PlanarStages:
     """Back-off, capture, hand sweep, object sweep and reach of every candidate of
     ``planner``'s search space (or of its ``directions`` only), vectorised over directions,
     offsets and goal samples (per preshape one capture-region query, one batch of swept-hand
-    and one of swept-object overlap tests). ``capture_fraction``: see :func:`plan_push_grasp`."""
+    and one of swept-object overlap tests). ``capture_fraction``: see :func:`plan_push_grasp`;
+    below 1, a candidate takes the longest push that captures every capturable sample where its
+    sweeps and reach allow it (the most the plan itself captures), else the P-quantile push
+    (:func:`push_distance`: what the feedback needs to start with)."""
     lines = candidate_lines(planner, scene, directions, allow_beside=capture_fraction < 1.0)
     dirs = lines.directions
     N, K = len(dirs), len(lines.offsets)
     n = len(scene.goal_samples)
-    R = scene.target_type.footprint().bounding_radius
-    z = scene.support_z + scene.push_height
     out: dict[str, list] = {k: [] for k in ("d", "D", "stage", "hits")}
     for pi, p in enumerate(planner.preshapes):
-        region = planner.regions[p]
-        X_Wh0, X0, clear = lines.X_Wh0[pi], lines.X_h0O[pi], lines.clear[pi]
-        d = region.min_push_distance(X0.reshape(-1, 3)).reshape(N, K, n)
-        inside = np.isfinite(d)
-        need = n if capture_fraction >= 1.0 else max(1, math.ceil(capture_fraction * n - 1e-9))
-        captured = clear & (inside.sum(axis=2) >= need)
-        D = np.where(captured, np.where(np.isfinite(d), d, 0.0).max(axis=2), np.nan)
+        X0, clear = lines.X_h0O[pi], lines.clear[pi]
+        d = planner.regions[p].min_push_distance(X0.reshape(-1, 3)).reshape(N, K, n)
+        D, inside = push_distance(d, capture_fraction)
+        captured = clear & np.isfinite(D)
+        D = np.where(captured, D, np.nan)
         stage = np.where(clear, np.where(captured, PLANAR_OK, OUTSIDE), BESIDE)
         hits = HitLog(scene.obstacle_names)
-        # hand sweeps of the captured candidates
-        sel = np.argwhere(stage == PLANAR_OK)
-        if len(sel) and scene._tree is not None:
-            groups = planner.swept[p].world(X_Wh0[sel[:, 0], sel[:, 1]], D[sel[:, 0], sel[:, 1]])
-            hit = record_hits(scene, polygon_hits(scene, groups), len(sel), hits, sel)
-            stage[sel[hit, 0], sel[hit, 1]] = HAND_HIT
-        # object sweeps of those the hand's sweep missed
-        sel = np.argwhere(stage == PLANAR_OK)
-        if len(sel) and scene._tree is not None:
-            Xs = X0[sel[:, 0], sel[:, 1]]  # (M, n, 3)
-            Ds = D[sel[:, 0], sel[:, 1]]
-            env = region.envelope_of(Xs.reshape(-1, 3)).reshape(len(sel), n, 3)
-            boxes = object_sweep_boxes(X_Wh0[sel[:, 0], sel[:, 1]], Xs, env, Ds, R).reshape(-1, 4, 2)
-            # an uncaptured sample (P < 1) is the feedback's to handle, not the sweep's
-            moved = (pushed(Xs, lines.xc[pi][sel[:, 0], sel[:, 1]], Ds)
-                     & inside[sel[:, 0], sel[:, 1]]).ravel()
-            owner = np.repeat(np.arange(len(sel)), n)[moved]
-            pairs = polygon_hits(scene, [boxes[moved]], [owner])
-            hit = record_hits(scene, pairs, len(sel), hits, sel)
-            stage[sel[hit, 0], sel[hit, 1]] = OBJECT_HIT
-        # reach of both ends of the hand path
-        reach = planner.reachable(X_Wh0[..., :2], X_Wh0[..., 2], np.where(np.isfinite(D), D, 0.0), z)
-        stage = np.where((stage == PLANAR_OK) & ~reach, UNREACHABLE, stage)
+        if capture_fraction < 1.0:
+            finite = np.isfinite(d)
+            longest = np.where(captured, np.where(finite, d, -np.inf).max(axis=2), np.nan)
+            long_stage = _sweep_stages(planner, scene, lines, pi, longest, finite, stage.copy(),
+                                       HitLog(scene.obstacle_names))
+            ok = long_stage == PLANAR_OK
+            stage = np.where(ok, BESIDE, stage)  # settled: kept out of the quantile's tests
+            stage = _sweep_stages(planner, scene, lines, pi, D, inside, stage, hits)
+            stage = np.where(ok, PLANAR_OK, stage)
+            D = np.where(ok, longest, D)
+        else:
+            stage = _sweep_stages(planner, scene, lines, pi, D, inside, stage, hits)
         for key, val in zip(out, (d, D, stage, hits), strict=True):
             out[key].append(val)
     return PlanarStages(planner, dirs, lines.offsets, lines.X_Wh0, lines.X_h0O,
                         order=lines.order(len(planner.preshapes)), **out)
+
+
+def _sweep_stages(planner: GraspPlanner, scene: GraspScene, lines, pi: int, D: np.ndarray, inside: np.ndarray,
+                  stage: np.ndarray, hits: HitLog) -> np.ndarray:
+    """The hand sweep, object sweep and reach stages of preshape ``pi``'s candidates still at
+    PLANAR_OK in ``stage`` (N, K), for push distances D (N, K) that capture the samples
+    ``inside`` (N, K, n); returns the updated stage codes (hits logged in ``hits``)."""
+    p = planner.preshapes[pi]
+    X_Wh0, X0 = lines.X_Wh0[pi], lines.X_h0O[pi]
+    n = X0.shape[2]
+    R = scene.target_type.footprint().bounding_radius
+    z = scene.support_z + scene.push_height
+    stage = stage.copy()
+    # hand sweeps of the captured candidates
+    sel = np.argwhere(stage == PLANAR_OK)
+    if len(sel) and scene._tree is not None:
+        groups = planner.swept[p].world(X_Wh0[sel[:, 0], sel[:, 1]], D[sel[:, 0], sel[:, 1]])
+        hit = record_hits(scene, polygon_hits(scene, groups), len(sel), hits, sel)
+        stage[sel[hit, 0], sel[hit, 1]] = HAND_HIT
+    # object sweeps of those the hand's sweep missed
+    sel = np.argwhere(stage == PLANAR_OK)
+    if len(sel) and scene._tree is not None:
+        Xs = X0[sel[:, 0], sel[:, 1]]  # (M, n, 3)
+        Ds = D[sel[:, 0], sel[:, 1]]
+        env = planner.regions[p].envelope_of(Xs.reshape(-1, 3)).reshape(len(sel), n, 3)
+        boxes = object_sweep_boxes(X_Wh0[sel[:, 0], sel[:, 1]], Xs, env, Ds, R).reshape(-1, 4, 2)
+        # a sample the planned push does not capture (P < 1) is the feedback's to handle
+        # (it backs off and replans when the belief goes there), not the sweep's
+        moved = (pushed(Xs, lines.xc[pi][sel[:, 0], sel[:, 1]], Ds)
+                 & inside[sel[:, 0], sel[:, 1]]).ravel()
+        owner = np.repeat(np.arange(len(sel)), n)[moved]
+        pairs = polygon_hits(scene, [boxes[moved]], [owner])
+        hit = record_hits(scene, pairs, len(sel), hits, sel)
+        stage[sel[hit, 0], sel[hit, 1]] = OBJECT_HIT
+    # reach of both ends of the hand path
+    reach = planner.reachable(X_Wh0[..., :2], X_Wh0[..., 2], np.where(np.isfinite(D), D, 0.0), z)
+    return np.where((stage == PLANAR_OK) & ~reach, UNREACHABLE, stage)

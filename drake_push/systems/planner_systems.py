@@ -31,6 +31,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 from pydrake.trajectories import PiecewisePolynomial
 
+from drake_push.capture.region import PUSH_MARGIN
 from drake_push.core.robot_facts import PUSH_PRESHAPE, WAM_HOME, Preshape
 from drake_push.core.world import WorldModel
 from drake_push.estimation.filters import Belief, systematic_resample
@@ -52,7 +53,7 @@ from drake_push.planning.grasp_motion import (
     push_grasp_motion,
 )
 from drake_push.planning.grasp_scene import make_scene
-from drake_push.planning.push_grasp import GraspPlanner, plan_push_grasp
+from drake_push.planning.push_grasp import GraspPlanner, plan_push_grasp, plan_relaxed
 from drake_push.planning.push_task import PushTask
 from drake_push.planning.straight_push import plan_straight_push, straight_push_motion
 from drake_push.plant.motion import Motion, approach_from_above, plan_motion
@@ -68,6 +69,13 @@ STOP_FRACTION = 0.95
 #: over one check (the estimate it reads is an update old): the sensors read contact within 2 mm.
 CONTACT_SLACK = 0.003
 
+#: m a particle's needed push may exceed the remaining push and count as captured by it: the
+#: capture regions' PUSH_MARGIN, the safety push their distances add beyond what the quasi-static
+#: model needs. Without it, a plan made for a few samples (one, the mean, at sigma1) of a belief
+#: whose particles spread a millimetre captures about half of them, and the push is abandoned
+#: (backed off and replanned) for particles the model says it captures.
+CAPTURE_TOLERANCE = PUSH_MARGIN
+
 #: How far (m, rad) an estimate may move from the pose a plan was made for before the push starts.
 TOL_XY, TOL_THETA = 0.01, 0.1
 
@@ -79,8 +87,10 @@ class Execution:
     (None before the first plan); ``t_push``: when its push starts (s); ``planned``: the
     object poses X_WO the plan assumed; ``pushed``: push distance (m) executed by earlier pushes
     (those cut short or backed off); ``push``/``grasp``: a push-grasp's feedback state and motion;
-    ``result``: what the planner returned (its plan, e.g. a
-    :class:`~drake_push.planning.grasp_plan.GraspPlan`), for those who draw or report it."""
+    ``may_replan``: whether the feedback may abandon the push for a new plan; ``replan_failed``: a
+    replan found no plan (the execution goes on with its plan, and replans no more); ``result``:
+    what the planner returned (its plan, e.g. a :class:`~drake_push.planning.grasp_plan.GraspPlan`),
+    for those who draw or report it."""
 
     trajectory: PiecewisePolynomial | None = None
     status: PlanStatus = dc.field(default_factory=PlanStatus)
@@ -93,6 +103,8 @@ class Execution:
     push: FeedbackPush | None = None
     grasp: GraspMotion | None = None
     closed: Preshape | None = None
+    may_replan: bool = True
+    replan_failed: bool = False
     result: object | None = None
 
     def __deepcopy__(self, memo) -> Execution:
@@ -341,30 +353,39 @@ class PushGraspPlannerSystem(PlannerSystem):
     Ports as :class:`PlannerSystem`, and ``push_line``: during a push, the palm centre's place on
     the push line and the push's current end (x, y, x, y in W, m; nan otherwise), what
     :class:`RemainingPushVisualizer` draws. The plan's capture region must hold ``capture_fraction``
-    of the samples (1: the conservative planner). With ``feedback``, every ``check_period`` s
-    during the push a new estimate is tested against the plan's capture region
+    of the samples (1: the conservative planner); with ``relax``, the largest fraction down to it
+    that finds a plan (:func:`~drake_push.planning.push_grasp.plan_relaxed`). With ``feedback``,
+    every ``check_period`` s during the push a new estimate is tested against the plan's capture region
     (:class:`~drake_push.planning.feedback.FeedbackPush`, at the measured hand's place on the
     line): the push stops, closes and holds as soon as every particle is captured (``stop_fraction``
-    of the weight), and backs off along its own path and replans (at most
-    ``max_replans`` times) when less than ``replan_fraction`` of the belief is still capturable
-    (or, at the push's planned end, when not every particle is captured). Without it the plan
+    of the weight), and, for a plan made for a fraction P < 1 of the samples, backs off along
+    its own path and replans (at most ``max_replans`` times) when less than ``replan_fraction``
+    of the belief is still capturable (or, at the push's planned end, when not every particle is
+    captured); where that replan finds no plan, the push goes on to its planned end and closes
+    if it still captures some of the belief (else it backs off and holds, with the reason). A
+    plan that captures every sample is never abandoned (its own push is the open-loop promise;
+    feedback only stops it early). Without it the plan
     runs to its end (open loop). Before the push (either way), a new estimate of which the
     planned push captures less than ``replan_fraction`` makes it replan from the measured arm:
-    the plan's precondition. With ``predict`` each plan (the execution's ``result``) also holds
-    its samples' predicted motion (``predicted_motion``), for drawing.
+    the plan's precondition. A plan's replan fraction is at most the fraction that found it (a
+    plan for P of the samples would otherwise fail its own precondition). With ``predict`` each
+    plan (the execution's ``result``) also holds its samples' predicted motion
+    (``predicted_motion``), for drawing.
     """
 
     def __init__(self, planner: GraspPlanner, plant: MultibodyPlant, robot: WamBh280, *,
                  capture_fraction: float = 1.0, feedback: bool = False, replan_fraction: float = 0.5,
                  stop_fraction: float = STOP_FRACTION, max_replans: int = 2, n_samples: int = 50,
                  speed: float = PUSH_SPEED, check_period: float = 0.04, seed: int = 0,
-                 predict: bool = False) -> None:
+                 relax: bool = True, predict: bool = False) -> None:
         super().__init__(plant, robot, check_period, max_replans=max_replans)
+        self._relax = bool(relax)
         self._planner = planner
         self._target = planner.target
         self._fraction = float(capture_fraction)
         self._feedback = bool(feedback)
-        self._replan_fraction, self._stop_fraction = float(replan_fraction), float(stop_fraction)
+        self._replan_fraction = float(replan_fraction)
+        self._stop_fraction = float(stop_fraction)
         self._n_samples, self._speed, self._seed = int(n_samples), float(speed), int(seed)
         self._predict = bool(predict)
         obj = planner.world.object(self._target)
@@ -407,17 +428,22 @@ class PushGraspPlannerSystem(PlannerSystem):
         others = {name: b.particles for name, b in estimates.beliefs.items() if name != self._target}
         scene = make_scene(_world_with(self._planner.world, estimates), self._target, goal_samples=goal,
                            obstacle_samples=others, seed=self._seed)
-        plan = plan_push_grasp(self._planner, scene, capture_fraction=self._fraction, predict=self._predict)
+        plan = (plan_relaxed if self._relax else plan_push_grasp)(self._planner, scene,
+                                                                  capture_fraction=self._fraction,
+                                                                  predict=self._predict)
         if not plan.success:
             return self.hold(q_arm, preshape, t, PlanStatus(ok=False, reason=plan.reason))
         closed = closed_preshape(self._width, plan.preshape)
         grasp = push_grasp_motion(plan, self._planner.models[plan.preshape], q_arm, closed, t, self._speed)
+        # a plan for P of the belief must not fail its own precondition (P below the replan fraction)
         push = FeedbackPush(self._planner.regions[plan.preshape], plan.X_Wh_start, plan.push_distance,
-                            self._stop_fraction, self._replan_fraction, lag=self._lag)
+                            self._stop_fraction, min(self._replan_fraction, plan.capture_fraction),
+                            lag=self._lag, tolerance=CAPTURE_TOLERANCE)
         return Execution(self._motion_trajectory(grasp.motion), PlanStatus(action="approach"),
                          t_push=grasp.t_push, t_push_end=grasp.t_push + plan.push_distance / self._speed,
                          preshape=plan.preshape, planned={self._target: belief.mean()}, push=push,
-                         grasp=grasp, closed=closed, result=plan)
+                         grasp=grasp, closed=closed, may_replan=plan.capture_fraction < 1.0,
+                         result=plan)
 
     def pushed(self, context: Context) -> float:
         """Push distance (m) executed so far: earlier pushes and the current one up to now."""
@@ -440,10 +466,14 @@ class PushGraspPlannerSystem(PlannerSystem):
         s_hand = s if t < ex.t_push else float(np.clip(
             self.measured_progress(ex, self._measured.Eval(context)), 0.0, ex.push.distance))
         decision, push = ex.push.check(s_hand, belief.particles, belief.weights)
-        can_replan = decision.action == feedback.REPLAN and ex.status.replans < self._max_replans
+        replans_left = ex.status.replans < self._max_replans and not ex.replan_failed
+        can_replan = decision.action == feedback.REPLAN and replans_left and ex.may_replan
         if t < ex.t_push:  # the precondition: the planned push still captures enough of the belief
-            if decision.captured < self._replan_fraction and ex.status.replans < self._max_replans:
-                return self.replan(ex, estimates, self._measured.Eval(context), t)
+            if decision.captured < ex.push.replan_fraction and replans_left:
+                new = self.replan(ex, estimates, self._measured.Eval(context), t)
+                if new.status.ok or decision.captured <= 0.0:
+                    return new
+                return self._replan_failed(ex, new)  # holding is a sure failure: the plan goes on
             return dc.replace(ex, stamp=estimates.stamp)
         if not self._feedback:
             return None
@@ -456,15 +486,25 @@ class PushGraspPlannerSystem(PlannerSystem):
         if can_replan:
             back = back_off_motion(ex.grasp, q_now, s, ex.push.distance, ex.preshape, t)
             new = self.timed_plan(estimates, back.q_end, back.t_end, ex.status)
-            if new.grasp is None:  # no plan from the new belief: back off, then hold there
+            if new.grasp is not None:
+                new = dc.replace(new, trajectory=self._motion_trajectory(joined(back, new.grasp.motion)))
+                return dc.replace(new, pushed=ex.pushed + s)
+            if decision.captured <= 0.0:  # nothing the push could still capture: back off, hold there
                 new = dc.replace(new, trajectory=self._motion_trajectory(
                     joined(back, Motion.start(back.q_end, ex.preshape, back.t_end).hold(HOLD_S))))
-            else:
-                new = dc.replace(new, trajectory=self._motion_trajectory(joined(back, new.grasp.motion)))
-            return dc.replace(new, pushed=ex.pushed + s)
+                return dc.replace(new, pushed=ex.pushed + s)
+            # No plan from the new belief, but the push still captures some of it: holding is a
+            # sure failure, so the push goes on to its planned end and closes, replanning no more.
+            ex = self._replan_failed(ex, new)
         if t >= ex.t_push_end:  # the push is over: its own close follows, no more checks
             return dc.replace(ex, push=None, pushed=ex.pushed + s)
         return ex
+
+    @staticmethod
+    def _replan_failed(ex: Execution, failed: Execution) -> Execution:
+        """``ex`` going on after its replan ``failed``: that call counted, no more replans."""
+        return dc.replace(ex, replan_failed=True, stamp=failed.stamp, status=dc.replace(
+            ex.status, replans=failed.status.replans, plan_s=failed.status.plan_s))
 
 
 # --- clutter-grasp ---------------------------------------------------------------------------------

@@ -153,21 +153,54 @@ def test_feedback_stops_the_push_once_every_particle_is_captured(world, planner,
     np.testing.assert_allclose(system.GetOutputPort("robot_positions").Eval(context)[:7], q0)  # the arm stays
 
 
-def test_feedback_backs_off_and_replans_when_the_belief_leaves_the_region(world, planner, station):
-    system, simulator, context, own, ex = _pushing(world, planner, station)
+def _leave(system, simulator, context, own, ex, lateral: float, near: np.ndarray | None = None,
+           n_near: int = 0):
+    """The belief jumps to ``lateral`` m beside the hand, 0.1 m ahead (and ``n_near`` of its 10
+    particles to ``near``); 0.05 s later: (time of the jump, push done before it, status, execution)."""
     s = system.pushed(own)
-    beside = se2.compose(ex.push.hand_pose(s), np.array([0.1, 0.35, 0.0]))  # far beside the hand
+    beside = se2.compose(ex.push.hand_pose(s), np.array([0.1, lateral, 0.0]))
+    X = np.vstack([np.repeat(np.asarray(near if n_near else beside)[None], n_near, axis=0),
+                   np.repeat(beside[None], 10 - n_near, axis=0)])
     system.GetInputPort("object_estimates").FixValue(context, AbstractValue.Make(
-        ObjectEstimates({"target": _belief(beside)}, stamp=1)))
+        ObjectEstimates({"target": _belief(X)}, stamp=1)))
     t = context.get_time()
     simulator.AdvanceTo(t + 0.05)
-    status = _status(system, context)
-    assert status.replans == 1 and len(status.plan_s) == 2
-    after = system.execution(own)
-    # the new trajectory starts where the push was, with the back-off
+    return t, s, _status(system, context), system.execution(own)
+
+
+def test_feedback_backs_off_and_replans_when_the_belief_leaves_the_region(world, planner, station):
+    # a plan for P < 1 of the samples (a plan for all of them is never abandoned: the next test)
+    system, simulator, context, own, ex = _pushing(world, planner, station, capture_fraction=0.7, relax=False)
+    assert ex.may_replan
+    t, s, status, after = _leave(system, simulator, context, own, ex, 0.12)
+    assert status.ok and status.replans == 1 and len(status.plan_s) == 2
+    # the new trajectory starts where the push was, with the back-off, then the new plan's approach
     assert after.trajectory.start_time() == pytest.approx(t, abs=0.05)
-    assert after.t_push > t + 1.0 or not status.ok
+    assert after.t_push > t + 1.0
     assert after.pushed == pytest.approx(s, abs=0.005)
+
+
+def test_a_replan_that_finds_nothing_or_a_plan_for_every_sample_finishes_the_push(world, planner, station):
+    """Where the replan finds no plan and the push still captures part of the belief (4 of 10
+    particles where the plan was made for), the push goes on to its planned end (holding is a sure
+    failure), with no more replans; a plan that captures every sample never backs off (its push is
+    the open-loop promise); with nothing of the belief left to the push, it backs off and holds."""
+    pose = world.object("target").pose
+    for kw, replans in (({"capture_fraction": 0.7, "relax": False}, 1), ({}, 0)):
+        system, simulator, context, own, ex = _pushing(world, planner, station, **kw)
+        assert ex.may_replan == (replans == 1)
+        _, _, status, after = _leave(system, simulator, context, own, ex, 1.5, pose, 4)  # far: beyond reach
+        assert status.ok and status.replans == replans and len(status.plan_s) == 1 + replans
+        assert after.replan_failed == (replans == 1) and after.may_replan == (replans == 1)
+        assert after.trajectory is ex.trajectory and after.t_push == ex.t_push
+        simulator.AdvanceTo(ex.t_end + 0.1)
+        status = _status(system, context)
+        assert status.ok and status.finished and status.replans == replans
+        assert system.pushed(own) == pytest.approx(ex.push.distance)
+    system, simulator, context, own, ex = _pushing(world, planner, station, capture_fraction=0.7, relax=False)
+    _, _, status, after = _leave(system, simulator, context, own, ex, 1.5)
+    assert not status.ok and status.action == "hold" and status.reason and status.replans == 1
+    assert after.trajectory is not ex.trajectory
 
 
 def test_straight_push_replans_when_the_target_moves_before_the_push(world, station):
@@ -204,3 +237,57 @@ def test_clutter_grasp_plans_from_the_estimates(world, station):
     simulator.AdvanceTo(0.15)
     status = _status(system, context)
     assert not status.ok and status.reason and status.replans == 1 and status.action == "hold"
+
+
+
+def test_particles_needing_a_little_more_push_than_planned_make_no_replan(world, planner, station):
+    """Particles that need 3 mm more push than the plan's (as a plan from one sample, the mean at
+    sigma1, sees the filter's particles a millimetre around it): within the regions' margin, so
+    neither the precondition before the push nor the push's end makes it back off and replan."""
+    from drake_push.systems.planner_systems import PushGraspPlannerSystem
+
+    system = PushGraspPlannerSystem(planner, station.plant, station.robot, feedback=True)
+    simulator, context = _start(system, ObjectEstimates({"target": _spread(world.object("target").pose)},
+                                                        stamp=0))
+    own = system.GetMyContextFromRoot(context)
+    ex = system.execution(own)
+    D = ex.push.distance
+    xs = np.linspace(0.0, 0.5, 5001)  # along the push line from the hand's start
+    d = ex.push.needed(0.0, se2.compose(ex.push.X_Wh0, np.column_stack([xs, 0 * xs, 0 * xs])))
+    x = xs[np.flatnonzero(np.isfinite(d) & (d > D + 0.003))[0]]
+    X = se2.compose(ex.push.X_Wh0, np.column_stack([np.full(10, x), np.linspace(-5e-4, 5e-4, 10),
+                                                   np.zeros(10)]))
+    need = ex.push.needed(0.0, X)
+    assert np.all((need > D) & (need < D + 0.006))  # not captured by the planned push, nearly
+    for stamp, t in ((1, 0.5), (2, ex.t_push + 0.05)):  # before the push, then during it
+        simulator.AdvanceTo(t)
+        system.GetInputPort("object_estimates").FixValue(context, AbstractValue.Make(
+            ObjectEstimates({"target": _belief(X)}, stamp=stamp)))
+    simulator.AdvanceTo(ex.t_push_end + 0.2)
+    status = _status(system, context)
+    assert status.ok and status.replans == 0 and status.action in ("close", "done"), status
+
+
+def test_a_plan_for_a_fraction_below_the_replan_fraction_keeps_its_own_precondition(
+        world, planner, station):
+    """P = 0.3 of a belief in three clusters 0.3 m apart (8, 6 and 6 of 20 particles) plans a push
+    that captures one of them (0.3 or 0.4, below the default replan fraction 0.5): the same
+    belief, estimated again before the push, must not make it replan."""
+    from drake_push.systems.planner_systems import PushGraspPlannerSystem
+
+    pose = world.object("target").pose
+    X = np.vstack([np.repeat(pose[None], 8, axis=0), np.repeat(pose[None] + [0.0, 0.3, 0.0], 6, axis=0),
+                   np.repeat(pose[None] - [0.0, 0.3, 0.0], 6, axis=0)])
+    system = PushGraspPlannerSystem(planner, station.plant, station.robot, feedback=True,
+                                    capture_fraction=0.3, relax=False)  # P = 0.3 exactly
+    simulator, context = _start(system, ObjectEstimates({"target": _belief(X)}, stamp=0))
+    own = system.GetMyContextFromRoot(context)
+    ex = system.execution(own)
+    assert _status(system, context).ok
+    check, _ = ex.push.check(0.0, X)
+    assert 0.3 <= check.captured < 0.5
+    simulator.AdvanceTo(0.5)
+    system.GetInputPort("object_estimates").FixValue(context, AbstractValue.Make(
+        ObjectEstimates({"target": _belief(X)}, stamp=1)))
+    simulator.AdvanceTo(1.0)
+    assert _status(system, context).replans == 0
