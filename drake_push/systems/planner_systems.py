@@ -502,9 +502,11 @@ class PushGraspPlannerSystem(PlannerSystem):
 
     @staticmethod
     def _replan_failed(ex: Execution, failed: Execution) -> Execution:
-        """``ex`` going on after its replan ``failed``: that call counted, no more replans."""
+        """``ex`` going on after its replan ``failed``: that call counted, no more replans, and the
+        status says why (still ``ok``: a plan runs)."""
         return dc.replace(ex, replan_failed=True, stamp=failed.stamp, status=dc.replace(
-            ex.status, replans=failed.status.replans, plan_s=failed.status.plan_s))
+            ex.status, replans=failed.status.replans, plan_s=failed.status.plan_s,
+            reason=f"replan found no plan ({failed.status.reason}); the current push goes on"))
 
 
 # --- clutter-grasp ---------------------------------------------------------------------------------

@@ -192,6 +192,7 @@ def test_a_replan_that_finds_nothing_or_a_plan_for_every_sample_finishes_the_pus
         _, _, status, after = _leave(system, simulator, context, own, ex, 1.5, pose, 4)  # far: beyond reach
         assert status.ok and status.replans == replans and len(status.plan_s) == 1 + replans
         assert after.replan_failed == (replans == 1) and after.may_replan == (replans == 1)
+        assert ("replan found no plan" in status.reason) == (replans == 1), status.reason  # says why
         assert after.trajectory is ex.trajectory and after.t_push == ex.t_push
         simulator.AdvanceTo(ex.t_end + 0.1)
         status = _status(system, context)
