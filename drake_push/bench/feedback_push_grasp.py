@@ -36,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
+from drake_push.bench import push_grasp as push_grasp_bench
 from drake_push.bench.push_grasp import THESIS, inside_samples, write_scene
 from drake_push.bench.settings import CLUTTER, SCENES_PER_CATEGORY
 from drake_push.core.errors import InputError
@@ -65,20 +66,14 @@ GOAL_SCENES = {("high", 1): 8, ("high", 2): 5, ("high", 3): 3, ("none", 4): 8, (
 
 
 @dc.dataclass(frozen=True)
-class Case:
-    """One scene of a clutter category, with the levels to run on it."""
+class Case(push_grasp_bench.Case):
+    """One scene of a clutter category (Table 2.1's case: its levels ``sigmas`` and the search
+    space of both modes), with the draws, modes and feedback settings to run on it."""
 
-    clutter: str
-    index: int
-    seed: int
-    path: str
-    sigmas: tuple[int, ...]
     draws: int = DRAWS
     modes: tuple[str, ...] = MODES
     capture_fraction: float = CAPTURE_FRACTION
     particles: int = PARTICLES
-    n_directions: int | None = None  # the search space of both modes (None: the planner's)
-    offsets: tuple[float, ...] | None = None
 
 
 def run_scene(case: Case) -> list[dict]:
@@ -208,8 +203,9 @@ def run_bench(scenes: int = SCENES_PER_CATEGORY, seed: int = 0,
     for clutter in CLUTTER:
         sigmas = tuple(s for c, s in cells if c == clutter)
         if sigmas:
-            cases += [Case(clutter, i, seed, str(write_scene(clutter, i, directory, seed)), sigmas, draws,
-                           capture_fraction=capture_fraction, n_directions=n_directions, offsets=offsets)
+            cases += [Case(clutter, i, seed, str(write_scene(clutter, i, directory, seed)), sigmas=sigmas,
+                           draws=draws, capture_fraction=capture_fraction, n_directions=n_directions,
+                           offsets=offsets)
                       for i in range(first_scene, first_scene + scenes)]
     results = run_cases(run_scene, cases, workers=workers, dask_address=dask,
                         desc="feedback push-grasp scenes")
