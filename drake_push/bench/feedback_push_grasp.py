@@ -65,6 +65,17 @@ DRAWS = 3
 GOAL_SCENES = {("high", 1): 8, ("high", 2): 5, ("high", 3): 3, ("none", 4): 8, ("medium", 4): 3}
 
 
+#: The bench's defaults: both modes search 32 directions and lateral offsets to +-7 cm in 1 cm
+#: steps (the planner's own default: 16 and +-3 cm), and the feedback mode relaxes its capture
+#: fraction down to 0.3. Measured on the Table 2.1 scenes (2 draws, helper run of session 9):
+#: with these, high clutter sigma2 reaches 5 scenes at 1.0 (defaults: 2) and no clutter sigma4
+#: 10 at 1.0 (defaults: 10); medium sigma4 7 of 10 planned at 0.85 (defaults: 9 at 0.95 over 2
+#: draws, 6 at 0.875 over 4); open loop gains too (high sigma1 8 of 9, defaults 6).
+SEARCH_DIRECTIONS = 32
+SEARCH_OFFSETS = (0.07, 0.01)  # max, step (m)
+BENCH_CAPTURE_FRACTION = 0.3
+
+
 @dc.dataclass(frozen=True)
 class Case(push_grasp_bench.Case):
     """One scene of a clutter category (Table 2.1's case: its levels ``sigmas`` and the search
@@ -190,11 +201,13 @@ def parse_cells(texts: list[str] | None) -> tuple[tuple[str, int], ...]:
 def run_bench(scenes: int = SCENES_PER_CATEGORY, seed: int = 0,
               scenes_dir: str | Path = "out/push_grasp_scenes", workers: int = 1, dask: str | None = None,
               cells: tuple[tuple[str, int], ...] = CELLS,
-              draws: int = DRAWS, capture_fraction: float = CAPTURE_FRACTION, first_scene: int = 0,
-              n_directions: int | None = None, offsets: tuple[float, ...] | None = None) -> dict:
+              draws: int = DRAWS, capture_fraction: float = BENCH_CAPTURE_FRACTION, first_scene: int = 0,
+              n_directions: int | None = SEARCH_DIRECTIONS,
+              offsets: tuple[float, ...] | None = push_grasp_bench.search_offsets(*SEARCH_OFFSETS)) -> dict:
     """The push-grasp half of the feedback benchmark: ``{"cells": [...], "checks": {...}, ...}``.
     ``n_directions`` and ``offsets``: the search space of both modes (as ``bench push-grasp``'s
-    ``--directions`` / ``--offsets``; None: the planner's default)."""
+    ``--directions`` / ``--offsets``; default :data:`SEARCH_DIRECTIONS`, :data:`SEARCH_OFFSETS`;
+    None: the planner's own)."""
     if not 0.0 < capture_fraction <= 1.0:
         raise InputError(f"--capture-fraction must be in (0, 1], got {capture_fraction}")
     start = time.perf_counter()

@@ -390,12 +390,13 @@ def _feedback_args(parser: argparse.ArgumentParser) -> None:
                         help="push-grasp: cells to run, e.g. high:2 none:4 "
                              "(default: high:1 high:2 high:3 none:4 medium:4)")
     parser.add_argument("--capture-fraction", type=float_in(0.0, 1.0, "", lo_open=True), default=None,
-                        help="push-grasp: fraction P of the samples the feedback plan must capture "
-                             "(default 0.7)")
+                        help="push-grasp: the smallest fraction P of the samples the feedback plan may "
+                             "capture (it takes the largest that finds a plan; default 0.3)")
     parser.add_argument("--directions", type=int, default=None,
-                        help="push-grasp: pushing directions searched in both modes (default: the planner's)")
+                        help="push-grasp: pushing directions searched in both modes (default 32)")
     parser.add_argument("--offsets", type=float, nargs=2, metavar=("MAX", "STEP"), default=None,
-                        help="push-grasp: lateral offsets searched in both modes: 0, +-STEP, ... +-MAX (m)")
+                        help="push-grasp: lateral offsets searched in both modes: 0, +-STEP, ... +-MAX (m; "
+                             "default 0.07 0.01)")
     parser.add_argument("--scenes-dir", default="out/push_grasp_scenes",
                         help="where the generated scenario YAML files go (default %(default)s)")
     parser.add_argument("--fig-draws", type=int_in(0, 1000), default=5,
@@ -445,14 +446,15 @@ def _feedback_run(args: argparse.Namespace) -> int:
     out: dict = {}
     if args.only != "rearrangement":
         scenes_dir = output_dir(args.scenes_dir, "--scenes-dir")
-        fraction = pg_bench.CAPTURE_FRACTION if args.capture_fraction is None else args.capture_fraction
+        fraction = pg_bench.BENCH_CAPTURE_FRACTION if args.capture_fraction is None else args.capture_fraction
         from drake_push.bench.push_grasp import search_offsets  # loaded on use
 
         if args.directions is not None and not 1 <= args.directions <= 360:
             raise InputError(f"--directions must be in [1, 360], got {args.directions}")
-        offsets = search_offsets(*args.offsets) if args.offsets else None
+        directions = pg_bench.SEARCH_DIRECTIONS if args.directions is None else args.directions
+        offsets = search_offsets(*(args.offsets or pg_bench.SEARCH_OFFSETS))
         pg = pg_bench.run_bench(args.scenes, args.seed, scenes_dir, args.workers, args.dask, cells,
-                                args.draws, fraction, n_directions=args.directions, offsets=offsets)
+                                args.draws, fraction, n_directions=directions, offsets=offsets)
         if not args.rows:
             pg.pop("rows")
         out["push_grasp"] = pg
