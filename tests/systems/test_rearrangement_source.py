@@ -204,3 +204,22 @@ def test_plan_source_outputs_indices_per_time():
     assert list(source.GetOutputPort("preshape").Eval(ctx)) == [CLOSED.spread, CLOSED.proximal]
     with pytest.raises(InputError, match="unknown objects"):
         RearrangementPlanSource(tl, ["can"])
+
+
+def test_the_hand_takes_the_gotos_preshape_before_the_transit():
+    """A GoTo is checked at its own preshape only: after a release at the open preshape the hand
+    curls to the GoTo's where it is, and the fingers do not change along the transit (closing
+    along it, they reached into the object just placed)."""
+    plan = synthetic_plan()
+    curled = Preshape(0.0, 1.0)
+    q_back = plan.steps[-1].segments[-1].q[-1]
+    transit = ActionPlan(success=True, action="goto", segments=[
+        Segment(np.vstack([q_back, q_back + 0.2, WAM_HOME]), curled, "transit")])
+    steps = [*plan.steps, transit]
+    motion, _ = rearrangement_motion(RearrangementPlan(success=True, planner="pushing", goal_object="target",
+                                                       steps=steps, moved=["target"]), **FAST)
+    k = len(motion.labels) - 1 - motion.labels[::-1].index("preshape")
+    assert motion.preshapes[k - 1] == OPEN and motion.preshapes[k] == curled
+    np.testing.assert_array_equal(motion.q_arm[k], q_back)  # the arm waits above the release
+    moving = [i for i in range(k + 1, len(motion.labels)) if motion.labels[i] == "transit"]
+    assert moving and all(motion.preshapes[i] == curled for i in moving)

@@ -38,6 +38,10 @@ GRIP_S, MIN_DT = 1.0, 0.02
 #: Labels of segments in which the hand pushes (timed at the push speed).
 PUSH_LABELS = ("push", "sweep")
 
+#: Labels of segments checked at their own preshape along the whole path (an action's approach, a
+#: GoTo's transit): the hand reaches that preshape in place before it moves.
+PRESHAPE_FIRST = ("approach", "transit")
+
 
 @dc.dataclass(frozen=True)
 class Interval:
@@ -150,10 +154,12 @@ def rearrangement_motion(plan: RearrangementPlan, t0: float = 0.0, *, joint_spee
             qs = np.vstack([motion.q_end[None], seg.q])
             if np.allclose(qs[1], qs[0]):
                 qs = np.delete(qs, 1, axis=0)
-            if seg.label == "approach" and seg.preshape != motion.preshape_end:
-                # the hand takes the action's preshape where the GoTo left it, before it moves on:
-                # the GoTo's own preshape is checked only along the GoTo, and its curled fingers,
-                # carried down the approach, would land on the object the action is about
+            if seg.label in PRESHAPE_FIRST and seg.preshape != motion.preshape_end:
+                # the hand takes the segment's preshape where it is, before it moves on: a GoTo or
+                # an approach is checked at its own preshape only, and fingers changing along it
+                # reach where nothing was checked (the GoTo's curled fingers, carried down an
+                # approach, land on the object; fingers closing from a placement's release along
+                # the next GoTo tipped the object just placed)
                 motion.hold(grip_s, seg.preshape, label="preshape")
             if len(qs) > 1:  # a move to (or along) the segment's waypoints
                 dts = _step_durations(qs, seg, joint_speed, hand_speed, push_speed, hand_pose)
