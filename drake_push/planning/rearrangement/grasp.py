@@ -29,6 +29,7 @@ arm's links (no hand) by their voxel volume.
 
 from __future__ import annotations
 
+import copy
 import dataclasses as dc
 import math
 import time
@@ -80,6 +81,26 @@ BACK_OFFS = (0.05, 0.10, 0.15)
 
 #: Plans tried when the first one's volume overlaps avoidVol (each such direction is dropped).
 MAX_PLANS = 3
+
+#: Largest proximal step (rad) between the footprints of :func:`finger_sweep`: the fingertips
+#: (~0.15 m from the knuckles) move under 1 cm between two, less than a finger is wide.
+FINGER_SWEEP_STEP = 0.06
+
+
+def finger_sweep(a: Preshape, b: Preshape, band: tuple[float, float], step: float = FINGER_SWEEP_STEP
+                 ) -> list[np.ndarray]:
+    """The hand's planar footprint polygons (frame h, :func:`~drake_push.plant.hand.hand_footprint`)
+    at every preshape from ``a`` to ``b`` (spread and proximal linear, at most ``step`` rad of
+    proximal apart): the plan-view space the fingers sweep while closing or opening. The two ends
+    alone miss it: from the open preshape (fingers in the palm plane) to the closed one, the
+    fingertips pass through the quarter-discs between (``validate rearrangement``: a static grasp's
+    closing fingers shoved a battery pack that neither end's footprint touched)."""
+    n = max(1, math.ceil(abs(b.proximal - a.proximal) / step))
+    out: list[np.ndarray] = []
+    for s in np.linspace(0.0, 1.0, n + 1):
+        pre = Preshape(a.spread + s * (b.spread - a.spread), a.proximal + s * (b.proximal - a.proximal))
+        out += [np.asarray(P) for P in hand_footprint(pre, band).polygons]
+    return out
 
 
 def closed_preshape(ctx: RearrangementContext, obj: str, preshape: Preshape) -> Preshape:
@@ -215,6 +236,8 @@ def _plan_grasp(ctx: RearrangementContext, obj: str, avoid: Sequence[str], push:
             reason = plan.reason if not reason else f"{reason}; then {plan.reason}"
             break
         action = _action(ctx, obj, kind, planner, scene, plan)
+        if not isinstance(action, str) and action.penetrated:
+            action = _narrower(ctx, obj, kind, planner, scene, plan, action, push)
         if isinstance(action, str):
             reason = action
         elif set(action.penetrated) & set(avoid):
@@ -229,6 +252,28 @@ def _plan_grasp(ctx: RearrangementContext, obj: str, avoid: Sequence[str], push:
         if not len(directions):
             break
     return _done(ctx, kind, failed(kind, obj, reason or "no grasp"), t0)
+
+
+def _narrower(ctx: RearrangementContext, obj: str, kind: str, planner, scene: GraspScene, plan: GraspPlan,
+              action: ActionPlan, push: bool) -> ActionPlan:
+    """``action``, or the same direction's grasp from a narrower preshape where that disturbs fewer
+    objects. The planner prefers the widest preshape that captures the samples; its fingers, from
+    nearly flat in the palm plane, sweep up to 15 cm beside the object as they close
+    (:func:`finger_sweep`), through neighbours a narrower hand would leave alone."""
+    best = action
+    for k, p in enumerate(planner.preshapes):
+        if p.proximal <= plan.preshape.proximal or not best.penetrated:
+            continue
+        narrow = copy.copy(planner)
+        narrow.preshapes = list(planner.preshapes[k:])
+        alt = (plan_push_grasp(narrow, scene, directions=np.array([plan.direction])) if push
+               else plan_static_grasp(narrow, scene, directions=np.array([plan.direction])))
+        if not alt.success:
+            break  # narrower preshapes capture less
+        other = _action(ctx, obj, kind, planner, scene, alt)
+        if not isinstance(other, str) and len(other.penetrated) < len(best.penetrated):
+            best = other
+    return best
 
 
 def _action(ctx: RearrangementContext, obj: str, kind: str, planner, scene: GraspScene, plan: GraspPlan
@@ -271,16 +316,17 @@ def _disturbed(ctx: RearrangementContext, obj: str, planner, plan: GraspPlan, cl
                nu: np.ndarray, q_path: np.ndarray, back: float = 0.0) -> list[str]:
     """The movable objects the grasp may disturb: those the hand's planar sweep (its footprint at
     every height of the hand, swept from ``back`` m behind the push's start, where the hand comes
-    down, to the push's end; the closed hand at the end) or the pushed object's outlines over nu
-    overlap, exactly; and those the arm's links (no hand) come near, from the voxel volumes."""
+    down, to the push's end) or the pushed object's outlines over nu
+    overlap, exactly, and those the closing fingers sweep through (:func:`finger_sweep` at the
+    push's end); and those the arm's links (no hand) come near, from the voxel volumes."""
     o = ctx.world.object(obj)
     distance = float(np.hypot(*(plan.X_Wh_end[:2] - plan.X_Wh_start[:2])))
     X_Wh0 = np.asarray(plan.X_Wh_start, dtype=float).copy()
     X_Wh0[:2] -= back * np.array([math.cos(X_Wh0[2]), math.sin(X_Wh0[2])])
     hand = list(swept_hand(stack_polygons(planner.full_polygons[plan.preshape]), X_Wh0, distance + back))
     band = (-planner.push_height, 0.3)
-    hand += [shapely.Polygon(se2.transform_points(plan.X_Wh_end, np.asarray(P))) for P in
-             hand_footprint(closed, band).polygons]
+    hand += [shapely.Polygon(se2.transform_points(plan.X_Wh_end, P))
+             for P in finger_sweep(plan.preshape, closed, band)]
     outline = o.type.section()
     pushed_object = list(place_many(outline, nu.reshape(-1, 3)))
     planar = [*hand, *pushed_object]

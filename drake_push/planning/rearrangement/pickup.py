@@ -63,9 +63,9 @@ from drake_push.planning.rearrangement.action import (
     retreat_height,
 )
 from drake_push.planning.rearrangement.context import GOTO_CHECKS, IK_RESTARTS, RearrangementContext
+from drake_push.planning.rearrangement.grasp import finger_sweep
 from drake_push.planning.rearrangement.placement import Placement, is_round, stable_placements
 from drake_push.planning.volumes import Volume, object_volume
-from drake_push.plant.hand import hand_footprint
 
 #: The least height (m) the hand lifts the object before the transfer (and lowers it onto the
 #: placement), and the clearance (m) it keeps over the other objects on the support and under a
@@ -240,7 +240,7 @@ def _try_placement(ctx, obj, goal, avoid, g: ActionPlan, pl: Placement, model, h
     # view), so their voxels, which reach a few cm around the hand, are left out of this test.
     near = {*ctx.index.penetrated(held_shapes, tr.path, exclude=[obj]),
             *ctx.index.hit_by_volume(placed, exclude=[obj])}
-    opening = _opening_hits(ctx, obj, opened_preshape, X_WH_open, pl.z)
+    opening = _opening_hits(ctx, obj, closed, opened_preshape, X_WH_open, pl.z)
     near |= set(opening)
     hit = sorted({*(set(g.penetrated) & set(avoid)), *(a for a in avoid if a in near)})
     penetrated = list(dict.fromkeys([*(n for n in g.penetrated if n not in avoid),
@@ -275,18 +275,17 @@ def _try_placement(ctx, obj, goal, avoid, g: ActionPlan, pl: Placement, model, h
 # ---------------------------------------------------------------------------------------------
 # geometry
 
-def _opening_hits(ctx: RearrangementContext, obj: str, preshape: Preshape, X_WH: RigidTransform,
-                  z_support: float) -> list[str]:
-    """The movable objects (not ``obj``) that the hand's footprint at ``preshape`` (the fingers
-    opened to release), at the palm-vertical hand pose X_WH over a support at ``z_support``,
-    overlaps in plan view: the opening fingers would shove them (``validate rearrangement``: a
-    can 12 cm from a placed bottle was shoved 8 cm). They count as disturbed; a placement that
-    disturbs none is preferred."""
+def _opening_hits(ctx: RearrangementContext, obj: str, closed: Preshape, preshape: Preshape,
+                  X_WH: RigidTransform, z_support: float) -> list[str]:
+    """The movable objects (not ``obj``) that the fingers opening from ``closed`` to ``preshape``
+    (:func:`~drake_push.planning.rearrangement.grasp.finger_sweep`), at the palm-vertical hand pose
+    X_WH over a support at ``z_support``, sweep through in plan view: the opening fingers would
+    shove them (``validate rearrangement``: a can 12 cm from a placed bottle was shoved 8 cm). They
+    count as disturbed; a placement that disturbs none is preferred."""
     p, z_H = X_WH.translation(), X_WH.rotation().matrix()[:, 2]
     X_Wh = np.array([p[0], p[1], math.atan2(z_H[1], z_H[0])])
     band = (z_support - p[2], 0.3)
-    prints = [shapely.Polygon(se2.transform_points(X_Wh, np.asarray(P)))
-              for P in hand_footprint(preshape, band).polygons]
+    prints = [shapely.Polygon(se2.transform_points(X_Wh, P)) for P in finger_sweep(closed, preshape, band)]
     return ctx.planar_hits(prints, (z_support, p[2] + band[1]), exclude=[obj])
 
 

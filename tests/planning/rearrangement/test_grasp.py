@@ -111,3 +111,47 @@ def test_under_a_shelf_the_approach_lift_fits_the_clearance():
     assert a.success, a.reason
     assert "box" in a.penetrated
     assert shelf.goto.config_free(a.segments[0].q[0], {"can": shelf.samples["can"]})
+
+
+def test_the_closing_fingers_sweep_what_neither_end_covers():
+    """From the open preshape (fingers in the palm plane) to the closed one the fingertips pass
+    through space that neither end's footprint holds; finger_sweep holds it."""
+    import shapely
+
+    from drake_push.core.robot_facts import Preshape
+    from drake_push.planning.rearrangement.grasp import finger_sweep
+    from drake_push.plant.hand import hand_footprint
+
+    band = (-0.06, 0.3)
+    a, b = Preshape(0.0, 0.2), Preshape(0.0, 2.0)
+
+    def union(polys):
+        return shapely.union_all([shapely.Polygon(P) for P in polys])
+
+    ends = union([*hand_footprint(a, band).polygons, *hand_footprint(b, band).polygons])
+    middle = union(hand_footprint(Preshape(0.0, 1.0), band).polygons)
+    missed = middle.difference(ends.buffer(0.005))
+    assert missed.area > 1e-4  # the half-closed fingers reach where neither end does
+    sweep = union(finger_sweep(a, b, band))
+    assert sweep.covers(ends.buffer(-1e-6))
+    # the steps (FINGER_SWEEP_STEP) are under a finger's width apart: what they leave of the
+    # half-closed footprint is slivers
+    assert sweep.intersection(missed).area >= 0.95 * missed.area
+    assert union(finger_sweep(b, a, band)).symmetric_difference(sweep).area < 1e-9  # opening: the same
+
+
+def test_a_static_grasp_whose_closing_fingers_sweep_a_neighbour_disturbs_it():
+    """Table 4.1 scene 27 (``validate rearrangement``): battery_pack_3 stands 2 mm beyond the open
+    fingers (proximal 0.2) of battery_pack_5's static grasp and inside their closing sweep; the
+    closing shoved it 24 mm in Drake. That grasp reports it disturbed, and the action takes the
+    same direction's narrower preshape, whose fingers leave it alone."""
+    from drake_push.validation.rearrangement_scenes import random_rearrangement_world
+
+    world = random_rearrangement_world(27)
+    wide = plan_static_grasp_action(RearrangementContext(world, grasp_proximals=(0.2,)), "battery_pack_5", [])
+    assert wide.success, wide.reason
+    assert "battery_pack_3" in wide.penetrated
+    a = plan_static_grasp_action(RearrangementContext(world), "battery_pack_5", [])
+    assert a.success, a.reason
+    assert a.info["preshape"].proximal > 0.2 and "battery_pack_3" not in a.penetrated
+    assert np.isclose(a.info["direction"], wide.info["direction"])
