@@ -105,7 +105,7 @@ def _shape_mesh(shape) -> trimesh.Trimesh:
     raise InputError(f"hand footprint: unsupported collision shape {type(shape).__name__}")
 
 
-@lru_cache(maxsize=256)
+@lru_cache(maxsize=1024)
 def _footprint_cached(spread: float, proximal: float, lo: float, hi: float) -> HandFootprint:
     plant, scene_graph, hand = _hand_plant()
     context = plant.CreateDefaultContext()

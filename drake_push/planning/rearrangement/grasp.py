@@ -85,22 +85,59 @@ MAX_PLANS = 3
 #: Largest proximal step (rad) between the footprints of :func:`finger_sweep`: the fingertips
 #: (~0.15 m from the knuckles) move under 1 cm between two, less than a finger is wide.
 FINGER_SWEEP_STEP = 0.06
+#: :func:`finger_sweep` takes its band's bottom down to a multiple of this (m): the hand below
+#: the support touches nothing, and shared bands and proximal grid values let the footprints
+#: (~25 ms each) be cached across placements and grasps.
+FINGER_SWEEP_BAND_STEP = 0.01
 
 
 def finger_sweep(a: Preshape, b: Preshape, band: tuple[float, float], step: float = FINGER_SWEEP_STEP
                  ) -> list[np.ndarray]:
     """The hand's planar footprint polygons (frame h, :func:`~drake_push.plant.hand.hand_footprint`)
-    at every preshape from ``a`` to ``b`` (spread and proximal linear, at most ``step`` rad of
-    proximal apart): the plan-view space the fingers sweep while closing or opening. The two ends
-    alone miss it: from the open preshape (fingers in the palm plane) to the closed one, the
-    fingertips pass through the quarter-discs between (``validate rearrangement``: a static grasp's
-    closing fingers shoved a battery pack that neither end's footprint touched)."""
-    n = max(1, math.ceil(abs(b.proximal - a.proximal) / step))
+    at every preshape from ``a`` to ``b``: both ends and the multiples of ``step`` rad of proximal
+    between them (spread linear in proximal): the plan-view space the fingers sweep while closing
+    or opening. The two ends alone miss it: from the open preshape (fingers in the palm plane) to
+    the closed one, the fingertips pass through the quarter-discs between (``validate
+    rearrangement``: a static grasp's closing fingers shoved a battery pack that neither end's
+    footprint touched). The band's bottom goes down to a multiple of
+    :data:`FINGER_SWEEP_BAND_STEP` (``bench rearrangement``, Table 4.1, back to back on a loaded
+    machine: footprints at arbitrary proximals and bands, each computed afresh, took the pushing
+    planner's mean from 1.80 s to 2.75 s, pick-and-place's from 0.91 s to 1.73 s)."""
+    lo, hi = band
+    band = (round(math.floor(lo / FINGER_SWEEP_BAND_STEP + 1e-9) * FINGER_SWEEP_BAND_STEP, 9), hi)
+    p0, p1 = sorted((a.proximal, b.proximal))
+    grid = np.arange(math.floor(p0 / step) + 1, math.ceil(p1 / step)) * step
+    proximals = [p0, *grid[(grid > p0 + 1e-9) & (grid < p1 - 1e-9)], p1] if p1 > p0 else [p0]
     out: list[np.ndarray] = []
-    for s in np.linspace(0.0, 1.0, n + 1):
-        pre = Preshape(a.spread + s * (b.spread - a.spread), a.proximal + s * (b.proximal - a.proximal))
+    for q in proximals:
+        s = 0.0 if b.proximal == a.proximal else (q - a.proximal) / (b.proximal - a.proximal)
+        pre = Preshape(a.spread + s * (b.spread - a.spread), q)
         out += [np.asarray(P) for P in hand_footprint(pre, band).polygons]
     return out
+
+
+#: The largest angle (rad) between the hand's closing and the nearest face normal of a non-round
+#: object's outline, over the grasp's final samples (``validate rearrangement``, Fig. 4.6: a
+#: push-grasp of no push distance closed on the pop-tart box 46 deg from square; the fingers
+#: wedged it by two corners, it turned 44 deg in the hand during the transfer and was placed 24-35
+#: mm beyond its planned outline).
+MAX_FACE_MISALIGNMENT = math.radians(20.0)
+
+
+def face_misalignment(obj_type, theta_rel: np.ndarray) -> float:
+    """The largest, over the object's yaws ``theta_rel`` (rad) relative to the hand's push
+    direction, of the angle to the nearest outward normal of its outline's convex hull; 0 for a
+    round object (one cylinder about its axis), whose yaw the fingers do not see."""
+    parts = obj_type.parts
+    if len(parts) == 1 and parts[0].kind == "cylinder" and list(parts[0].xy) == [0.0, 0.0]:
+        return 0.0
+    v = np.asarray(obj_type.section().convex_hull.exterior.coords)
+    e = np.diff(v, axis=0)
+    normals = np.arctan2(-e[:, 0], e[:, 1])  # either orientation: the faces come in both senses
+    d = np.asarray(theta_rel, dtype=float).reshape(-1, 1) + normals[None, :]
+    gap = np.abs(np.angle(np.exp(1j * d)))
+    gap = np.minimum(gap, np.pi - gap)  # a face and the one opposite it hold alike
+    return float(gap.min(axis=1).max()) if gap.size else 0.0
 
 
 def closed_preshape(ctx: RearrangementContext, obj: str, preshape: Preshape) -> Preshape:
@@ -229,13 +266,25 @@ def _plan_grasp(ctx: RearrangementContext, obj: str, avoid: Sequence[str], push:
     preferred = candidate_directions(ctx.world, scene.goal_samples[0], N_DIRECTIONS)
     directions = ranked_directions(ctx, obj, avoid, preferred)
     reason = ""
-    for _ in range(MAX_PLANS + skip):
+    tries = 0
+    while tries < MAX_PLANS + skip:
         plan = (plan_push_grasp(planner, scene, directions=directions) if push
                 else plan_static_grasp(planner, scene, directions=directions))
         if not plan.success:
             reason = plan.reason if not reason else f"{reason}; then {plan.reason}"
             break
         action = _action(ctx, obj, kind, planner, scene, plan)
+        turn = 0.0 if isinstance(action, str) else face_misalignment(o.type, action.final_samples[:, 2]
+                                                                       - plan.X_Wh_end[2])
+        if turn > MAX_FACE_MISALIGNMENT:
+            # not a try: the next direction (the ranking's next) may hold the object squarely
+            reason = (f"the hand would close on {obj} {math.degrees(turn):.0f} deg from square to its faces "
+                      f"(at most {math.degrees(MAX_FACE_MISALIGNMENT):.0f})")
+            directions = directions[np.abs(np.angle(np.exp(1j * (directions - plan.direction)))) > 1e-9]
+            if not len(directions):
+                break
+            continue
+        tries += 1
         if not isinstance(action, str) and action.penetrated:
             action = _narrower(ctx, obj, kind, planner, scene, plan, action, push)
         if isinstance(action, str):

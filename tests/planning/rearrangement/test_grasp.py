@@ -155,3 +155,40 @@ def test_a_static_grasp_whose_closing_fingers_sweep_a_neighbour_disturbs_it():
     assert a.success, a.reason
     assert a.info["preshape"].proximal > 0.2 and "battery_pack_3" not in a.penetrated
     assert np.isclose(a.info["direction"], wide.info["direction"])
+
+
+def test_face_misalignment_is_the_angle_to_the_nearest_face_normal():
+    import math
+
+    from drake_push.core.objects import object_types
+    from drake_push.planning.rearrangement.grasp import face_misalignment
+
+    types = object_types()
+    box = types["poptart_box"]
+    for deg, want in ((0, 0), (10, 10), (46, 44), (80, 10), (90, 0), (-30, 30), (180, 0)):
+        assert math.degrees(face_misalignment(box, np.radians([deg]))) == pytest.approx(want, abs=1e-6)
+    assert math.degrees(face_misalignment(box, np.radians([0, 46]))) == pytest.approx(44)  # the worst sample
+    assert face_misalignment(types["soda_can"], np.radians([46])) == 0.0  # round: its yaw does not matter
+
+
+def test_a_pickup_grasp_holds_a_box_square_to_its_faces(monkeypatch):
+    """Fig. 4.6 (``validate rearrangement``): the pop-tart box's grasp of no push distance closed
+    46 deg from square and the box turned 44 deg in the hand; the grasp now holds every final
+    sample within MAX_FACE_MISALIGNMENT of square."""
+    import math
+
+    from drake_push.planning.rearrangement import grasp as gr
+
+    world = load_world(DIAGRAMS_DIR / "rearrange_fig4_6.yaml")
+    otype = world.object("poptarts").type
+
+    def turn(a):
+        return gr.face_misalignment(otype, a.final_samples[:, 2] - a.info["X_Wh_end"][2])
+
+    a = plan_push_grasp_action(RearrangementContext(world), "poptarts", [])
+    assert a.success, a.reason
+    assert turn(a) <= gr.MAX_FACE_MISALIGNMENT
+    monkeypatch.setattr(gr, "MAX_FACE_MISALIGNMENT", math.pi)  # no limit: the ranking's first grasp
+    loose = plan_push_grasp_action(RearrangementContext(world), "poptarts", [])
+    assert loose.success, loose.reason
+    assert turn(loose) > math.radians(20.0)
