@@ -243,18 +243,20 @@ def _in_hand(plan: GraspPlan, X_WO_end: np.ndarray, z_hand: float, z_obj: float)
 
 
 def plan_grasp_action(ctx: RearrangementContext, obj: str, avoid: Sequence[str], *, push: bool = True,
-                      skip: int = 0) -> ActionPlan:
+                      skip: int = 0, square: bool = False) -> ActionPlan:
     """PushGrasp (``push``) or the static grasp of ``obj`` (goal: in the hand) with ``avoid``'s
     objects untouchable; an :class:`ActionPlan` or a failure with the planner's reason. ``skip``:
-    how many valid grasps to pass over (each in another direction; Reconfigure's alternatives)."""
+    how many valid grasps to pass over (each in another direction; Reconfigure's alternatives).
+    ``square``: only grasps within :data:`MAX_FACE_MISALIGNMENT` of square to a non-round object's
+    faces (PickUp's, whose placement assumes the hold X_HO; a goal in the hand only needs holding)."""
     kind = "push_grasp" if push else "static_grasp"
     # a grasp does not depend on the NGR: branches of the search share it
-    return ctx.memoised((kind, obj, tuple(sorted(avoid)), skip), _plan_grasp,
-                        ctx, obj, avoid, push, skip, kind)
+    return ctx.memoised((kind, obj, tuple(sorted(avoid)), skip, square), _plan_grasp,
+                        ctx, obj, avoid, push, skip, kind, square)
 
 
-def _plan_grasp(ctx: RearrangementContext, obj: str, avoid: Sequence[str], push: bool, skip: int, kind: str
-                ) -> ActionPlan:
+def _plan_grasp(ctx: RearrangementContext, obj: str, avoid: Sequence[str], push: bool, skip: int, kind: str,
+                square: bool = False) -> ActionPlan:
     t0 = time.perf_counter()
     o = ctx.world.object(obj)
     if not o.type.graspable:
@@ -274,8 +276,8 @@ def _plan_grasp(ctx: RearrangementContext, obj: str, avoid: Sequence[str], push:
             reason = plan.reason if not reason else f"{reason}; then {plan.reason}"
             break
         action = _action(ctx, obj, kind, planner, scene, plan)
-        turn = 0.0 if isinstance(action, str) else face_misalignment(o.type, action.final_samples[:, 2]
-                                                                       - plan.X_Wh_end[2])
+        turn = 0.0 if isinstance(action, str) or not square else face_misalignment(
+            o.type, action.final_samples[:, 2] - plan.X_Wh_end[2])
         if turn > MAX_FACE_MISALIGNMENT:
             # not a try: the next direction (the ranking's next) may hold the object squarely
             reason = (f"the hand would close on {obj} {math.degrees(turn):.0f} deg from square to its faces "
@@ -390,13 +392,14 @@ def _done(ctx: RearrangementContext, kind: str, action: ActionPlan, t0: float) -
     return action
 
 
-def plan_push_grasp_action(ctx: RearrangementContext, obj: str, avoid: Sequence[str], skip: int = 0
-                           ) -> ActionPlan:
-    """PushGrasp of ``obj`` into the hand (see the module docstring)."""
-    return plan_grasp_action(ctx, obj, avoid, push=True, skip=skip)
+def plan_push_grasp_action(ctx: RearrangementContext, obj: str, avoid: Sequence[str], skip: int = 0,
+                           square: bool = False) -> ActionPlan:
+    """PushGrasp of ``obj`` into the hand (see the module docstring and :func:`plan_grasp_action`)."""
+    return plan_grasp_action(ctx, obj, avoid, push=True, skip=skip, square=square)
 
 
-def plan_static_grasp_action(ctx: RearrangementContext, obj: str, avoid: Sequence[str], skip: int = 0
-                             ) -> ActionPlan:
-    """The static (uncertainty-TSR) grasp of ``obj`` (see the module docstring)."""
-    return plan_grasp_action(ctx, obj, avoid, push=False, skip=skip)
+def plan_static_grasp_action(ctx: RearrangementContext, obj: str, avoid: Sequence[str], skip: int = 0,
+                             square: bool = False) -> ActionPlan:
+    """The static (uncertainty-TSR) grasp of ``obj`` (see the module docstring and
+    :func:`plan_grasp_action`)."""
+    return plan_grasp_action(ctx, obj, avoid, push=False, skip=skip, square=square)

@@ -54,16 +54,21 @@ def _pickup(grasp, ctx, obj, goal, avoid, skip=0):
     return plan_pickup(ctx, obj, goal, avoid, grasp=grasp, seed=ctx.seed, skip=skip)
 
 
+#: PickUp's grasps: square to a non-round object's faces (its placement assumes the hold X_HO).
+_SQUARE_PUSH_GRASP = functools.partial(plan_push_grasp_action, square=True)
+_SQUARE_STATIC_GRASP = functools.partial(plan_static_grasp_action, square=True)
+
+
 def library(planner: str) -> ActionLibrary:
     """The action library of ``planner`` (one of :data:`PLANNERS`)."""
     if planner == "pushing":
         return ActionLibrary("pushing", grasp=(("push_grasp", _push_grasp), ("static_grasp", _static_grasp)),
                              movers=(("sweep", _sweep),
-                                     ("pickup", functools.partial(_pickup, plan_push_grasp_action)),
-                                     ("pickup", functools.partial(_pickup, plan_static_grasp_action))))
+                                     ("pickup", functools.partial(_pickup, _SQUARE_PUSH_GRASP)),
+                                     ("pickup", functools.partial(_pickup, _SQUARE_STATIC_GRASP))))
     if planner == "pick_and_place":
         return ActionLibrary("pick_and_place", grasp=(("static_grasp", _static_grasp),),
-                             movers=(("pickup", functools.partial(_pickup, plan_static_grasp_action)),))
+                             movers=(("pickup", functools.partial(_pickup, _SQUARE_STATIC_GRASP)),))
     raise InputError(f"rearrangement: planner must be one of {', '.join(PLANNERS)}, not {planner!r}")
 
 

@@ -171,7 +171,7 @@ def test_face_misalignment_is_the_angle_to_the_nearest_face_normal():
     assert face_misalignment(types["soda_can"], np.radians([46])) == 0.0  # round: its yaw does not matter
 
 
-def test_a_pickup_grasp_holds_a_box_square_to_its_faces(monkeypatch):
+def test_a_pickup_grasp_holds_a_box_square_to_its_faces():
     """Fig. 4.6 (``validate rearrangement``): the pop-tart box's grasp of no push distance closed
     46 deg from square and the box turned 44 deg in the hand; the grasp now holds every final
     sample within MAX_FACE_MISALIGNMENT of square."""
@@ -185,10 +185,10 @@ def test_a_pickup_grasp_holds_a_box_square_to_its_faces(monkeypatch):
     def turn(a):
         return gr.face_misalignment(otype, a.final_samples[:, 2] - a.info["X_Wh_end"][2])
 
-    a = plan_push_grasp_action(RearrangementContext(world), "poptarts", [])
+    c = RearrangementContext(world)
+    a = plan_push_grasp_action(c, "poptarts", [], square=True)  # PickUp's
     assert a.success, a.reason
     assert turn(a) <= gr.MAX_FACE_MISALIGNMENT
-    monkeypatch.setattr(gr, "MAX_FACE_MISALIGNMENT", math.pi)  # no limit: the ranking's first grasp
-    loose = plan_push_grasp_action(RearrangementContext(world), "poptarts", [])
+    loose = plan_push_grasp_action(c, "poptarts", [])  # a goal's grasp: holding is enough
     assert loose.success, loose.reason
     assert turn(loose) > math.radians(20.0)
