@@ -267,6 +267,13 @@ def _plan_grasp(ctx: RearrangementContext, obj: str, avoid: Sequence[str], push:
     # grasp searches the same directions in the same order)
     preferred = candidate_directions(ctx.world, scene.goal_samples[0], N_DIRECTIONS)
     directions = ranked_directions(ctx, obj, avoid, preferred)
+    if square and not push:  # a static grasp holds the samples as they stand: drop the others first
+        yaws = ctx.samples[obj][:, 2]
+        directions = np.array([d for d in directions
+                               if face_misalignment(o.type, yaws - d) <= MAX_FACE_MISALIGNMENT])
+        if not len(directions):
+            return _done(ctx, kind, failed(kind, obj, f"no direction holds {obj} within "
+                                           f"{math.degrees(MAX_FACE_MISALIGNMENT):.0f} deg of square"), t0)
     reason = ""
     tries = 0
     while tries < MAX_PLANS + skip:
@@ -275,9 +282,10 @@ def _plan_grasp(ctx: RearrangementContext, obj: str, avoid: Sequence[str], push:
         if not plan.success:
             reason = plan.reason if not reason else f"{reason}; then {plan.reason}"
             break
-        action = _action(ctx, obj, kind, planner, scene, plan)
-        turn = 0.0 if isinstance(action, str) or not square else face_misalignment(
-            o.type, action.final_samples[:, 2] - plan.X_Wh_end[2])
+        turn = 0.0
+        if square and push:  # where the push leaves the samples (before the arm's IK, the costly part)
+            final = predict_motion(planner, scene, plan, every=NU_STEP)[:, -1]
+            turn = face_misalignment(o.type, final[:, 2] - plan.X_Wh_end[2])
         if turn > MAX_FACE_MISALIGNMENT:
             # not a try: the next direction (the ranking's next) may hold the object squarely
             reason = (f"the hand would close on {obj} {math.degrees(turn):.0f} deg from square to its faces "
@@ -287,6 +295,7 @@ def _plan_grasp(ctx: RearrangementContext, obj: str, avoid: Sequence[str], push:
                 break
             continue
         tries += 1
+        action = _action(ctx, obj, kind, planner, scene, plan)
         if not isinstance(action, str) and action.penetrated:
             action = _narrower(ctx, obj, kind, planner, scene, plan, action, push)
         if isinstance(action, str):
