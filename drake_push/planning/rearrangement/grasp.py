@@ -29,6 +29,7 @@ arm's links (no hand) by their voxel volume.
 
 from __future__ import annotations
 
+import copy
 import dataclasses as dc
 import math
 import time
@@ -80,6 +81,63 @@ BACK_OFFS = (0.05, 0.10, 0.15)
 
 #: Plans tried when the first one's volume overlaps avoidVol (each such direction is dropped).
 MAX_PLANS = 3
+
+#: Largest proximal step (rad) between the footprints of :func:`finger_sweep`: the fingertips
+#: (~0.15 m from the knuckles) move under 1 cm between two, less than a finger is wide.
+FINGER_SWEEP_STEP = 0.06
+#: :func:`finger_sweep` takes its band's bottom down to a multiple of this (m): the hand below
+#: the support touches nothing, and shared bands and proximal grid values let the footprints
+#: (~25 ms each) be cached across placements and grasps.
+FINGER_SWEEP_BAND_STEP = 0.01
+
+
+def finger_sweep(a: Preshape, b: Preshape, band: tuple[float, float], step: float = FINGER_SWEEP_STEP
+                 ) -> list[np.ndarray]:
+    """The hand's planar footprint polygons (frame h, :func:`~drake_push.plant.hand.hand_footprint`)
+    at every preshape from ``a`` to ``b``: both ends and the multiples of ``step`` rad of proximal
+    between them (spread linear in proximal): the plan-view space the fingers sweep while closing
+    or opening. The two ends alone miss it: from the open preshape (fingers in the palm plane) to
+    the closed one, the fingertips pass through the quarter-discs between (``validate
+    rearrangement``: a static grasp's closing fingers shoved a battery pack that neither end's
+    footprint touched). The band's bottom goes down to a multiple of
+    :data:`FINGER_SWEEP_BAND_STEP` (``bench rearrangement``, Table 4.1, back to back on a loaded
+    machine: footprints at arbitrary proximals and bands, each computed afresh, took the pushing
+    planner's mean from 1.80 s to 2.75 s, pick-and-place's from 0.91 s to 1.73 s)."""
+    lo, hi = band
+    band = (round(math.floor(lo / FINGER_SWEEP_BAND_STEP + 1e-9) * FINGER_SWEEP_BAND_STEP, 9), hi)
+    p0, p1 = sorted((a.proximal, b.proximal))
+    grid = np.arange(math.floor(p0 / step) + 1, math.ceil(p1 / step)) * step
+    proximals = [p0, *grid[(grid > p0 + 1e-9) & (grid < p1 - 1e-9)], p1] if p1 > p0 else [p0]
+    out: list[np.ndarray] = []
+    for q in proximals:
+        s = 0.0 if b.proximal == a.proximal else (q - a.proximal) / (b.proximal - a.proximal)
+        pre = Preshape(a.spread + s * (b.spread - a.spread), q)
+        out += [np.asarray(P) for P in hand_footprint(pre, band).polygons]
+    return out
+
+
+#: The largest angle (rad) between the hand's closing and the nearest face normal of a non-round
+#: object's outline, over the grasp's final samples (``validate rearrangement``, Fig. 4.6: a
+#: push-grasp of no push distance closed on the pop-tart box 46 deg from square; the fingers
+#: wedged it by two corners, it turned 44 deg in the hand during the transfer and was placed 24-35
+#: mm beyond its planned outline).
+MAX_FACE_MISALIGNMENT = math.radians(20.0)
+
+
+def face_misalignment(obj_type, theta_rel: np.ndarray) -> float:
+    """The largest, over the object's yaws ``theta_rel`` (rad) relative to the hand's push
+    direction, of the angle to the nearest outward normal of its outline's convex hull; 0 for a
+    round object (one cylinder about its axis), whose yaw the fingers do not see."""
+    parts = obj_type.parts
+    if len(parts) == 1 and parts[0].kind == "cylinder" and list(parts[0].xy) == [0.0, 0.0]:
+        return 0.0
+    v = np.asarray(obj_type.section().convex_hull.exterior.coords)
+    e = np.diff(v, axis=0)
+    normals = np.arctan2(-e[:, 0], e[:, 1])  # either orientation: the faces come in both senses
+    d = np.asarray(theta_rel, dtype=float).reshape(-1, 1) + normals[None, :]
+    gap = np.abs(np.angle(np.exp(1j * d)))
+    gap = np.minimum(gap, np.pi - gap)  # a face and the one opposite it hold alike
+    return float(gap.min(axis=1).max()) if gap.size else 0.0
 
 
 def closed_preshape(ctx: RearrangementContext, obj: str, preshape: Preshape) -> Preshape:
@@ -185,18 +243,20 @@ def _in_hand(plan: GraspPlan, X_WO_end: np.ndarray, z_hand: float, z_obj: float)
 
 
 def plan_grasp_action(ctx: RearrangementContext, obj: str, avoid: Sequence[str], *, push: bool = True,
-                      skip: int = 0) -> ActionPlan:
+                      skip: int = 0, square: bool = False) -> ActionPlan:
     """PushGrasp (``push``) or the static grasp of ``obj`` (goal: in the hand) with ``avoid``'s
     objects untouchable; an :class:`ActionPlan` or a failure with the planner's reason. ``skip``:
-    how many valid grasps to pass over (each in another direction; Reconfigure's alternatives)."""
+    how many valid grasps to pass over (each in another direction; Reconfigure's alternatives).
+    ``square``: only grasps within :data:`MAX_FACE_MISALIGNMENT` of square to a non-round object's
+    faces (PickUp's, whose placement assumes the hold X_HO; a goal in the hand only needs holding)."""
     kind = "push_grasp" if push else "static_grasp"
     # a grasp does not depend on the NGR: branches of the search share it
-    return ctx.memoised((kind, obj, tuple(sorted(avoid)), skip), _plan_grasp,
-                        ctx, obj, avoid, push, skip, kind)
+    return ctx.memoised((kind, obj, tuple(sorted(avoid)), skip, square), _plan_grasp,
+                        ctx, obj, avoid, push, skip, kind, square)
 
 
-def _plan_grasp(ctx: RearrangementContext, obj: str, avoid: Sequence[str], push: bool, skip: int, kind: str
-                ) -> ActionPlan:
+def _plan_grasp(ctx: RearrangementContext, obj: str, avoid: Sequence[str], push: bool, skip: int, kind: str,
+                square: bool = False) -> ActionPlan:
     t0 = time.perf_counter()
     o = ctx.world.object(obj)
     if not o.type.graspable:
@@ -207,14 +267,37 @@ def _plan_grasp(ctx: RearrangementContext, obj: str, avoid: Sequence[str], push:
     # grasp searches the same directions in the same order)
     preferred = candidate_directions(ctx.world, scene.goal_samples[0], N_DIRECTIONS)
     directions = ranked_directions(ctx, obj, avoid, preferred)
+    if square and not push:  # a static grasp holds the samples as they stand: drop the others first
+        yaws = ctx.samples[obj][:, 2]
+        directions = np.array([d for d in directions
+                               if face_misalignment(o.type, yaws - d) <= MAX_FACE_MISALIGNMENT])
+        if not len(directions):
+            return _done(ctx, kind, failed(kind, obj, f"no direction holds {obj} within "
+                                           f"{math.degrees(MAX_FACE_MISALIGNMENT):.0f} deg of square"), t0)
     reason = ""
-    for _ in range(MAX_PLANS + skip):
+    tries = 0
+    while tries < MAX_PLANS + skip:
         plan = (plan_push_grasp(planner, scene, directions=directions) if push
                 else plan_static_grasp(planner, scene, directions=directions))
         if not plan.success:
             reason = plan.reason if not reason else f"{reason}; then {plan.reason}"
             break
+        turn = 0.0
+        if square and push:  # where the push leaves the samples (before the arm's IK, the costly part)
+            final = predict_motion(planner, scene, plan, every=NU_STEP)[:, -1]
+            turn = face_misalignment(o.type, final[:, 2] - plan.X_Wh_end[2])
+        if turn > MAX_FACE_MISALIGNMENT:
+            # not a try: the next direction (the ranking's next) may hold the object squarely
+            reason = (f"the hand would close on {obj} {math.degrees(turn):.0f} deg from square to its faces "
+                      f"(at most {math.degrees(MAX_FACE_MISALIGNMENT):.0f})")
+            directions = directions[np.abs(np.angle(np.exp(1j * (directions - plan.direction)))) > 1e-9]
+            if not len(directions):
+                break
+            continue
+        tries += 1
         action = _action(ctx, obj, kind, planner, scene, plan)
+        if not isinstance(action, str) and action.penetrated:
+            action = _narrower(ctx, obj, kind, planner, scene, plan, action, push)
         if isinstance(action, str):
             reason = action
         elif set(action.penetrated) & set(avoid):
@@ -229,6 +312,28 @@ def _plan_grasp(ctx: RearrangementContext, obj: str, avoid: Sequence[str], push:
         if not len(directions):
             break
     return _done(ctx, kind, failed(kind, obj, reason or "no grasp"), t0)
+
+
+def _narrower(ctx: RearrangementContext, obj: str, kind: str, planner, scene: GraspScene, plan: GraspPlan,
+              action: ActionPlan, push: bool) -> ActionPlan:
+    """``action``, or the same direction's grasp from a narrower preshape where that disturbs fewer
+    objects. The planner prefers the widest preshape that captures the samples; its fingers, from
+    nearly flat in the palm plane, sweep up to 15 cm beside the object as they close
+    (:func:`finger_sweep`), through neighbours a narrower hand would leave alone."""
+    best = action
+    for k, p in enumerate(planner.preshapes):
+        if p.proximal <= plan.preshape.proximal or not best.penetrated:
+            continue
+        narrow = copy.copy(planner)
+        narrow.preshapes = list(planner.preshapes[k:])
+        alt = (plan_push_grasp(narrow, scene, directions=np.array([plan.direction])) if push
+               else plan_static_grasp(narrow, scene, directions=np.array([plan.direction])))
+        if not alt.success:
+            break  # narrower preshapes capture less
+        other = _action(ctx, obj, kind, planner, scene, alt)
+        if not isinstance(other, str) and len(other.penetrated) < len(best.penetrated):
+            best = other
+    return best
 
 
 def _action(ctx: RearrangementContext, obj: str, kind: str, planner, scene: GraspScene, plan: GraspPlan
@@ -271,16 +376,17 @@ def _disturbed(ctx: RearrangementContext, obj: str, planner, plan: GraspPlan, cl
                nu: np.ndarray, q_path: np.ndarray, back: float = 0.0) -> list[str]:
     """The movable objects the grasp may disturb: those the hand's planar sweep (its footprint at
     every height of the hand, swept from ``back`` m behind the push's start, where the hand comes
-    down, to the push's end; the closed hand at the end) or the pushed object's outlines over nu
-    overlap, exactly; and those the arm's links (no hand) come near, from the voxel volumes."""
+    down, to the push's end) or the pushed object's outlines over nu
+    overlap, exactly, and those the closing fingers sweep through (:func:`finger_sweep` at the
+    push's end); and those the arm's links (no hand) come near, from the voxel volumes."""
     o = ctx.world.object(obj)
     distance = float(np.hypot(*(plan.X_Wh_end[:2] - plan.X_Wh_start[:2])))
     X_Wh0 = np.asarray(plan.X_Wh_start, dtype=float).copy()
     X_Wh0[:2] -= back * np.array([math.cos(X_Wh0[2]), math.sin(X_Wh0[2])])
     hand = list(swept_hand(stack_polygons(planner.full_polygons[plan.preshape]), X_Wh0, distance + back))
     band = (-planner.push_height, 0.3)
-    hand += [shapely.Polygon(se2.transform_points(plan.X_Wh_end, np.asarray(P))) for P in
-             hand_footprint(closed, band).polygons]
+    hand += [shapely.Polygon(se2.transform_points(plan.X_Wh_end, P))
+             for P in finger_sweep(plan.preshape, closed, band)]
     outline = o.type.section()
     pushed_object = list(place_many(outline, nu.reshape(-1, 3)))
     planar = [*hand, *pushed_object]
@@ -295,13 +401,14 @@ def _done(ctx: RearrangementContext, kind: str, action: ActionPlan, t0: float) -
     return action
 
 
-def plan_push_grasp_action(ctx: RearrangementContext, obj: str, avoid: Sequence[str], skip: int = 0
-                           ) -> ActionPlan:
-    """PushGrasp of ``obj`` into the hand (see the module docstring)."""
-    return plan_grasp_action(ctx, obj, avoid, push=True, skip=skip)
+def plan_push_grasp_action(ctx: RearrangementContext, obj: str, avoid: Sequence[str], skip: int = 0,
+                           square: bool = False) -> ActionPlan:
+    """PushGrasp of ``obj`` into the hand (see the module docstring and :func:`plan_grasp_action`)."""
+    return plan_grasp_action(ctx, obj, avoid, push=True, skip=skip, square=square)
 
 
-def plan_static_grasp_action(ctx: RearrangementContext, obj: str, avoid: Sequence[str], skip: int = 0
-                             ) -> ActionPlan:
-    """The static (uncertainty-TSR) grasp of ``obj`` (see the module docstring)."""
-    return plan_grasp_action(ctx, obj, avoid, push=False, skip=skip)
+def plan_static_grasp_action(ctx: RearrangementContext, obj: str, avoid: Sequence[str], skip: int = 0,
+                             square: bool = False) -> ActionPlan:
+    """The static (uncertainty-TSR) grasp of ``obj`` (see the module docstring and
+    :func:`plan_grasp_action`)."""
+    return plan_grasp_action(ctx, obj, avoid, push=False, skip=skip, square=square)
