@@ -105,33 +105,52 @@ def _shape_mesh(shape) -> trimesh.Trimesh:
     raise InputError(f"hand footprint: unsupported collision shape {type(shape).__name__}")
 
 
+@lru_cache(maxsize=1)
+def _hand_geometries() -> tuple[tuple[object, np.ndarray, trimesh.Trimesh, str], ...]:
+    """The hand's collision geometries, built once: (body index, X_BG as 4 x 4, the shape's mesh in
+    G, name). Building the meshes was most of a footprint's cost (~9 ms, 18 per closing sweep)."""
+    plant, scene_graph, hand = _hand_plant()
+    inspector = scene_graph.model_inspector()
+    return tuple((body_index, inspector.GetPoseInFrame(g).GetAsMatrix4(), _shape_mesh(inspector.GetShape(g)),
+                  inspector.GetName(g))
+                 for body_index in plant.GetBodyIndices(hand)
+                 for g in plant.GetCollisionGeometriesForBody(plant.get_body(body_index)))
+
+
+@lru_cache(maxsize=1)
+def _hand_context():
+    """One context of the hand-only plant, reused (each footprint sets its positions)."""
+    plant, _, _ = _hand_plant()
+    return plant.CreateDefaultContext()
+
+
 @lru_cache(maxsize=1024)
 def _footprint_cached(spread: float, proximal: float, lo: float, hi: float) -> HandFootprint:
-    plant, scene_graph, hand = _hand_plant()
-    context = plant.CreateDefaultContext()
+    plant, _, hand = _hand_plant()
+    context = _hand_context()
     _set_hand_only(plant, context, hand, Preshape(spread, proximal))
-    inspector = scene_graph.model_inspector()
-    X_WH = plant.GetFrameByName(HAND_FRAME_NAME, hand).CalcPoseInWorld(context)
+    X_HW = plant.GetFrameByName(HAND_FRAME_NAME, hand).CalcPoseInWorld(context).inverse()
     polygons, names = [], []
-    for body_index in plant.GetBodyIndices(hand):
-        body = plant.get_body(body_index)
-        X_HB = X_WH.inverse() @ body.EvalPoseInWorld(context)
-        for geometry_id in plant.GetCollisionGeometriesForBody(body):
-            mesh = _shape_mesh(inspector.GetShape(geometry_id))
-            mesh.apply_transform((X_HB @ inspector.GetPoseInFrame(geometry_id)).GetAsMatrix4())
-            # Keep the part with lo <= y_H <= hi (y_H is up while pushing).
-            if mesh.bounds[1, 1] <= lo or mesh.bounds[0, 1] >= hi:
-                continue
-            if mesh.bounds[0, 1] < lo:
+    for body_index, X_BG, mesh_G, name in _hand_geometries():
+        X_HG = (X_HW @ plant.get_body(body_index).EvalPoseInWorld(context)).GetAsMatrix4() @ X_BG
+        vertices = mesh_G.vertices @ X_HG[:3, :3].T + X_HG[:3, 3]
+        y_lo, y_hi = vertices[:, 1].min(), vertices[:, 1].max()
+        # Keep the part with lo <= y_H <= hi (y_H is up while pushing).
+        if y_hi <= lo or y_lo >= hi:
+            continue
+        if y_lo < lo or y_hi > hi:
+            mesh = trimesh.Trimesh(vertices, mesh_G.faces, process=False)
+            if y_lo < lo:
                 mesh = slice_mesh_plane(mesh, [0, 1, 0], [0, lo, 0])
             if len(mesh.vertices) and mesh.bounds[1, 1] > hi:
                 mesh = slice_mesh_plane(mesh, [0, -1, 0], [0, hi, 0])
-            if len(mesh.vertices) < 3:
-                continue
-            hull = _convex_hull(mesh.vertices[:, [2, 0]])  # (z_H, x_H) = (x_h, y_h)
-            if hull is not None:
-                polygons.append(hull)
-                names.append(inspector.GetName(geometry_id))
+            vertices = mesh.vertices
+        if len(vertices) < 3:
+            continue
+        hull = _convex_hull(np.asarray(vertices)[:, [2, 0]])  # (z_H, x_H) = (x_h, y_h)
+        if hull is not None:
+            polygons.append(hull)
+            names.append(name)
     return HandFootprint(tuple(polygons), tuple(names))
 
 
