@@ -56,14 +56,14 @@ def push_grasp_motion(plan: GraspPlan, model: RobotPlanningModel, q_from: np.nda
     # else (as before) the first descent that exists or the joint move unchecked. None clutter
     # sigma4 scene 7: the only descent (5 cm) drove the elbow into the table's edge, where it
     # stuck for the whole push; the joint move from home is free.
+    args = (model, q_from, plan.X_WH[0], plan.q_arm[0])
     for lifts in [*((lift,) for lift in LIFTS), ()]:
-        approach = approach_from_above(model, q_from, plan.X_WH[0], plan.q_arm[0], lifts=lifts, step=0.025,
-                                       max_joint_step=0.3, check=True, fallback=not lifts)
+        approach = approach_from_above(*args, lifts=lifts, step=0.025, max_joint_step=0.3, check=True,
+                                       fallback=not lifts)
         if approach.success:
             break
     else:
-        approach = approach_from_above(model, q_from, plan.X_WH[0], plan.q_arm[0], step=0.025,
-                                       max_joint_step=0.3, fallback=True)
+        approach = approach_from_above(*args, step=0.025, max_joint_step=0.3, fallback=True)
     motion = plan_motion(approach, plan.preshape, APPROACH_S, DESCEND_S)
     motion.times = [t0 + t for t in motion.times]
     t_push = motion.t_end

@@ -171,8 +171,9 @@ def plan_push_grasp(planner: GraspPlanner, scene: GraspScene, max_arm_tries: int
     preference) replaces the planner's own candidate directions. ``capture_fraction`` P in (0, 1]:
     a candidate passes the capture stage when its region holds at least P of the goal samples
     (thesis ch. 6.1: start a push that feedback will finish; 1 is the conservative Algorithm 1),
-    its push distance is the shortest that captures that many (:func:`push_distance`), and only
-    the samples it captures count as pushed."""
+    its push distance is the longest that captures every capturable sample where its sweeps and
+    reach allow it, else the shortest that captures that many (:func:`planar_stages`,
+    :func:`push_distance`), and only the samples it captures count as pushed."""
     if not 0.0 < capture_fraction <= 1.0:
         raise InputError(f"capture fraction must be in (0, 1], got {capture_fraction}")
     start, cpu = time.perf_counter(), time.process_time()

@@ -86,8 +86,8 @@ MAX_PLANS = 3
 #: (~0.15 m from the knuckles) move under 1 cm between two, less than a finger is wide.
 FINGER_SWEEP_STEP = 0.06
 #: :func:`finger_sweep` takes its band's bottom down to a multiple of this (m): the hand below
-#: the support touches nothing, and shared bands and proximal grid values let the footprints
-#: (~25 ms each) be cached across placements and grasps.
+#: the support touches nothing, and shared bands and proximal grid values let the footprints be
+#: cached across placements and grasps.
 FINGER_SWEEP_BAND_STEP = 0.01
 
 
@@ -282,20 +282,20 @@ def _plan_grasp(ctx: RearrangementContext, obj: str, avoid: Sequence[str], push:
         if not plan.success:
             reason = plan.reason if not reason else f"{reason}; then {plan.reason}"
             break
-        turn = 0.0
+        turn, motion = 0.0, None
         if square and push:  # where the push leaves the samples (before the arm's IK, the costly part)
-            final = predict_motion(planner, scene, plan, every=NU_STEP)[:, -1]
-            turn = face_misalignment(o.type, final[:, 2] - plan.X_Wh_end[2])
+            motion = predict_motion(planner, scene, plan, every=NU_STEP)
+            turn = face_misalignment(o.type, motion[:, -1, 2] - plan.X_Wh_end[2])
         if turn > MAX_FACE_MISALIGNMENT:
             # not a try: the next direction (the ranking's next) may hold the object squarely
             reason = (f"the hand would close on {obj} {math.degrees(turn):.0f} deg from square to its faces "
                       f"(at most {math.degrees(MAX_FACE_MISALIGNMENT):.0f})")
-            directions = directions[np.abs(np.angle(np.exp(1j * (directions - plan.direction)))) > 1e-9]
+            directions = _without(directions, plan.direction)
             if not len(directions):
                 break
             continue
         tries += 1
-        action = _action(ctx, obj, kind, planner, scene, plan)
+        action = _action(ctx, obj, kind, planner, scene, plan, motion)
         if not isinstance(action, str) and action.penetrated:
             action = _narrower(ctx, obj, kind, planner, scene, plan, action, push)
         if isinstance(action, str):
@@ -308,7 +308,7 @@ def _plan_grasp(ctx: RearrangementContext, obj: str, avoid: Sequence[str], push:
         else:
             skip -= 1
             reason = "no other grasp"
-        directions = directions[np.abs(np.angle(np.exp(1j * (directions - plan.direction)))) > 1e-9]
+        directions = _without(directions, plan.direction)
         if not len(directions):
             break
     return _done(ctx, kind, failed(kind, obj, reason or "no grasp"), t0)
@@ -336,8 +336,15 @@ def _narrower(ctx: RearrangementContext, obj: str, kind: str, planner, scene: Gr
     return best
 
 
-def _action(ctx: RearrangementContext, obj: str, kind: str, planner, scene: GraspScene, plan: GraspPlan
-            ) -> ActionPlan | str:
+def _without(directions: np.ndarray, direction: float) -> np.ndarray:
+    """``directions`` (rad) less ``direction`` (modulo a turn)."""
+    return directions[np.abs(np.angle(np.exp(1j * (directions - direction)))) > 1e-9]
+
+
+def _action(ctx: RearrangementContext, obj: str, kind: str, planner, scene: GraspScene, plan: GraspPlan,
+            motion: np.ndarray | None = None) -> ActionPlan | str:
+    """The grasp ``plan`` as an action (or why not); ``motion``: its samples' predicted push
+    (:func:`predict_motion` every NU_STEP), if already known."""
     model = planner.models[plan.preshape]
     way_in = _way_in(ctx, obj, model, plan)
     if isinstance(way_in, str):
@@ -350,7 +357,8 @@ def _action(ctx: RearrangementContext, obj: str, kind: str, planner, scene: Gras
         segments.append(Segment(move_in, plan.preshape, "approach"))
     if kind == "push_grasp":
         segments.append(Segment(plan.q_arm, plan.preshape, "push", pushed=obj))
-        motion = predict_motion(planner, scene, plan, every=NU_STEP)  # (n, k, 3)
+        if motion is None:
+            motion = predict_motion(planner, scene, plan, every=NU_STEP)  # (n, k, 3)
         nu = np.transpose(motion, (1, 0, 2))
     else:
         segments.append(Segment(plan.q_arm, plan.preshape, "approach"))
