@@ -65,8 +65,14 @@ def aperture(preshape: Preshape) -> float:
 def preshape_for_aperture(width: float, spread: float = 0.0) -> Preshape:
     """The preshape whose :func:`aperture` is ``width`` (bisection on the proximal flex).
 
-    Raises InputError when the hand cannot open (or close) that far.
+    Raises InputError when the hand cannot open (or close) that far. Cached (each bisection
+    evaluates the hand's forward kinematics 42 times, ~7 ms; planners ask for the same widths).
     """
+    return _preshape_for_aperture(round(float(width), 12), round(float(spread), 12))
+
+
+@lru_cache(maxsize=4096)
+def _preshape_for_aperture(width: float, spread: float) -> Preshape:
     lo, hi = BH_PROXIMAL_LIMITS[0], 1.6  # beyond ~1.6 rad the fingers cross: aperture not monotone
     a_open, a_closed = aperture(Preshape(spread, lo)), aperture(Preshape(spread, hi))
     if not (math.isfinite(width) and a_closed <= width <= a_open):

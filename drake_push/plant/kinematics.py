@@ -139,6 +139,8 @@ class RobotPlanningModel:
         from a far seed). Deterministic.
         """
         q_seed = WAM_HOME if q_seed is None else np.asarray(q_seed, dtype=float)
+        if min_distance is None and self._already_there(X_WH, q_seed, position_tol, angle_tol):
+            return IkResult(True, q_seed.copy())  # SNOPT's answer too: feasible, and the cost's minimum
         result = self._solve_ik_once(X_WH, q_seed, q_seed, position_tol, angle_tol, min_distance, stay_close)
         if result.success:
             return result
@@ -151,6 +153,17 @@ class RobotPlanningModel:
             if tight.success:
                 return tight
         return result
+
+    def _already_there(self, X_WH: RigidTransform, q: np.ndarray, position_tol: float, angle_tol: float
+                       ) -> bool:
+        """Whether ``q`` (within the joint limits) puts H at ``X_WH`` within the tolerances: a path's
+        first waypoint is often seeded with its own solution (approaches, lifts, retreats)."""
+        if q.shape != (7,) or np.any(q < WAM_POSITION_LOWER) or np.any(q > WAM_POSITION_UPPER):
+            return False
+        X = self.hand_pose(q)
+        e_p = X_WH.translation() - X.translation()
+        angle = (X_WH.rotation() @ X.rotation().inverse()).ToAngleAxis().angle()
+        return bool(np.all(np.abs(e_p) <= position_tol) and angle <= angle_tol)
 
     def _solve_ik_once(self, X_WH, q_guess, q_near, position_tol, angle_tol, min_distance, stay_close
                        ) -> IkResult:

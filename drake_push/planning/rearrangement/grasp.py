@@ -31,15 +31,17 @@ from __future__ import annotations
 
 import copy
 import dataclasses as dc
+import functools
 import math
 import time
 from collections.abc import Sequence
 
 import numpy as np
 import shapely
+import shapely.affinity
 from pydrake.math import RigidTransform, RotationMatrix
+from shapely.geometry.base import BaseGeometry
 
-from drake_push.core import se2
 from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import BH_PROXIMAL_LIMITS, Preshape
 from drake_push.core.world import place_many
@@ -114,6 +116,23 @@ def finger_sweep(a: Preshape, b: Preshape, band: tuple[float, float], step: floa
         pre = Preshape(a.spread + s * (b.spread - a.spread), q)
         out += [np.asarray(P) for P in hand_footprint(pre, band).polygons]
     return out
+
+
+@functools.lru_cache(maxsize=512)
+def _finger_sweep_outline(a: Preshape, b: Preshape, band: tuple[float, float]) -> BaseGeometry:
+    return shapely.unary_union([shapely.Polygon(P) for P in finger_sweep(a, b, band)])
+
+
+def finger_sweep_in_world(X_Wh: np.ndarray, a: Preshape, b: Preshape, band: tuple[float, float]
+                          ) -> BaseGeometry:
+    """The union of :func:`finger_sweep`'s footprints placed at the planar hand pose X_Wh (x, y,
+    theta): one geometry, cached in frame h per (a, b, band) and moved by one affine map (the
+    polygons one by one cost ~0.6 ms a grasp, ~250 of them, and as many STR-tree entries)."""
+    lo, hi = band
+    key = (round(math.floor(lo / FINGER_SWEEP_BAND_STEP + 1e-9) * FINGER_SWEEP_BAND_STEP, 9), round(hi, 9))
+    c, s = math.cos(float(X_Wh[2])), math.sin(float(X_Wh[2]))
+    return shapely.affinity.affine_transform(_finger_sweep_outline(a, b, key),
+                                             [c, -s, s, c, float(X_Wh[0]), float(X_Wh[1])])
 
 
 #: The largest angle (rad) between the hand's closing and the nearest face normal of a non-round
@@ -330,7 +349,13 @@ def _narrower(ctx: RearrangementContext, obj: str, kind: str, planner, scene: Gr
                else plan_static_grasp(narrow, scene, directions=np.array([plan.direction])))
         if not alt.success:
             break  # narrower preshapes capture less
-        other = _action(ctx, obj, kind, planner, scene, alt)
+        # the approach's IK only where the hand's planar sweep alone leaves fewer objects disturbed
+        motion = predict_motion(planner, scene, alt, every=NU_STEP) if push else None
+        nu = np.transpose(motion, (1, 0, 2)) if push else ctx.samples[obj][None]
+        closed = closed_preshape(ctx, obj, alt.preshape)
+        if len(_planar_disturbed(ctx, obj, planner, alt, closed, nu)) >= len(best.penetrated):
+            continue
+        other = _action(ctx, obj, kind, planner, scene, alt, motion=motion)
         if not isinstance(other, str) and len(other.penetrated) < len(best.penetrated):
             best = other
     return best
@@ -382,26 +407,31 @@ def _action(ctx: RearrangementContext, obj: str, kind: str, planner, scene: Gras
 
 def _disturbed(ctx: RearrangementContext, obj: str, planner, plan: GraspPlan, closed: Preshape,
                nu: np.ndarray, q_path: np.ndarray, back: float = 0.0) -> list[str]:
-    """The movable objects the grasp may disturb: those the hand's planar sweep (its footprint at
-    every height of the hand, swept from ``back`` m behind the push's start, where the hand comes
-    down, to the push's end) or the pushed object's outlines over nu
-    overlap, exactly, and those the closing fingers sweep through (:func:`finger_sweep` at the
-    push's end); and those the arm's links (no hand) come near, from the voxel volumes."""
+    """The movable objects the grasp may disturb: :func:`_planar_disturbed`'s, and those the arm's
+    links (no hand) come near along ``q_path``, from the voxel volumes."""
+    hits = _planar_disturbed(ctx, obj, planner, plan, closed, nu, back)
+    arm = ctx.arm_penetrated(q_path, exclude=[obj])
+    return list(dict.fromkeys([*hits, *arm]))
+
+
+def _planar_disturbed(ctx: RearrangementContext, obj: str, planner, plan: GraspPlan, closed: Preshape,
+                      nu: np.ndarray, back: float = 0.0) -> list[str]:
+    """The movable objects that the hand's planar sweep (its footprint at every height of the hand,
+    swept from ``back`` m behind the push's start, where the hand comes down, to the push's end) or
+    the pushed object's outlines over nu overlap, exactly, and those the closing fingers sweep
+    through (:func:`finger_sweep` at the push's end). Needs no arm path: with ``back`` = 0 (the
+    shortest sweep) a lower bound of :func:`_disturbed` before the approach is solved."""
     o = ctx.world.object(obj)
     distance = float(np.hypot(*(plan.X_Wh_end[:2] - plan.X_Wh_start[:2])))
     X_Wh0 = np.asarray(plan.X_Wh_start, dtype=float).copy()
     X_Wh0[:2] -= back * np.array([math.cos(X_Wh0[2]), math.sin(X_Wh0[2])])
     hand = list(swept_hand(stack_polygons(planner.full_polygons[plan.preshape]), X_Wh0, distance + back))
     band = (-planner.push_height, 0.3)
-    hand += [shapely.Polygon(se2.transform_points(plan.X_Wh_end, P))
-             for P in finger_sweep(plan.preshape, closed, band)]
+    hand.append(finger_sweep_in_world(plan.X_Wh_end, plan.preshape, closed, band))
     outline = o.type.section()
     pushed_object = list(place_many(outline, nu.reshape(-1, 3)))
-    planar = [*hand, *pushed_object]
     z_range = (o.z, o.z + planner.push_height + band[1])
-    hits = ctx.planar_hits(planar, z_range, exclude=[obj])
-    arm = ctx.arm_penetrated(q_path, exclude=[obj])
-    return list(dict.fromkeys([*hits, *arm]))
+    return ctx.planar_hits([*hand, *pushed_object], z_range, exclude=[obj])
 
 
 def _done(ctx: RearrangementContext, kind: str, action: ActionPlan, t0: float) -> ActionPlan:

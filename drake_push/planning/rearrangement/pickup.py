@@ -45,10 +45,8 @@ import time
 from collections.abc import Callable, Sequence
 
 import numpy as np
-import shapely
 from pydrake.math import RigidTransform, RotationMatrix
 
-from drake_push.core import se2
 from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import PUSH_PRESHAPE, Preshape
 from drake_push.planning.goto import HeldObject
@@ -63,7 +61,7 @@ from drake_push.planning.rearrangement.action import (
     retreat_height,
 )
 from drake_push.planning.rearrangement.context import GOTO_CHECKS, IK_RESTARTS, RearrangementContext
-from drake_push.planning.rearrangement.grasp import finger_sweep
+from drake_push.planning.rearrangement.grasp import finger_sweep_in_world
 from drake_push.planning.rearrangement.placement import Placement, is_round, stable_placements
 from drake_push.planning.volumes import Volume, object_volume
 
@@ -285,7 +283,7 @@ def _opening_hits(ctx: RearrangementContext, obj: str, closed: Preshape, preshap
     p, z_H = X_WH.translation(), X_WH.rotation().matrix()[:, 2]
     X_Wh = np.array([p[0], p[1], math.atan2(z_H[1], z_H[0])])
     band = (z_support - p[2], 0.3)
-    prints = [shapely.Polygon(se2.transform_points(X_Wh, P)) for P in finger_sweep(closed, preshape, band)]
+    prints = finger_sweep_in_world(X_Wh, closed, preshape, band)
     return ctx.planar_hits(prints, (z_support, p[2] + band[1]), exclude=[obj])
 
 
