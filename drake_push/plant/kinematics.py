@@ -133,14 +133,20 @@ class RobotPlanningModel:
     ) -> IkResult:
         """Arm configuration putting H at ``X_WH`` (within the tolerances), near ``q_seed``.
 
-        SNOPT from the seed first; if that fails, from the seed and then from
+        Damped Newton steps from the seed first (:meth:`track`; without ``min_distance``), then
+        SNOPT from the seed; if that fails, from the seed and then from
         fixed pseudo-random seeds with a loose orientation bound first, then the
         requested one (palm-forward poses near the body are hard to reach straight
         from a far seed). Deterministic.
         """
         q_seed = WAM_HOME if q_seed is None else np.asarray(q_seed, dtype=float)
-        if min_distance is None and self._already_there(X_WH, q_seed, position_tol, angle_tol):
-            return IkResult(True, q_seed.copy())  # SNOPT's answer too: feasible, and the cost's minimum
+        if min_distance is None and stay_close > 0:
+            # a seed at or near the target: damped Newton steps reach what SNOPT's closest-to-the-seed
+            # solution is (``bench rearrangement``'s Table 4.1 scenes: 148 of 404 solves, 98 % within
+            # 0.05 rad of SNOPT's, in ~0.3 ms instead of ~3 ms)
+            near = self.track(X_WH, q_seed, position_tol, angle_tol)
+            if near is not None:
+                return near
         result = self._solve_ik_once(X_WH, q_seed, q_seed, position_tol, angle_tol, min_distance, stay_close)
         if result.success:
             return result
@@ -153,17 +159,6 @@ class RobotPlanningModel:
             if tight.success:
                 return tight
         return result
-
-    def _already_there(self, X_WH: RigidTransform, q: np.ndarray, position_tol: float, angle_tol: float
-                       ) -> bool:
-        """Whether ``q`` (within the joint limits) puts H at ``X_WH`` within the tolerances: a path's
-        first waypoint is often seeded with its own solution (approaches, lifts, retreats)."""
-        if q.shape != (7,) or np.any(q < WAM_POSITION_LOWER) or np.any(q > WAM_POSITION_UPPER):
-            return False
-        X = self.hand_pose(q)
-        e_p = X_WH.translation() - X.translation()
-        angle = (X_WH.rotation() @ X.rotation().inverse()).ToAngleAxis().angle()
-        return bool(np.all(np.abs(e_p) <= position_tol) and angle <= angle_tol)
 
     def _solve_ik_once(self, X_WH, q_guess, q_near, position_tol, angle_tol, min_distance, stay_close
                        ) -> IkResult:
