@@ -187,8 +187,10 @@ class ArmChecks:
     """The arm-check stage of a push-grasp or static-grasp search: the reach prefilter, then IK
     and collision checks within a budget (failed IKs, and checks in all)."""
 
-    def __init__(self, planner: GraspPlanner, max_ik_failures: int) -> None:
+    def __init__(self, planner: GraspPlanner, max_ik_failures: int, approach_from: np.ndarray | None = None
+                 ) -> None:
         self.planner, self.max_ik_failures = planner, max_ik_failures
+        self.approach_from = approach_from  # the arm's configuration the approach starts from, if known
         self.tries = self.ik_failures = 0
 
     def check(self, cand: HandCandidate, X_Wh0: np.ndarray, distance: float, scene: GraspScene,
@@ -201,7 +203,7 @@ class ArmChecks:
             fails.add("ik", f"arm checks stopped after {self.tries} tries ({self.ik_failures} IK failures)")
             return None
         self.tries += 1
-        arm = self.planner.arm_check(cand, X_Wh0, distance, scene)
+        arm = self.planner.arm_check(cand, X_Wh0, distance, scene, approach_from=self.approach_from)
         if not arm.success:
             self.ik_failures += arm.stage == "ik"
             fails.add(arm.stage, arm.reason)

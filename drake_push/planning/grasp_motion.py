@@ -17,7 +17,7 @@ from drake_push.core.robot_facts import Preshape
 from drake_push.planning.grasp_plan import GraspPlan
 from drake_push.plant.hand import preshape_for_aperture
 from drake_push.plant.kinematics import RobotPlanningModel
-from drake_push.plant.motion import LIFTS, Motion, approach_from_above, plan_motion
+from drake_push.plant.motion import Motion, approach_from_above, checked_approach, plan_motion
 
 #: Seconds of a push-grasp's phases: the joint move to above the start, the descent, closing, holding.
 APPROACH_S, DESCEND_S, CLOSE_S, HOLD_S = 2.0, 1.0, 0.8, 0.7
@@ -52,18 +52,12 @@ def push_grasp_motion(plan: GraspPlan, model: RobotPlanningModel, q_from: np.nda
                       t0: float = 0.0, speed: float = PUSH_SPEED) -> GraspMotion:
     """From ``q_from`` at ``t0`` s: above the push's start (joint space), straight down (a plain
     joint move where the arm cannot reach high enough), the push, close to ``closed``, hold."""
-    # The first lift whose approach is collision free, else a plain joint move where that is,
-    # else (as before) the first descent that exists or the joint move unchecked. None clutter
-    # sigma4 scene 7: the only descent (5 cm) drove the elbow into the table's edge, where it
-    # stuck for the whole push; the joint move from home is free.
-    args = (model, q_from, plan.X_WH[0], plan.q_arm[0])
-    for lifts in [*((lift,) for lift in LIFTS), ()]:
-        approach = approach_from_above(*args, lifts=lifts, step=0.025, max_joint_step=0.3, check=True,
-                                       fallback=not lifts)
-        if approach.success:
-            break
-    else:
-        approach = approach_from_above(*args, step=0.025, max_joint_step=0.3, fallback=True)
+    # The first collision-free approach, else (as before) the first descent that exists or the
+    # joint move unchecked (a planner given ``approach_from`` has already required a free one).
+    approach = checked_approach(model, q_from, plan.X_WH[0], plan.q_arm[0])
+    if approach is None:
+        approach = approach_from_above(model, q_from, plan.X_WH[0], plan.q_arm[0], step=0.025,
+                                       max_joint_step=0.3, fallback=True)
     motion = plan_motion(approach, plan.preshape, APPROACH_S, DESCEND_S)
     motion.times = [t0 + t for t in motion.times]
     t_push = motion.t_end

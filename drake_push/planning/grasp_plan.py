@@ -15,7 +15,7 @@ from drake_push.planning.grasp_candidates import HandCandidate
 from drake_push.planning.result import PlanResult
 
 #: Stages of a candidate, in order; a failure reports the deepest one reached.
-STAGES = ("capture", "hand_sweep", "object_sweep", "ik", "arm_collision")
+STAGES = ("capture", "hand_sweep", "object_sweep", "ik", "arm_collision", "approach")
 
 
 @dc.dataclass(kw_only=True)

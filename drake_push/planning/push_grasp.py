@@ -76,6 +76,7 @@ from drake_push.planning.prediction import predict_motion
 from drake_push.planning.swept_hand import HitLog, SweptHand, polygon_hits, record_hits
 from drake_push.plant.hand import aperture, hand_footprint
 from drake_push.plant.kinematics import RobotPlanningModel
+from drake_push.plant.motion import checked_approach
 
 #: Proximal flex of the candidate preshapes (apertures about 0.29, 0.24, 0.17 m).
 PRESHAPE_PROXIMALS = (0.2, 0.5, 0.8, 1.0)
@@ -145,22 +146,31 @@ class GraspPlanner:
         return reachable(self.world.X_WB.translation()[:2], self.wrist, p_W, direction, distance, z)
 
     def arm_check(self, cand: HandCandidate, X_Wh0: np.ndarray, distance: float, scene: GraspScene,
-                  step: float = IK_STEP) -> ArmCheck:
+                  step: float = IK_STEP, approach_from: np.ndarray | None = None) -> ArmCheck:
         """IK along the straight hand path and arm collision checks (:func:`check_push_arm`),
-        from each of :func:`arm_seeds` until one passes."""
+        from each of :func:`arm_seeds` until one passes; with ``approach_from`` (the arm's
+        configuration now, 7 rad), also a collision-free approach from it to the push's start
+        (:func:`~drake_push.plant.motion.checked_approach`; feedback bench, high clutter sigma1
+        scene 6: the only arm posture at the start could not rise over a 20 cm bottle beside it, and
+        the unchecked joint move there knocked the bottle over in every draw)."""
         model = self.models.get(cand.preshape)
         if model is None:
             return ArmCheck(success=True)
         z = scene.support_z + scene.push_height
-        return check_push_arm(model, X_Wh0, distance, z, arm_seeds(self.world.X_WB.translation()[:2], X_Wh0),
-                              step)
+        arm = check_push_arm(model, X_Wh0, distance, z, arm_seeds(self.world.X_WB.translation()[:2], X_Wh0),
+                             step)
+        if arm.success and approach_from is not None and checked_approach(
+                model, np.asarray(approach_from, dtype=float), arm.X_WH[0], arm.q[0]) is None:
+            return ArmCheck.failed("approach", "no collision-free approach from the arm's configuration "
+                                               "to the push's start")
+        return arm
 
 
 # --- Algorithm 1 -----------------------------------------------------------------------------------------
 
 def plan_push_grasp(planner: GraspPlanner, scene: GraspScene, max_arm_tries: int = MAX_ARM_TRIES,
                     predict: bool = False, directions: np.ndarray | None = None,
-                    capture_fraction: float = 1.0) -> GraspPlan:
+                    capture_fraction: float = 1.0, approach_from: np.ndarray | None = None) -> GraspPlan:
     """Thesis Algorithm 1 over ``planner``'s search space; see the module docstring.
 
     The planar stages (back-off, capture, hand and object sweeps, reach) are evaluated for
@@ -173,12 +183,14 @@ def plan_push_grasp(planner: GraspPlanner, scene: GraspScene, max_arm_tries: int
     (thesis ch. 6.1: start a push that feedback will finish; 1 is the conservative Algorithm 1),
     its push distance is the longest that captures every capturable sample where its sweeps and
     reach allow it, else the shortest that captures that many (:func:`planar_stages`,
-    :func:`push_distance`), and only the samples it captures count as pushed."""
+    :func:`push_distance`), and only the samples it captures count as pushed. ``approach_from``:
+    the arm's configuration (7, rad) from which the hand will come; a candidate then also needs a
+    collision-free approach from it (:meth:`GraspPlanner.arm_check`)."""
     if not 0.0 < capture_fraction <= 1.0:
         raise InputError(f"capture fraction must be in (0, 1], got {capture_fraction}")
     start, cpu = time.perf_counter(), time.process_time()
     fails = Failures()
-    arm = ArmChecks(planner, max_arm_tries)
+    arm = ArmChecks(planner, max_arm_tries, approach_from)
     per_direction: collections.Counter[float] = collections.Counter()
     n = 0
     if directions is None:

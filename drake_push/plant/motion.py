@@ -189,6 +189,22 @@ def approach_from_above(model: RobotPlanningModel, q_home: np.ndarray, X_start: 
     return Approach(True, "", transfer, descent, lift)
 
 
+def checked_approach(model: RobotPlanningModel, q_from: np.ndarray, X_start: RigidTransform,
+                     q_start: np.ndarray, lifts: Sequence[float] = LIFTS) -> Approach | None:
+    """The first collision-free approach of :func:`approach_from_above` from ``q_from``: from the
+    highest of ``lifts`` the arm can come straight down from, else a plain joint move to
+    ``q_start``; None where every one collides (with the model's scene: furniture, and the
+    obstacles where the model has them). None clutter sigma4 scene 7: the only descent (5 cm)
+    drove the elbow into the table's edge, where it stuck for the whole push; the joint move from
+    home is free."""
+    for one in [*((lift,) for lift in lifts), ()]:
+        approach = approach_from_above(model, q_from, X_start, q_start, lifts=one, step=0.025,
+                                       max_joint_step=0.3, check=True, fallback=not one)
+        if approach.success:
+            return approach
+    return None
+
+
 def _joins(q: np.ndarray, q_start: np.ndarray, max_joint_step: float) -> bool:
     """Whether ``q`` is within one path step (``max_joint_step`` rad per joint) of ``q_start``."""
     return bool(np.max(np.abs(np.asarray(q, float) - q_start)) <= max_joint_step)

@@ -430,7 +430,7 @@ class PushGraspPlannerSystem(PlannerSystem):
                            obstacle_samples=others, seed=self._seed)
         plan = (plan_relaxed if self._relax else plan_push_grasp)(self._planner, scene,
                                                                   capture_fraction=self._fraction,
-                                                                  predict=self._predict)
+                                                                  predict=self._predict, approach_from=q_arm)
         if not plan.success:
             return self.hold(q_arm, preshape, t, PlanStatus(ok=False, reason=plan.reason))
         closed = closed_preshape(self._width, plan.preshape)

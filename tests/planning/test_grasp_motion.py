@@ -45,3 +45,35 @@ def test_the_approach_takes_the_first_collision_free_lift_then_the_free_joint_mo
     # nothing free: as before, the first descent that exists
     stuck = push_grasp_motion(_plan(q0), _Model(q0, {0.15, 0.1, 0.05}, False), WAM_HOME, closed)
     assert np.isclose(stuck.descent[0][0] - q0[0], 0.15)
+
+
+def test_a_planner_told_where_the_arm_is_rejects_a_candidate_without_a_free_approach(monkeypatch):
+    """With ``approach_from`` the arm stage also needs a collision-free approach (a lift or the
+    plain joint move); without it, the candidate passes on its push alone, as before."""
+    import types
+
+    from drake_push.planning import push_grasp
+    from drake_push.planning.arm_check import ArmCheck
+
+    q0 = np.full(7, 0.3)
+    path = ArmCheck(success=True, X_WH=[RigidTransform([0.6, 0.0, 0.8])] * 2, q=np.vstack([q0, q0 + 0.01]))
+    monkeypatch.setattr(push_grasp, "check_push_arm", lambda *args: path)
+    cand = types.SimpleNamespace(preshape=PUSH_PRESHAPE)
+    scene = types.SimpleNamespace(support_z=0.7, push_height=0.05)
+    X_Wh0 = np.array([0.6, 0.0, 0.0])
+
+    def check(model, approach_from):
+        me = types.SimpleNamespace(models={PUSH_PRESHAPE: model},
+                                   world=types.SimpleNamespace(X_WB=RigidTransform()))
+        return push_grasp.GraspPlanner.arm_check(me, cand, X_Wh0, 0.05, scene, approach_from=approach_from)
+
+    blocked = _Model(q0, {0.15, 0.1, 0.05}, False)  # every lift and the joint move collide
+    assert check(blocked, None).success
+    refused = check(blocked, WAM_HOME)
+    assert not refused.success and refused.stage == "approach" and "approach" in refused.reason
+    assert check(_Model(q0, {0.15, 0.1, 0.05}, True), WAM_HOME).success  # the joint move is free
+    from drake_push.planning.grasp_plan import Failures
+    fails = Failures()
+    fails.add("arm_collision", "arm collision")
+    fails.add(refused.stage, refused.reason)  # the deepest stage: after the push's own arm checks
+    assert fails.summary("push-grasp").endswith(refused.reason)
