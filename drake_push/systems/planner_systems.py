@@ -195,12 +195,13 @@ class PlannerSystem(LeafSystem):
         return Execution(traj, dc.replace(status, action="hold", ok=False, finished=True), stamp,
                          preshape=preshape, **fields)
 
-    def timed_plan(self, estimates: ObjectEstimates, q_arm: np.ndarray, t: float, previous: PlanStatus
-                   ) -> Execution:
-        """:meth:`plan`, timed, its failures (exceptions included) turned into a hold."""
+    def timed_plan(self, estimates: ObjectEstimates, q_arm: np.ndarray, t: float, previous: PlanStatus,
+                   plan=None) -> Execution:
+        """:meth:`plan` (or ``plan``, a callable with its arguments), timed, its failures
+        (exceptions included) turned into a hold."""
         start = time.perf_counter()
         try:
-            ex = self.plan(estimates, q_arm, t)
+            ex = (self.plan if plan is None else plan)(estimates, q_arm, t)
         except Exception as err:  # a planner must not raise inside a simulation
             ex = self.hold(q_arm, PUSH_PRESHAPE, t, PlanStatus(ok=False, reason=f"planner error: {err}"),
                            estimates.stamp)
@@ -209,8 +210,9 @@ class PlannerSystem(LeafSystem):
                             plan_s=(*previous.plan_s, time.perf_counter() - start))
         return dc.replace(ex, status=status, stamp=estimates.stamp)
 
-    def replan(self, ex: Execution, estimates: ObjectEstimates, q_arm: np.ndarray, t: float) -> Execution:
-        new = self.timed_plan(estimates, np.asarray(q_arm, dtype=float), t, ex.status)
+    def replan(self, ex: Execution, estimates: ObjectEstimates, q_arm: np.ndarray, t: float, plan=None
+               ) -> Execution:
+        new = self.timed_plan(estimates, np.asarray(q_arm, dtype=float), t, ex.status, plan)
         return dc.replace(new, pushed=ex.pushed + new.pushed)
 
     def _set(self, state, ex: Execution) -> None:
