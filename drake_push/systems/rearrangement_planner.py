@@ -30,8 +30,9 @@ from drake_push.planning.rearrangement.feedback import (
     broken_precondition,
     manipulation_indices,
     observed_world,
+    plan_feedback,
 )
-from drake_push.planning.rearrangement.planners import BUDGET_S, plan_rearrangement
+from drake_push.planning.rearrangement.planners import BUDGET_S
 from drake_push.planning.rearrangement.playback import Timeline, rearrangement_motion
 from drake_push.plant.kinematics import RobotPlanningModel
 from drake_push.plant.robot import set_hand
@@ -142,9 +143,8 @@ class RearrangementPlannerSystem(LeafSystem):
         t0 = time.perf_counter()
         replans = st.replans + (1 if replan else 0)
         try:
-            ctx = RearrangementContext(world, seed=self._opts["seed"], goto_variant=self._opts["goto"],
-                                       reuse=previous.ctx)
-            plan = plan_rearrangement(world, self._goal_object, self._goal, ctx=ctx, **self._opts)
+            plan, ctx, _ = plan_feedback(world, self._goal_object, self._goal, reuse=previous.ctx,
+                                         **self._opts)
         except Exception as e:  # never raise inside the simulation: a failed status instead
             plan, ctx = None, previous.ctx
             why = f"planning raised {type(e).__name__}: {e}"

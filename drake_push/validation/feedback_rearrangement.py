@@ -32,8 +32,12 @@ from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import WAM_HOME
 from drake_push.core.world import WorldModel
 from drake_push.estimation.camera import CameraNoise, estimate_poses
-from drake_push.planning.rearrangement.feedback import FeedbackRun, Observation, run_with_feedback
-from drake_push.planning.rearrangement.planners import plan_rearrangement
+from drake_push.planning.rearrangement.feedback import (
+    FeedbackRun,
+    Observation,
+    plan_feedback,
+    run_with_feedback,
+)
 from drake_push.plant.robot import set_hand
 from drake_push.scenario.rearrangement import rearrangement_task
 from drake_push.scenario.resolve import build_world, load_world
@@ -150,10 +154,10 @@ def plan_only(case: FeedbackCase, world: WorldModel) -> dict:
     """The first plan of ``case`` (no execution): found, objects it moves, planning seconds."""
     goal_object, goal, planner, goto = rearrangement_task(world)
     t0 = time.perf_counter()
-    plan = plan_rearrangement(world, goal_object, goal, planner=planner, goto=goto, seed=0,
-                              budget_s=case.budget_s, p_leave=case.p_leave)
+    plan, _, fell_back = plan_feedback(world, goal_object, goal, planner=planner, goto=goto, seed=0,
+                                       budget_s=case.budget_s, p_leave=case.p_leave)
     return {"scene": case.scene, "P": case.p_leave, "draw": None, "planned": bool(plan.success),
-            "executed": False, "reason": plan.reason,
+            "executed": False, "reason": plan.reason, "conservative_fallback": fell_back,
             "planned_actions": [f"{a.action} {a.object}" for a in plan.actions],
             "planned_moved": [m for m in plan.moved if m != goal_object],
             "plan_s": [round(time.perf_counter() - t0, 2)]}
@@ -177,6 +181,7 @@ def run_feedback_case(case: FeedbackCase) -> dict:
             "executed": True, "ok": run.ok, "reason": run.reason,
             "actions": run.actions, "moved": [m for m in run.moved if m != goal_object],
             "replans": run.replans, "replan_reasons": run.replan_reasons,
+            "conservative_fallbacks": run.conservative_fallbacks,
             "plan_s": [round(s, 2) for s in run.plan_s], "execution_s": round(run.execution_s, 2),
             "wall_s": round(time.perf_counter() - t0, 1),
             "truth": {n: np.round(p, 4).tolist() for n, p in truth.poses.items()}}

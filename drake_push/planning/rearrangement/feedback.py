@@ -89,6 +89,30 @@ def broken_precondition(plan: RearrangementPlan, world: WorldModel, done: int, s
     return None
 
 
+def plan_feedback(world: WorldModel, goal_object: str, goal: Goal | None, *, planner: str = "pushing",
+                  goto: str = "rrt", p_leave: float = 1.0, seed: int = 0, budget_s: float = BUDGET_S,
+                  reuse: RearrangementContext | None = None
+                  ) -> tuple[RearrangementPlan, RearrangementContext, bool]:
+    """A plan whose actions take their objects out of the NGR with probability >= ``p_leave``;
+    where none is found under P < 1, the conservative plan (P = 1: every sample leaves), which
+    a P-planner may always execute: its monotone search, taking the first action each object
+    accepts under P, can end in a dead end that the conservative search's other choices avoid
+    (``bench feedback``, random/42: P = 0.5 and 0.7 found no plan, P = 0.9 and 1 did). Returns
+    (plan, its context, whether the conservative fallback made it). The fallback has its own
+    budget and a fresh context (the memo's actions were accepted under P)."""
+    ctx = RearrangementContext(world, seed=seed, goto_variant=goto, reuse=reuse)
+    plan = plan_rearrangement(world, goal_object, goal, planner=planner, goto=goto, seed=seed,
+                              budget_s=budget_s, ctx=ctx, p_leave=p_leave)
+    if plan.success or p_leave >= 1.0:
+        return plan, ctx, False
+    strict = RearrangementContext(world, seed=seed, goto_variant=goto, reuse=ctx)
+    fallback = plan_rearrangement(world, goal_object, goal, planner=planner, goto=goto, seed=seed,
+                                  budget_s=budget_s, ctx=strict, p_leave=1.0)
+    if not fallback.success:
+        return plan, ctx, False
+    return fallback, strict, True
+
+
 @dc.dataclass
 class FeedbackRun:
     """One execution with feedback: ``ok`` (the executor's verdict on the last chunk and every
@@ -106,6 +130,8 @@ class FeedbackRun:
     replan_reasons: list[str] = dc.field(default_factory=list)
     #: The first planning call found a plan (the scene counts as solved by the planner).
     first_plan_found: bool = False
+    #: Planning calls whose plan is the conservative fallback (:func:`plan_feedback`).
+    conservative_fallbacks: int = 0
 
 
 #: ``execute(steps, plan, final) -> (ok, why, seconds, q_end)``: run ``steps`` (a chunk of
@@ -128,10 +154,10 @@ def run_with_feedback(world: WorldModel, goal_object: str, goal: Goal | None, ex
     def plan_in(w: WorldModel, reuse: RearrangementContext | None
                 ) -> tuple[RearrangementPlan, RearrangementContext]:
         t0 = time.perf_counter()  # planning seconds include the context's construction
-        c = RearrangementContext(w, seed=seed, goto_variant=goto, reuse=reuse)
-        p = plan_rearrangement(w, goal_object, goal, planner=planner, goto=goto, seed=seed,
-                               budget_s=budget_s, ctx=c, p_leave=p_leave)
+        p, c, fell_back = plan_feedback(w, goal_object, goal, planner=planner, goto=goto, p_leave=p_leave,
+                                        seed=seed, budget_s=budget_s, reuse=reuse)
         run.plan_s.append(time.perf_counter() - t0)
+        run.conservative_fallbacks += fell_back
         return p, c
 
     plan, ctx_now = plan_in(world, None)

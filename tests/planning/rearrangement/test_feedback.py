@@ -171,3 +171,29 @@ def test_sweeps_under_p_on_fig7_1(world):
     final = other.nu[-1]
     p = leave_probability(ctx, "A", final, len(final) // 5, goal.ngr)  # 5 model-margin copies per draw
     assert 0.5 <= p < 1.0
+
+
+def test_a_relaxed_planner_that_finds_nothing_falls_back_to_the_conservative_plan(world, ngr, monkeypatch):
+    """A P-planner may always execute the conservative plan: where its own search ends in a dead
+    end, the P = 1 search runs (with its own context); where both fail, the P plan's failure."""
+    asked = []
+
+    def fake_plan(w, goal_object, goal, **kw):
+        asked.append(kw["p_leave"])
+        if kw["p_leave"] < 1.0:
+            return dc.replace(_plan(ngr), success=False, reason="dead end under P")
+        return _plan(ngr, tag=7)
+
+    monkeypatch.setattr(fb, "plan_rearrangement", fake_plan)
+    monkeypatch.setattr(fb, "RearrangementContext", lambda *a, **k: object())
+    plan, _, fell_back = fb.plan_feedback(world, "can", None, p_leave=0.5)
+    assert plan.success and fell_back and asked == [0.5, 1.0]
+    asked.clear()
+    plan, _, fell_back = fb.plan_feedback(world, "can", None, p_leave=1.0)  # conservative: no second try
+    assert plan.success and not fell_back and asked == [1.0]
+    def never(w, goal_object, goal, **kw):
+        return dc.replace(_plan(ngr), success=False, reason=f"none at {kw['p_leave']}")
+
+    monkeypatch.setattr(fb, "plan_rearrangement", never)
+    plan, _, fell_back = fb.plan_feedback(world, "can", None, p_leave=0.7)
+    assert not plan.success and not fell_back and plan.reason == "none at 0.7"
