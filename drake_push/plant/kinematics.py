@@ -84,10 +84,12 @@ class RobotPlanningModel:
     object welded at its current pose (planning happens for one arrangement at
     a time) and the hand held at ``preshape``. Only the 7 arm joints vary. ``ik_iterations``:
     a cap on SNOPT's major iterations per IK solve (see :data:`IK_MAJOR_ITERATIONS`).
+    ``newton_first``: :meth:`solve_ik` tries damped Newton steps from the seed before SNOPT.
     """
 
     def __init__(self, world, preshape: Preshape = OPEN_HAND, include_objects: bool = True,
-                 ik_iterations: int | None = None) -> None:
+                 ik_iterations: int | None = None, newton_first: bool = False) -> None:
+        self.newton_first = bool(newton_first)
         builder = RobotDiagramBuilder(time_step=0.0)
         self.robot: WamBh280 = add_plant_contents(builder.plant(), world, weld_objects=True,
                                                   include_objects=include_objects)
@@ -133,20 +135,26 @@ class RobotPlanningModel:
     ) -> IkResult:
         """Arm configuration putting H at ``X_WH`` (within the tolerances), near ``q_seed``.
 
-        Damped Newton steps from the seed first (:meth:`track`; without ``min_distance``), then
-        SNOPT from the seed; if that fails, from the seed and then from
+        With ``newton_first`` (and no ``min_distance``), damped Newton steps from the seed first
+        (:meth:`track`); then SNOPT from the seed; if that fails, from the seed and then from
         fixed pseudo-random seeds with a loose orientation bound first, then the
         requested one (palm-forward poses near the body are hard to reach straight
         from a far seed). Deterministic.
         """
         q_seed = WAM_HOME if q_seed is None else np.asarray(q_seed, dtype=float)
-        if min_distance is None and stay_close > 0:
+        if min_distance is None and stay_close > 0 and self.newton_first:
             # a seed at or near the target: damped Newton steps reach what SNOPT's closest-to-the-seed
             # solution is (``bench rearrangement``'s Table 4.1 scenes: 148 of 404 solves, 98 % within
-            # 0.05 rad of SNOPT's, in ~0.3 ms instead of ~3 ms)
+            # 0.05 rad of SNOPT's, in ~0.3 ms instead of ~3 ms). Not the default: SNOPT stops on the
+            # tolerance box's edge nearest the seed, Newton near its centre, and a plan played in
+            # physics can tell (tests/demos/test_rearrangement_demo.py's hand-made carry, on the edge
+            # of its 4 cm tolerance with SNOPT's waypoints, slips out of it with Newton's, which
+            # differ by at most 0.016 rad)
             near = self.track(X_WH, q_seed, position_tol, angle_tol)
             if near is not None:
                 return near
+        elif min_distance is None and self._already_there(X_WH, q_seed, position_tol, angle_tol):
+            return IkResult(True, q_seed.copy())  # SNOPT's answer too: feasible, and the cost's minimum
         result = self._solve_ik_once(X_WH, q_seed, q_seed, position_tol, angle_tol, min_distance, stay_close)
         if result.success:
             return result
@@ -159,6 +167,17 @@ class RobotPlanningModel:
             if tight.success:
                 return tight
         return result
+
+    def _already_there(self, X_WH: RigidTransform, q: np.ndarray, position_tol: float, angle_tol: float
+                       ) -> bool:
+        """Whether ``q`` (within the joint limits) puts H at ``X_WH`` within the tolerances: a path's
+        first waypoint is often seeded with its own solution (approaches, lifts, retreats)."""
+        if q.shape != (7,) or np.any(q < WAM_POSITION_LOWER) or np.any(q > WAM_POSITION_UPPER):
+            return False
+        X = self.hand_pose(q)
+        e_p = X_WH.translation() - X.translation()
+        angle = (X_WH.rotation() @ X.rotation().inverse()).ToAngleAxis().angle()
+        return bool(np.all(np.abs(e_p) <= position_tol) and angle <= angle_tol)
 
     def _solve_ik_once(self, X_WH, q_guess, q_near, position_tol, angle_tol, min_distance, stay_close
                        ) -> IkResult:

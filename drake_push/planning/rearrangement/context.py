@@ -198,7 +198,7 @@ class RearrangementContext:
         """
         if preshape not in self._models:
             self._models[preshape] = RobotPlanningModel(self.fixed_world, preshape,
-                                                        ik_iterations=IK_MAJOR_ITERATIONS)
+                                                        ik_iterations=IK_MAJOR_ITERATIONS, newton_first=True)
         return self._models[preshape]
 
     @property
