@@ -132,17 +132,18 @@ class RobotPlanningModel:
         min_distance: float | None = None,
         stay_close: float = 1.0,
         restarts: int = 12,
+        newton: bool | None = None,
     ) -> IkResult:
         """Arm configuration putting H at ``X_WH`` (within the tolerances), near ``q_seed``.
 
-        With ``newton_first`` (and no ``min_distance``), damped Newton steps from the seed first
-        (:meth:`track`); then SNOPT from the seed; if that fails, from the seed and then from
+        With ``newton_first`` (or ``newton``; and no ``min_distance``), damped Newton steps from the
+        seed first (:meth:`track`); then SNOPT from the seed; if that fails, from the seed and then from
         fixed pseudo-random seeds with a loose orientation bound first, then the
         requested one (palm-forward poses near the body are hard to reach straight
         from a far seed). Deterministic.
         """
         q_seed = WAM_HOME if q_seed is None else np.asarray(q_seed, dtype=float)
-        if min_distance is None and stay_close > 0 and self.newton_first:
+        if min_distance is None and stay_close > 0 and (self.newton_first if newton is None else newton):
             # a seed at or near the target: damped Newton steps reach what SNOPT's closest-to-the-seed
             # solution is (``bench rearrangement``'s Table 4.1 scenes: 148 of 404 solves, 98 % within
             # 0.05 rad of SNOPT's, in ~0.3 ms instead of ~3 ms). Not the default: SNOPT stops on the
@@ -273,7 +274,10 @@ class RobotPlanningModel:
         poses = [RigidTransform(X_WH_start.rotation(), X_WH_start.translation() + direction / norm * s)
                  for s in np.linspace(0.0, distance, n + 1)]
         qs: list[np.ndarray] = []
-        first = self.solve_ik(poses[0], q_seed, min_distance=min_distance, restarts=first_restarts)
+        # SNOPT picks the first waypoint's posture, which the whole path keeps (Newton's, a little
+        # elsewhere in the arm's null space, lost Fig. 4.1's sweep: IK failed along it)
+        first = self.solve_ik(poses[0], q_seed, min_distance=min_distance, restarts=first_restarts,
+                              newton=False)
         if not first.success:
             return PathResult(False, np.zeros((0, 7)), poses, f"start pose unreachable: {first.reason}", 0)
         qs.append(first.q)
