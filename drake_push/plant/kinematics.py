@@ -154,8 +154,10 @@ class RobotPlanningModel:
             near = self.track(X_WH, q_seed, position_tol, angle_tol)
             if near is not None:
                 return near
-        elif min_distance is None and self._already_there(X_WH, q_seed, position_tol, angle_tol):
-            return IkResult(True, q_seed.copy())  # SNOPT's answer too: feasible, and the cost's minimum
+        elif min_distance is None:  # a seed already at the target: SNOPT's answer too (feasible, the
+            there = self.track(X_WH, q_seed, position_tol, angle_tol, iterations=0)  # cost's minimum)
+            if there is not None:
+                return there
         result = self._solve_ik_once(X_WH, q_seed, q_seed, position_tol, angle_tol, min_distance, stay_close)
         if result.success:
             return result
@@ -168,17 +170,6 @@ class RobotPlanningModel:
             if tight.success:
                 return tight
         return result
-
-    def _already_there(self, X_WH: RigidTransform, q: np.ndarray, position_tol: float, angle_tol: float
-                       ) -> bool:
-        """Whether ``q`` (within the joint limits) puts H at ``X_WH`` within the tolerances: a path's
-        first waypoint is often seeded with its own solution (approaches, lifts, retreats)."""
-        if q.shape != (7,) or np.any(q < WAM_POSITION_LOWER) or np.any(q > WAM_POSITION_UPPER):
-            return False
-        X = self.hand_pose(q)
-        e_p = X_WH.translation() - X.translation()
-        angle = (X_WH.rotation() @ X.rotation().inverse()).ToAngleAxis().angle()
-        return bool(np.all(np.abs(e_p) <= position_tol) and angle <= angle_tol)
 
     def _solve_ik_once(self, X_WH, q_guess, q_near, position_tol, angle_tol, min_distance, stay_close
                        ) -> IkResult:

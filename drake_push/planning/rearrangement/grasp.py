@@ -93,6 +93,12 @@ FINGER_SWEEP_STEP = 0.06
 FINGER_SWEEP_BAND_STEP = 0.01
 
 
+def _floored_band(band: tuple[float, float]) -> tuple[float, float]:
+    """``band`` with its bottom down to a multiple of :data:`FINGER_SWEEP_BAND_STEP`."""
+    lo, hi = band
+    return round(math.floor(lo / FINGER_SWEEP_BAND_STEP + 1e-9) * FINGER_SWEEP_BAND_STEP, 9), hi
+
+
 def finger_sweep(a: Preshape, b: Preshape, band: tuple[float, float], step: float = FINGER_SWEEP_STEP
                  ) -> list[np.ndarray]:
     """The hand's planar footprint polygons (frame h, :func:`~drake_push.plant.hand.hand_footprint`)
@@ -105,8 +111,7 @@ def finger_sweep(a: Preshape, b: Preshape, band: tuple[float, float], step: floa
     :data:`FINGER_SWEEP_BAND_STEP` (``bench rearrangement``, Table 4.1, back to back on a loaded
     machine: footprints at arbitrary proximals and bands, each computed afresh, took the pushing
     planner's mean from 1.80 s to 2.75 s, pick-and-place's from 0.91 s to 1.73 s)."""
-    lo, hi = band
-    band = (round(math.floor(lo / FINGER_SWEEP_BAND_STEP + 1e-9) * FINGER_SWEEP_BAND_STEP, 9), hi)
+    band = _floored_band(band)
     p0, p1 = sorted((a.proximal, b.proximal))
     grid = np.arange(math.floor(p0 / step) + 1, math.ceil(p1 / step)) * step
     proximals = [p0, *grid[(grid > p0 + 1e-9) & (grid < p1 - 1e-9)], p1] if p1 > p0 else [p0]
@@ -128,10 +133,9 @@ def finger_sweep_in_world(X_Wh: np.ndarray, a: Preshape, b: Preshape, band: tupl
     """The union of :func:`finger_sweep`'s footprints placed at the planar hand pose X_Wh (x, y,
     theta): one geometry, cached in frame h per (a, b, band) and moved by one affine map (the
     polygons one by one cost ~0.6 ms a grasp, ~250 of them, and as many STR-tree entries)."""
-    lo, hi = band
-    key = (round(math.floor(lo / FINGER_SWEEP_BAND_STEP + 1e-9) * FINGER_SWEEP_BAND_STEP, 9), round(hi, 9))
+    lo, hi = _floored_band(band)
     c, s = math.cos(float(X_Wh[2])), math.sin(float(X_Wh[2]))
-    return shapely.affinity.affine_transform(_finger_sweep_outline(a, b, key),
+    return shapely.affinity.affine_transform(_finger_sweep_outline(a, b, (lo, round(hi, 9))),
                                              [c, -s, s, c, float(X_Wh[0]), float(X_Wh[1])])
 
 
@@ -353,9 +357,10 @@ def _narrower(ctx: RearrangementContext, obj: str, kind: str, planner, scene: Gr
         motion = predict_motion(planner, scene, alt, every=NU_STEP) if push else None
         nu = np.transpose(motion, (1, 0, 2)) if push else ctx.samples[obj][None]
         closed = closed_preshape(ctx, obj, alt.preshape)
-        if len(_planar_disturbed(ctx, obj, planner, alt, closed, nu)) >= len(best.penetrated):
+        planar = _planar_disturbed(ctx, obj, planner, alt, closed, nu)
+        if len(planar) >= len(best.penetrated):
             continue
-        other = _action(ctx, obj, kind, planner, scene, alt, motion=motion)
+        other = _action(ctx, obj, kind, planner, scene, alt, motion=motion, planar=planar)
         if not isinstance(other, str) and len(other.penetrated) < len(best.penetrated):
             best = other
     return best
@@ -367,9 +372,10 @@ def _without(directions: np.ndarray, direction: float) -> np.ndarray:
 
 
 def _action(ctx: RearrangementContext, obj: str, kind: str, planner, scene: GraspScene, plan: GraspPlan,
-            motion: np.ndarray | None = None) -> ActionPlan | str:
+            motion: np.ndarray | None = None, planar: list[str] | None = None) -> ActionPlan | str:
     """The grasp ``plan`` as an action (or why not); ``motion``: its samples' predicted push
-    (:func:`predict_motion` every NU_STEP), if already known."""
+    (:func:`predict_motion` every NU_STEP), ``planar``: its :func:`_planar_disturbed` with no
+    back-off, if already known."""
     model = planner.models[plan.preshape]
     way_in = _way_in(ctx, obj, model, plan)
     if isinstance(way_in, str):
@@ -401,15 +407,17 @@ def _action(ctx: RearrangementContext, obj: str, kind: str, planner, scene: Gras
                         info={"direction": plan.direction, "push_distance": plan.push_distance,
                               "aperture": plan.aperture, "preshape": plan.preshape, "closed": closed,
                               "X_Wh_start": plan.X_Wh_start, "X_Wh_end": plan.X_Wh_end})
-    action.penetrated = _disturbed(ctx, obj, planner, plan, closed, nu, q_path, back)
+    action.penetrated = _disturbed(ctx, obj, planner, plan, closed, nu, q_path, back,
+                                   planar if back == 0.0 else None)
     return action
 
 
 def _disturbed(ctx: RearrangementContext, obj: str, planner, plan: GraspPlan, closed: Preshape,
-               nu: np.ndarray, q_path: np.ndarray, back: float = 0.0) -> list[str]:
-    """The movable objects the grasp may disturb: :func:`_planar_disturbed`'s, and those the arm's
-    links (no hand) come near along ``q_path``, from the voxel volumes."""
-    hits = _planar_disturbed(ctx, obj, planner, plan, closed, nu, back)
+               nu: np.ndarray, q_path: np.ndarray, back: float = 0.0, planar: list[str] | None = None
+               ) -> list[str]:
+    """The movable objects the grasp may disturb: :func:`_planar_disturbed`'s (``planar``, if
+    known), and those the arm's links (no hand) come near along ``q_path``, from the voxel volumes."""
+    hits = _planar_disturbed(ctx, obj, planner, plan, closed, nu, back) if planar is None else planar
     arm = ctx.arm_penetrated(q_path, exclude=[obj])
     return list(dict.fromkeys([*hits, *arm]))
 
