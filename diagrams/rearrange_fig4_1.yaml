@@ -5,6 +5,8 @@
 # backwards and executed forwards: sweep the dumbbell away to the left, sweep the box into the
 # freed space, push-grasp the can.
 #   drake-push demo diagrams/rearrange_fig4_1.yaml --html out/rearrange_fig4_1.html
+# The dumbbell stands 68 cm out: its sweep, 27 cm along 28 deg, is then within the WAM's reach
+# (at 70 cm it needed 26-27.5 cm along 27 deg, where the wrist is beyond the elbow's range).
 name: rearrange_fig4_1
 description: Sweep the dumbbell away, sweep the large box into the freed space, then push-grasp the can.
 robot:
@@ -14,7 +16,7 @@ furniture:
 objects:
   - {name: can, type: soda_can, pose: {x: 0.93, y: 0.0, theta_deg: 0}}
   - {name: box, type: large_box, pose: {x: 0.70, y: 0.0, theta_deg: 0}}
-  - {name: dumbbell, type: dumbbell, pose: {x: 0.70, y: 0.36, theta_deg: 90}}
+  - {name: dumbbell, type: dumbbell, pose: {x: 0.68, y: 0.36, theta_deg: 90}}
 obstacles:
   # a low wall on the table 27 cm to the right of the box: room for the sweeping hand, not for the box
   - {name: wall, size: [0.50, 0.04, 0.30], center: [0.80, -0.44, 0.88]}

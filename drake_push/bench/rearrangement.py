@@ -12,7 +12,8 @@ on the random set. Planning seconds are wall-clock per plan, split by action kin
 plan, as the thesis reports. (b) The figure scenes ``diagrams/rearrange_fig4_*.yaml``. (c) The
 random set (:func:`~drake_push.validation.rearrangement_scenes.random_set`): per planner, scenes
 solved, planning seconds median and 90th percentile over the solved scenes, objects moved; and
-``goto_common``: the two GoTo variants' objects moved on the scenes both solve.
+``goto_common``: the two GoTo variants' objects moved on the scenes both solve, and how many of those
+scenes' plans hold a GoTo that went through movable objects (only there can the variants differ).
 """
 
 from __future__ import annotations
@@ -76,7 +77,11 @@ def plan_row(plan: RearrangementPlan) -> dict:
            "actions": len(plan.actions), "objects_moved": len(others), "moved": others,
            "nodes": plan.nodes, "setup_s": plan.setup_s,
            "execution_s": execution_seconds(plan) if plan.success else None,
-           "action_kinds": [a.action for a in plan.actions]}
+           "action_kinds": [a.action for a in plan.actions],
+           # GoTos of the plan that found no free path and went through movable objects: only
+           # there can the two GoTo variants move different objects
+           "gotos_through_movable": sum(bool(s.info.get("through_movable")) for s in plan.steps or []
+                                        if s.action == "goto")}
     if not plan.success:
         row["failed_object"] = plan.failed_object
     return row
@@ -148,7 +153,10 @@ def random_summary(rows: list[dict]) -> dict:
                                    for p in ("pushing", "pushing_mcr"))]
     if both:
         out["goto_common"] = {"scenes": len(both), **{
-            p: _mean([r["planners"][p] for r in both], "objects_moved") for p in ("pushing", "pushing_mcr")}}
+            p: _mean([r["planners"][p] for r in both], "objects_moved") for p in ("pushing", "pushing_mcr")},
+            "plans_through_movable": {
+                p: sum(r["planners"][p].get("gotos_through_movable", 0) > 0 for r in both)
+                for p in ("pushing", "pushing_mcr")}}
     return out
 
 

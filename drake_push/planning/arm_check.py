@@ -193,10 +193,20 @@ class ArmChecks:
         self.approach_from = approach_from  # the arm's configuration the approach starts from, if known
         self.tries = self.ik_failures = 0
 
+    def reach(self, X_Wh0: np.ndarray, distance: np.ndarray, scene: GraspScene) -> np.ndarray:
+        """The reach prefilter of many hand paths at once (starts X_Wh0 (..., 3), distances (...)),
+        as :meth:`check` applies it to one; NaN distances are out of reach."""
+        X0 = np.asarray(X_Wh0, dtype=float)
+        d = np.asarray(distance, dtype=float)
+        z = scene.support_z + scene.push_height
+        ok = self.planner.reachable(X0[..., :2], X0[..., 2], np.nan_to_num(d), z)
+        return ok & np.isfinite(d)
+
     def check(self, cand: HandCandidate, X_Wh0: np.ndarray, distance: float, scene: GraspScene,
-              fails: Failures, what: str) -> ArmCheck | None:
-        """The arm's plan when it can carry out the hand motion, else None (failure recorded)."""
-        if not self.planner.within_reach(X_Wh0, distance, scene.support_z + scene.push_height):
+              fails: Failures, what: str, in_reach: bool) -> ArmCheck | None:
+        """The arm's plan when it can carry out the hand motion, else None (failure recorded).
+        ``in_reach``: the reach prefilter's answer for this path (:meth:`reach`, batched)."""
+        if not in_reach:
             fails.add("ik", f"{what} beyond the arm's reach")
             return None
         if self.ik_failures >= self.max_ik_failures or self.tries >= MAX_ARM_CHECKS:

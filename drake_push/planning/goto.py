@@ -48,6 +48,7 @@ from ompl import geometric as og
 from ompl import util as ou
 from pydrake.geometry import Box, Convex
 from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.planning import SceneGraphCollisionChecker
 
 from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import OPEN_HAND, WAM_POSITION_LOWER, WAM_POSITION_UPPER, Preshape
@@ -78,6 +79,11 @@ _MOVED_GROUP = "goto_moved_objects"
 PENETRATE_MODES = ("never", "if_blocked", "always")
 
 ou.setLogLevel(ou.LOG_NONE)  # OMPL's own log: the results say what went wrong
+
+
+def _hull_body(name: str) -> str:
+    """The name of the body holding object ``name``'s samples prism in a GoTo planner's model."""
+    return f"{name}__reach_hull"
 
 
 @dc.dataclass(kw_only=True)
@@ -148,33 +154,71 @@ class GoToPlanner:
     """
 
     def __init__(self, world: WorldModel, preshape: Preshape = OPEN_HAND, *, h: float = DEFAULT_VOXEL,
-                 model: RobotPlanningModel | None = None, grid: Grid | None = None) -> None:
+                 model: RobotPlanningModel | None = None, grid: Grid | None = None,
+                 reach_samples: Mapping[str, np.ndarray] | None = None) -> None:
         self.world = world
-        self.model = model or RobotPlanningModel(world, preshape)
-        self.checker = self.model.checker
-        if abs(self.checker.edge_step_size() - EDGE_STEP) > 1e-12:
-            raise InputError(f"GoTo: the checker's edge step is {self.checker.edge_step_size()}, "
+        # The prism over each object's samples that a GoTo's end must clear (``reached``), built into
+        # the model as a body of its own when the samples are known now: switching it on is then a
+        # filter change, not a shape added to (and removed from) every checker context (~14 ms).
+        self._reach_samples = {n: np.atleast_2d(np.asarray(p, dtype=float))
+                               for n, p in (reach_samples or {}).items()}
+        for name in self._reach_samples:
+            if name not in world.objects or not world.objects[name].movable:
+                raise InputError(f"GoTo: no movable object named {name!r} to reach")
+        if model is None:
+            hulls = {_hull_body(n): self._samples_hull(n, p) for n, p in self._reach_samples.items()}
+            model = RobotPlanningModel(world, preshape, extra_shapes=hulls)
+        elif self._reach_samples:
+            raise InputError("GoTo: reach_samples need the planner's own model")
+        self._model = model
+        self._checker = model.checker
+        if abs(self._checker.edge_step_size() - EDGE_STEP) > 1e-12:
+            raise InputError(f"GoTo: the checker's edge step is {self._checker.edge_step_size()}, "
                              f"expected {EDGE_STEP}")
         self.grid = grid or Grid.for_world(world, h)
         self._shapes: RobotShapes | None = None
         self._object_volumes: dict[str, Volume] | None = None
         self._index: VolumeIndex | None = None
-        plant = self.model.plant
-        self._robot_bodies = [plant.get_body(i) for inst in (self.model.robot.arm, self.model.robot.hand)
+        plant = self._model.plant
+        self._robot_bodies = [plant.get_body(i) for inst in (self._model.robot.arm, self._model.robot.hand)
                               for i in plant.GetBodyIndices(inst)]
+        self._robot_rows = [int(b.index()) for b in self._robot_bodies]
         self._object_bodies = {name: plant.GetBodyByName(name) for name, o in world.objects.items()
                                if o.movable}
-        self._nominal_filter = self.checker.GetFilteredCollisionMatrix().copy()
+        self._hull_bodies = {n: plant.GetBodyByName(_hull_body(n)) for n in self._reach_samples}
+        nominal = self._checker.GetFilteredCollisionMatrix().copy()
+        for body in self._hull_bodies.values():  # off until a query reaches its object
+            nominal[self._robot_rows, int(body.index())] = 1
+            nominal[int(body.index()), self._robot_rows] = 1
+        self._nominal_filter = nominal
         self._checks = 0
         self.last_shortcut_s = 0.0
         self._always_ignored: tuple[str, ...] = ()  # the held object's welded copy
-        self._current_ignored: frozenset[str] = frozenset()
+        self._reached_hulls: tuple[str, ...] = ()  # prebuilt prisms switched on
+        self._added_shapes = False  # shapes added to the checker since the last _detach
+        self._current_ignored: tuple[frozenset[str], frozenset[str]] | None = None
+        self._set_ignored(())
+
+    # the model and its checker, as others see them: with the nominal filters (the planner's own
+    # queries leave the filters as they last set them, and set what they need first: in a burst of
+    # queries about one reached object, one update instead of two per query, ~2.5 ms each)
+    @property
+    def model(self) -> RobotPlanningModel:
+        """The planning model (its checker with the nominal filters)."""
+        self._set_ignored(())
+        return self._model
+
+    @property
+    def checker(self) -> SceneGraphCollisionChecker:
+        """The model's ``SceneGraphCollisionChecker``, with the nominal filters."""
+        self._set_ignored(())
+        return self._checker
 
     # volumes, built on first use
     @property
     def shapes(self) -> RobotShapes:
         if self._shapes is None:
-            self._shapes = RobotShapes(self.model, self.grid.h)
+            self._shapes = RobotShapes(self._model, self.grid.h)
         return self._shapes
 
     @property
@@ -204,7 +248,7 @@ class GoToPlanner:
 
     def _X_PO(self, held: HeldObject) -> np.ndarray:
         """X_PO (4 x 4): the held object's frame in the body P of the hand frame."""
-        X_PH = self.model.robot.hand_frame.GetFixedPoseInBodyFrame()
+        X_PH = self._model.robot.hand_frame.GetFixedPoseInBodyFrame()
         return (X_PH @ held.X_HO).GetAsMatrix4()
 
     def _attach(self, held: HeldObject | None) -> None:
@@ -214,10 +258,11 @@ class GoToPlanner:
             return
         if held.name not in self._object_bodies:
             raise InputError(f"GoTo: no movable object named {held.name!r} to hold")
-        body = self.model.robot.hand_frame.body()
+        body = self._model.robot.hand_frame.body()
         X_PO = self._X_PO(held)
         for shape, X_OG in object_part_shapes(self.world.object(held.name).type):
-            self.checker.AddCollisionShapeToBody(_HELD_GROUP, body, shape, RigidTransform(X_PO @ X_OG))
+            self._checker.AddCollisionShapeToBody(_HELD_GROUP, body, shape, RigidTransform(X_PO @ X_OG))
+        self._added_shapes = True
         self._always_ignored = (held.name,)
 
     def _place_moved(self, moved: Mapping[str, np.ndarray] | None) -> None:
@@ -227,7 +272,7 @@ class GoToPlanner:
         checker."""
         if not moved:
             return
-        world_body = self.model.plant.world_body()
+        world_body = self._model.plant.world_body()
         for name, poses in moved.items():
             if name not in self._object_bodies:
                 raise InputError(f"GoTo: no movable object named {name!r} moved")
@@ -249,61 +294,82 @@ class GoToPlanner:
                       math.sin(mean_yaw) * mid[0] + math.cos(mean_yaw) * mid[1], o.z + 0.5 * o.type.height]
             X_WG = RigidTransform(RotationMatrix.MakeZRotation(mean_yaw), centre)
             box = Box(*(hi - lo), o.type.height)
-            self.checker.AddCollisionShapeToBody(_MOVED_GROUP, world_body, box, X_WG)
+            self._checker.AddCollisionShapeToBody(_MOVED_GROUP, world_body, box, X_WG)
+            self._added_shapes = True
         self._always_ignored = (*self._always_ignored, *moved)
 
     def _place_reached(self, reached: Mapping[str, np.ndarray] | None) -> None:
         """Objects the path's end reaches (the next action works on them): each welded copy at its
         mean pose is ignored and the prism over the convex hull of its outline at every one of its
-        planar pose samples (n, 3) is added to the world in the checker, so that the path comes to
-        the action's start around wherever the object may be, not only around its mean pose (the
-        hand that descends beside a bottle's mean pose may land on the bottle where it really is)."""
+        planar pose samples (n, 3) becomes an obstacle, so that the path comes to the action's start
+        around wherever the object may be, not only around its mean pose (the hand that descends
+        beside a bottle's mean pose may land on the bottle where it really is). The prism of the
+        samples given at construction (``reach_samples``) is prebuilt; others are added now."""
         if not reached:
             return
-        world_body = self.model.plant.world_body()
+        world_body = self._model.plant.world_body()
         for name, poses in reached.items():
             if name not in self._object_bodies:
                 raise InputError(f"GoTo: no movable object named {name!r} to reach")
-            o = self.world.object(name)
-            hull = shapely.MultiPoint(np.vstack([np.asarray(p.exterior.coords) for p in
-                                                 place_many(o.type.section(), np.atleast_2d(poses))])
-                                      ).convex_hull
-            xy = np.asarray(hull.exterior.coords)[:-1]
-            points = np.vstack([np.column_stack([xy, np.full(len(xy), z)])
-                                for z in (o.z, o.z + o.type.height)])
-            shape = Convex(np.asfortranarray(points.T), f"{name}_samples_hull")
-            self.checker.AddCollisionShapeToBody(_MOVED_GROUP, world_body, shape, RigidTransform())
+            poses = np.atleast_2d(np.asarray(poses, dtype=float))
+            known = self._reach_samples.get(name)
+            if known is not None and known.shape == poses.shape and np.array_equal(known, poses):
+                self._reached_hulls = (*self._reached_hulls, name)
+            else:
+                shape = self._samples_hull(name, poses)
+                self._checker.AddCollisionShapeToBody(_MOVED_GROUP, world_body, shape, RigidTransform())
+                self._added_shapes = True
         self._always_ignored = (*self._always_ignored, *reached)
 
+    def _samples_hull(self, name: str, poses: np.ndarray) -> Convex:
+        """The prism (in W) over the convex hull of object ``name``'s outline at the planar poses."""
+        o = self.world.object(name)
+        hull = shapely.MultiPoint(np.vstack([np.asarray(p.exterior.coords) for p in
+                                             place_many(o.type.section(), np.atleast_2d(poses))])
+                                  ).convex_hull
+        xy = np.asarray(hull.exterior.coords)[:-1]
+        points = np.vstack([np.column_stack([xy, np.full(len(xy), z)]) for z in (o.z, o.z + o.type.height)])
+        return Convex(np.asfortranarray(points.T), f"{name}_samples_hull")
+
     def _detach(self) -> None:
-        self.checker.RemoveAllAddedCollisionShapes(_HELD_GROUP)
-        self.checker.RemoveAllAddedCollisionShapes(_MOVED_GROUP)
+        """Ends a query's held, moved and reached objects (the filters stay until the next query or
+        a look at :attr:`model` or :attr:`checker`)."""
+        if self._added_shapes:
+            self._checker.RemoveAllAddedCollisionShapes(_HELD_GROUP)
+            self._checker.RemoveAllAddedCollisionShapes(_MOVED_GROUP)
+            self._added_shapes = False
         self._always_ignored = ()
-        self._set_ignored(())
+        self._reached_hulls = ()
 
     # validity
     def _set_ignored(self, ignored: Iterable[str]) -> None:
-        """Filters the robot's collisions with the named movable objects and the held one (and no
-        others). The planner owns its checker's filters: it remembers the set it last applied."""
+        """Filters the robot's collisions with the named movable objects and the held, moved and
+        reached ones (and no others), and switches on the prebuilt prisms of the reached objects.
+        The planner owns its checker's filters: it remembers the state it last applied."""
         names = frozenset({*ignored, *self._always_ignored})
-        if names == self._current_ignored:
+        key = (names, frozenset(self._reached_hulls))
+        if key == self._current_ignored:
             return
         matrix = self._nominal_filter.copy()
-        robot = [int(b.index()) for b in self._robot_bodies]
+        robot = self._robot_rows
         for name in names:
             j = int(self._object_bodies[name].index())
             matrix[robot, j] = 1
             matrix[j, robot] = 1
-        self.checker.SetCollisionFilterMatrix(matrix)  # one update (not one per body pair)
-        self._current_ignored = names
+        for name in self._reached_hulls:
+            j = int(self._hull_bodies[name].index())
+            matrix[robot, j] = 0
+            matrix[j, robot] = 0
+        self._checker.SetCollisionFilterMatrix(matrix)  # one update (not one per body pair)
+        self._current_ignored = key
 
     def _state_free(self, q: np.ndarray) -> bool:
         self._checks += 1
-        return bool(self.checker.CheckConfigCollisionFree(self.model.full_q(q)))
+        return bool(self._checker.CheckConfigCollisionFree(self._model.full_q(q)))
 
     def _edge_free(self, qa: np.ndarray, qb: np.ndarray) -> bool:
         self._checks += 1
-        return bool(self.checker.CheckEdgeCollisionFree(self.model.full_q(qa), self.model.full_q(qb)))
+        return bool(self._checker.CheckEdgeCollisionFree(self._model.full_q(qa), self._model.full_q(qb)))
 
     def path_free(self, path: np.ndarray, ignored: Iterable[str] = (),
                   held: HeldObject | None = None) -> bool:
@@ -318,7 +384,6 @@ class GoToPlanner:
             return all(self._edge_free(a, b) for a, b in itertools.pairwise(path))
         finally:
             self._detach()
-            self._set_ignored(())
 
     def config_free(self, q: np.ndarray, reached: Mapping[str, np.ndarray] | None = None) -> bool:
         """Whether configuration ``q`` (7) in the GoTo's preshape is free of the immovable world
@@ -440,51 +505,48 @@ class GoToPlanner:
         """(path, raw waypoints, checks, None) or (None, 0, checks, reason)."""
         self._set_ignored(ignored)
         self._checks = 0
-        try:
-            for label, q in (("start", q_start), ("goal", q_goal)):
-                if not self._state_free(q):
-                    bodies = self.model.colliding_bodies(q) or "a held, moved or reached object"
-                    return None, 0, self._checks, f"{label} configuration in collision ({bodies})"
-            if self._edge_free(q_start, q_goal):
-                return np.array([q_start, q_goal]), 2, self._checks, None
-            ou.RNG.setSeed(int(seed) + 1)  # OMPL's seed (0 is not allowed); its samplers draw from it
-            space = ob.RealVectorStateSpace(7)
-            bounds = ob.RealVectorBounds(7)
-            for i in range(7):
-                bounds.setLow(i, float(WAM_POSITION_LOWER[i]))
-                bounds.setHigh(i, float(WAM_POSITION_UPPER[i]))
-            space.setBounds(bounds)
-            setup = og.SimpleSetup(space)
-            setup.setStateValidityChecker(lambda s: self._state_free(_q(s)))
-            si = setup.getSpaceInformation()
-            validator = _EdgeValidator(si, self._edge_free)
-            si.setMotionValidator(validator)
-            start, goal = space.allocState(), space.allocState()
-            for i in range(7):
-                start[i], goal[i] = float(q_start[i]), float(q_goal[i])
-            setup.setStartAndGoalStates(start, goal)
-            planner = og.RRTConnect(si)
-            planner.setRange(float(rrt_range))
-            setup.setPlanner(planner)
-            t_end = time.perf_counter() + time_limit
-            ptc = ob.PlannerTerminationCondition(
-                lambda: self._checks >= max_checks or time.perf_counter() >= t_end)
-            status = setup.solve(ptc)
-            if status.getStatus() != ob.PlannerStatus.EXACT_SOLUTION:
-                why = (f"RRT-Connect budget exhausted ({self._checks} checks, limit {max_checks})"
-                       if self._checks >= max_checks else
-                       f"RRT-Connect found no path in {time_limit:.2f} s ({self._checks} checks)")
-                return None, 0, self._checks, why
-            sol = setup.getSolutionPath()
-            raw = np.array([_q(sol.getState(k)) for k in range(sol.getStateCount())])
-            raw[0], raw[-1] = q_start, q_goal
-            checks = self._checks
-            ts = time.perf_counter()
-            path = shortcut(raw, self._edge_free, np.random.default_rng(seed), shortcut_tries)
-            self.last_shortcut_s = time.perf_counter() - ts
-            return path, len(raw), checks, None
-        finally:
-            self._set_ignored(())
+        for label, q in (("start", q_start), ("goal", q_goal)):
+            if not self._state_free(q):
+                bodies = self._model.colliding_bodies(q) or "a held, moved or reached object"
+                return None, 0, self._checks, f"{label} configuration in collision ({bodies})"
+        if self._edge_free(q_start, q_goal):
+            return np.array([q_start, q_goal]), 2, self._checks, None
+        ou.RNG.setSeed(int(seed) + 1)  # OMPL's seed (0 is not allowed); its samplers draw from it
+        space = ob.RealVectorStateSpace(7)
+        bounds = ob.RealVectorBounds(7)
+        for i in range(7):
+            bounds.setLow(i, float(WAM_POSITION_LOWER[i]))
+            bounds.setHigh(i, float(WAM_POSITION_UPPER[i]))
+        space.setBounds(bounds)
+        setup = og.SimpleSetup(space)
+        setup.setStateValidityChecker(lambda s: self._state_free(_q(s)))
+        si = setup.getSpaceInformation()
+        validator = _EdgeValidator(si, self._edge_free)
+        si.setMotionValidator(validator)
+        start, goal = space.allocState(), space.allocState()
+        for i in range(7):
+            start[i], goal[i] = float(q_start[i]), float(q_goal[i])
+        setup.setStartAndGoalStates(start, goal)
+        planner = og.RRTConnect(si)
+        planner.setRange(float(rrt_range))
+        setup.setPlanner(planner)
+        t_end = time.perf_counter() + time_limit
+        ptc = ob.PlannerTerminationCondition(
+            lambda: self._checks >= max_checks or time.perf_counter() >= t_end)
+        status = setup.solve(ptc)
+        if status.getStatus() != ob.PlannerStatus.EXACT_SOLUTION:
+            why = (f"RRT-Connect budget exhausted ({self._checks} checks, limit {max_checks})"
+                   if self._checks >= max_checks else
+                   f"RRT-Connect found no path in {time_limit:.2f} s ({self._checks} checks)")
+            return None, 0, self._checks, why
+        sol = setup.getSolutionPath()
+        raw = np.array([_q(sol.getState(k)) for k in range(sol.getStateCount())])
+        raw[0], raw[-1] = q_start, q_goal
+        checks = self._checks
+        ts = time.perf_counter()
+        path = shortcut(raw, self._edge_free, np.random.default_rng(seed), shortcut_tries)
+        self.last_shortcut_s = time.perf_counter() - ts
+        return path, len(raw), checks, None
 
 
 def shortcut(path: np.ndarray, edge_free, rng: np.random.Generator, tries: int = 30) -> np.ndarray:

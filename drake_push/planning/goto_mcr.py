@@ -56,7 +56,7 @@ class MinConstraintGoTo:
 
     def __init__(self, goto: GoToPlanner) -> None:
         self.goto = goto
-        model = goto.model
+        model = goto._model
         plant = model.plant
         inspector = plant.get_geometry_query_input_port().Eval(model._plant_context).inspector()
         self.names = list(goto._object_bodies)  # bit i: movable object names[i]
@@ -73,7 +73,7 @@ class MinConstraintGoTo:
 
     def label(self, q: np.ndarray) -> int:
         """Bit mask of the movable objects (at their mean poses) the robot penetrates at ``q``."""
-        m = self.goto.model
+        m = self.goto._model
         m.plant.SetPositions(m._plant_context, m.full_q(q))
         query = m.plant.get_geometry_query_input_port().Eval(m._plant_context)
         mask = 0
@@ -88,7 +88,7 @@ class MinConstraintGoTo:
     def edge_label(self, qa: np.ndarray, qb: np.ndarray) -> int:
         """Union of the labels along the segment at the checker's edge step."""
         mask = 0
-        for q in densify_path(self.goto.model, np.array([qa, qb])):
+        for q in densify_path(self.goto._model, np.array([qa, qb])):
             mask |= self.label(q)
         return mask
 
@@ -138,7 +138,6 @@ class MinConstraintGoTo:
                                                max(0.0, (t0 + time_limit - tr) / 4), 20_000,
                                                shortcut_tries, 1.0)
                 timings["rrt through movable"] = time.perf_counter() - tr
-                goto._set_ignored(ignored)  # _rrt resets the filters
             ts = time.perf_counter()
             found = self._search(q_start, q_goal, seed, samples, k, t0 + time_limit, seed_path,
                                  local_fraction, local_sigma)

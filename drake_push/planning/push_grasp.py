@@ -198,6 +198,7 @@ def plan_push_grasp(planner: GraspPlanner, scene: GraspScene, max_arm_tries: int
     # Directions in chunks: a plan found among the preferred directions skips the rest.
     for chunk in np.array_split(directions, max(1, math.ceil(len(directions) / DIRECTION_CHUNK))):
         stages = planar_stages(planner, scene, chunk, capture_fraction)
+        reach: dict[int, np.ndarray] = {}  # preshape -> the reach prefilter of its candidates
         for di, pi, oi in stages.order:
             n += 1
             stage = stages.stage[pi][di, oi]
@@ -209,7 +210,9 @@ def plan_push_grasp(planner: GraspPlanner, scene: GraspScene, max_arm_tries: int
                 continue
             cand = stages.candidate(di, pi, oi)
             X_Wh0, D = stages.X_Wh0[pi][di, oi], float(stages.D[pi][di, oi])
-            arm_plan = arm.check(cand, X_Wh0, D, scene, fails, "push ends")
+            if pi not in reach:
+                reach[pi] = arm.reach(stages.X_Wh0[pi], stages.D[pi], scene)
+            arm_plan = arm.check(cand, X_Wh0, D, scene, fails, "push ends", bool(reach[pi][di, oi]))
             if arm_plan is None:
                 per_direction[chunk[di]] += 1
                 continue

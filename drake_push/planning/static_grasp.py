@@ -76,6 +76,7 @@ def plan_static_grasp(planner: GraspPlanner, scene: GraspScene, max_arm_tries: i
         hits.append(h)
     per_direction: collections.Counter[int] = collections.Counter()
     n = 0
+    reach = [arm.reach(lines.X_Wh0[pi], depth[pi], scene) for pi in range(len(planner.preshapes))]
     for di, pi, oi in lines.order(len(planner.preshapes)):
         n += 1
         stage = code[pi][di, oi]
@@ -95,7 +96,7 @@ def plan_static_grasp(planner: GraspPlanner, scene: GraspScene, max_arm_tries: i
         cand = planner.candidate(lines, di, pi, oi)
         X_Wh0, a = lines.X_Wh0[pi][di, oi], float(depth[pi][di, oi])
         tries = arm.tries
-        arm_plan = arm.check(cand, X_Wh0, a, scene, fails, "grasp pose")
+        arm_plan = arm.check(cand, X_Wh0, a, scene, fails, "grasp pose", bool(reach[pi][di, oi]))
         if arm_plan is None:
             # Only real arm checks count against the direction's budget, not the cheap
             # reach rejection that runs before any IK.

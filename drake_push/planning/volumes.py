@@ -538,13 +538,14 @@ class RobotShapes:
             box = (grid.origin, grid.origin + np.asarray(grid.shape) * grid.h)
         if box is not None:
             lo, hi = (np.asarray(b, dtype=float) for b in box)
+            centres, radii = self._centres, self._radii  # once, not per body
         for j, pts in enumerate(self.points):
             if arm is not None and self.is_arm[j] != arm:
                 continue
             Xj = X[:, j]
             if box is not None:
-                c = np.matmul(Xj[:, :3, :3], self._centres[j]) + Xj[:, :3, 3]
-                near = np.all((c + self._radii[j] >= lo) & (c - self._radii[j] <= hi), axis=1)
+                c = np.matmul(Xj[:, :3, :3], centres[j]) + Xj[:, :3, 3]
+                near = np.all((c + radii[j] >= lo) & (c - radii[j] <= hi), axis=1)
                 skipped += int(np.count_nonzero(~near)) * len(pts)
                 Xj = Xj[near]
                 if not len(Xj):

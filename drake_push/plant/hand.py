@@ -6,6 +6,7 @@ left (H's +x, towards fingers 1 and 2)."""
 
 import dataclasses as dc
 import math
+import re
 from functools import lru_cache
 
 import numpy as np
@@ -183,3 +184,30 @@ def hand_footprint(preshape: Preshape, band: tuple[float, float] | None = None) 
         raise InputError(f"hand footprint: need a finite preshape and a band lo < hi, got {band}")
     hand_positions(preshape.spread, preshape.proximal)  # range checks, one-line errors
     return _footprint_cached(round(preshape.spread, 9), round(preshape.proximal, 9), lo, hi)
+
+
+#: A finger link's geometry name: the finger, then which link.
+_FINGER_LINK = re.compile(r"(bh_finger_\d)_(proximal|distal)")
+
+
+def rounded_fingers(footprint: HandFootprint) -> HandFootprint:
+    """The footprint with each finger's proximal and distal link outlines as one convex polygon
+    (their hull), for pushing with the fingers' outer side (a sweep).
+
+    Flexed, the two link boxes meet at the distal joint at an angle and leave a V-notch in the
+    finger's outer side (10 mm wide and 17 mm deep at a 1 rad flex), which the real finger does not
+    have (its links meet around the rounded joint). The quasi-static pusher holds an object's corner
+    in such a notch as in a socket, where Drake's contact lets it slide along the finger: Fig. 4.1's
+    dumbbell, swept, ended 55-66 mm from the boxes' prediction in Drake and within the prediction
+    of the hulls. The hull also fills the finger's inner angle, so it is not the model for pushing
+    with the inside of the hand."""
+    pieces: dict[str, list[np.ndarray]] = {}
+    for poly, name in zip(footprint.polygons, footprint.names, strict=True):
+        m = _FINGER_LINK.search(name)
+        finger = m.group(1) if m else name
+        pieces.setdefault(finger, []).append(poly)
+    polygons, names = [], []
+    for finger, parts in pieces.items():
+        polygons.append(parts[0] if len(parts) == 1 else _convex_hull(np.vstack(parts)))
+        names.append(finger)
+    return HandFootprint(tuple(polygons), tuple(names))

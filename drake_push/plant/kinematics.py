@@ -10,12 +10,13 @@ within the joint limits.
 
 import dataclasses as dc
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
+from pydrake.geometry import Shape
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.inverse_kinematics import InverseKinematics
-from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.plant import CoulombFriction, MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.planning import RobotDiagram, RobotDiagramBuilder, SceneGraphCollisionChecker
 from pydrake.solvers import SnoptSolver, Solve, SolverOptions
@@ -85,15 +86,23 @@ class RobotPlanningModel:
     a time) and the hand held at ``preshape``. Only the 7 arm joints vary. ``ik_iterations``:
     a cap on SNOPT's major iterations per IK solve (see :data:`IK_MAJOR_ITERATIONS`).
     ``newton_first``: :meth:`solve_ik` tries damped Newton steps from the seed before SNOPT.
+    ``extra_shapes``: more collision geometry of the environment, body name -> a shape posed in W,
+    each welded as its own body (a collision checker's filters then switch it on and off alone).
     """
 
     def __init__(self, world, preshape: Preshape = OPEN_HAND, include_objects: bool = True,
-                 ik_iterations: int | None = None, newton_first: bool = False) -> None:
+                 ik_iterations: int | None = None, newton_first: bool = False,
+                 extra_shapes: Mapping[str, Shape] | None = None) -> None:
         self.newton_first = bool(newton_first)
         builder = RobotDiagramBuilder(time_step=0.0)
         self.robot: WamBh280 = add_plant_contents(builder.plant(), world, weld_objects=True,
                                                   include_objects=include_objects)
         self.plant: MultibodyPlant = builder.plant()
+        for name, shape in (extra_shapes or {}).items():
+            body = self.plant.AddRigidBody(name, self.plant.AddModelInstance(name))
+            self.plant.WeldFrames(self.plant.world_frame(), body.body_frame())
+            self.plant.RegisterCollisionGeometry(body, RigidTransform(), shape, name,
+                                                 CoulombFriction(0.5, 0.5))
         self.plant.Finalize()
         self.diagram: RobotDiagram = builder.Build()
         self.world = world

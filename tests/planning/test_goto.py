@@ -189,3 +189,26 @@ def test_a_reached_object_is_an_obstacle_wherever_its_samples_put_it(planner):
     # reaching it at its mean pose, the path's volume may touch the object's (it is near)
     ok = planner.plan(HOME, BEHIND_TARGET, seed=0, avoid=["target"], reached={"target": nominal})
     assert ok.success, ok.reason
+
+
+def test_prebuilt_reach_prisms_answer_as_added_ones(planner):
+    """Samples given at construction (``reach_samples``) get their prism built into the model, a
+    body switched on by the filters; the answers are those of the prism added per query, and the
+    filters and the welded copy are back to nominal after each query."""
+    target = planner.world.objects["target"]
+    p_hand = planner.model.hand_pose(BEHIND_TARGET).translation()
+    spread = np.array([target.pose, [p_hand[0], p_hand[1], 0.0]])
+    nominal = np.array([target.pose])
+    pre = GoToPlanner(planner.world, reach_samples={"target": spread})
+    assert "target__reach_hull" in {b for pair in pre.model.colliding_bodies(BEHIND_TARGET) for b in pair}
+    np.testing.assert_array_equal(pre.checker.GetFilteredCollisionMatrix(), pre._nominal_filter)
+    for reached in ({"target": spread}, {"target": nominal}, None):
+        for q in (BEHIND_TARGET, HOME, AT_CAN):
+            assert pre.config_free(q, reached) == planner.config_free(q, reached), (reached, q)
+            np.testing.assert_array_equal(pre.checker.GetFilteredCollisionMatrix(), pre._nominal_filter)
+    result = pre.plan(HOME, BEHIND_TARGET, seed=0, reached={"target": spread}, compute_volume=False)
+    assert not result.success and "goal configuration in collision" in result.reason
+    assert pre.plan(HOME, BEHIND_TARGET, seed=0, compute_volume=False).success
+    assert not pre.path_free(np.array([AT_CAN]))  # the can is an obstacle, the prism is off
+    with pytest.raises(InputError):
+        GoToPlanner(planner.world, reach_samples={"nothing": spread})

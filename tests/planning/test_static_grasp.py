@@ -6,6 +6,7 @@ import pytest
 from drake_push.capture.grasp import GraspZone
 from drake_push.core import se2
 from drake_push.core.uncertainty import sigma_level
+from drake_push.planning.arm_check import ArmChecks
 from drake_push.planning.grasp_scene import make_scene
 from drake_push.planning.push_grasp import GraspPlanner, plan_push_grasp
 from drake_push.planning.static_grasp import plan_static_grasp
@@ -58,3 +59,20 @@ def test_large_uncertainty_defeats_the_static_grasp_not_the_push_grasp(setup):
     assert not static.success
     assert "do not fit" in static.reason
     assert plan_push_grasp(planner, scene).success
+
+
+def test_the_batched_reach_prefilter_answers_as_the_single_one(setup):
+    """ArmChecks.reach (all candidates of a preshape at once) is the per-candidate prefilter."""
+    world, planner = setup
+    scene = make_scene(world, "target", goal_samples=samples(world, 1))
+    arm = ArmChecks(planner, 4)
+    rng = np.random.default_rng(3)
+    X = np.column_stack([rng.uniform(0.2, 1.4, 200), rng.uniform(-0.8, 0.8, 200),
+                         rng.uniform(-np.pi, np.pi, 200)])
+    d = rng.uniform(0.0, 0.4, 200)
+    d[::17] = np.nan  # no plan at that candidate: never within reach
+    batched = arm.reach(X.reshape(20, 10, 3), d.reshape(20, 10), scene).ravel()
+    z = scene.support_z + scene.push_height
+    single = [bool(np.isfinite(di)) and planner.within_reach(Xi, di, z) for Xi, di in zip(X, d, strict=True)]
+    assert batched.tolist() == single
+    assert 0 < sum(single) < len(single)  # both answers occur

@@ -8,7 +8,13 @@ import shapely
 
 from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import BH_PALM_RADIUS, OPEN_HAND, Preshape
-from drake_push.plant.hand import aperture, fingertip_positions_H, hand_footprint, preshape_for_aperture
+from drake_push.plant.hand import (
+    aperture,
+    fingertip_positions_H,
+    hand_footprint,
+    preshape_for_aperture,
+    rounded_fingers,
+)
 
 
 @pytest.mark.parametrize(("proximal", "span"), [(0.0, 0.32), (0.5, 0.24), (1.0, 0.13)])
@@ -54,3 +60,25 @@ def test_footprint_follows_the_preshape_and_the_band():
         hand_footprint(Preshape(0.0, math.nan))
     with pytest.raises(InputError):
         hand_footprint(Preshape(0.0, 3.0))
+
+
+def test_rounded_fingers_fill_the_notch_of_a_flexed_finger():
+    """Flexed, a finger's two link boxes leave a notch in its outer side; rounded_fingers makes each
+    finger one convex piece that covers both links, and leaves the palm and knuckles as they are."""
+    fp = hand_footprint(Preshape(0.0, 1.0), band=(-0.06, 0.05))
+    rounded = rounded_fingers(fp)
+    fingers = [n for n in rounded.names if n.startswith("bh_finger_")]
+    assert sorted(fingers) == ["bh_finger_1", "bh_finger_2", "bh_finger_3"]
+    assert len(rounded.polygons) == len(fp.polygons) - 3
+    for name, poly in zip(rounded.names, rounded.polygons, strict=True):
+        piece = shapely.Polygon(poly)
+        assert piece.is_valid and piece.exterior.is_ccw
+        links = [shapely.Polygon(p) for p, n in zip(fp.polygons, fp.names, strict=True)
+                 if f"{name}_proximal" in n or f"{name}_distal" in n]
+        if name in fingers:
+            assert len(links) == 2
+            union = shapely.union_all(links)
+            assert piece.buffer(1e-9).covers(union)
+            assert piece.area > union.area + 1e-5  # the notch (and the inner angle) filled
+        else:
+            assert not links and any(np.array_equal(poly, p) for p in fp.polygons)

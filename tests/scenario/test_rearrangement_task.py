@@ -138,8 +138,8 @@ def test_a_goal_pose_inside_furniture_is_refused():
 
 
 def test_a_goal_pose_on_an_immovable_object_is_refused():
-    text = FIG_4_1.replace("{name: dumbbell, type: dumbbell, pose: {x: 0.70, y: 0.36, theta_deg: 90}}",
-                           "{name: dumbbell, type: dumbbell, pose: {x: 0.70, y: 0.36, theta_deg: 90},"
+    text = FIG_4_1.replace("{name: dumbbell, type: dumbbell, pose: {x: 0.68, y: 0.36, theta_deg: 90}}",
+                           "{name: dumbbell, type: dumbbell, pose: {x: 0.68, y: 0.36, theta_deg: 90},"
                            " movable: false}")
     assert "movable: false" in text
     message = error_of(with_task(text, CAN_AT % (0.70, 0.36, "")))

@@ -5,7 +5,8 @@ action executed earlier ends outside the NGR, which holds the volume of every ac
 later, and the objects of those later actions stay put until then (they are in ``avoid``). So one
 arrangement serves the whole search: one voxel grid, one uncertainty volume per movable object
 (from samples fixed by the seed), one GoTo planner (its checker has every object welded at its
-mean pose and filters the movable ones when a path may go through them), and arm models without
+mean pose and filters the movable ones when a path may go through them; and the prism over each
+movable object's samples, switched on where a GoTo ends at that object), and arm models without
 the movable objects for the actions' IK (an action may sweep through movable objects; the volumes
 then say which).
 
@@ -131,7 +132,8 @@ class RearrangementContext:
     """The shared, precomputed facts of one rearrangement problem (see the module docstring).
 
     ``seed`` fixes every object's uncertainty samples (the same ones for volumes, grasps and
-    placements) and seeds the GoTo planners. Construction is setup (models, checker, volumes),
+    placements) and seeds the GoTo planners. Construction is setup (models, checker with the
+    samples' prisms, volumes and their index, the robot's covering points),
     reported in :attr:`setup_s`; per-action planning time accumulates in :attr:`timings`.
     ``reuse``: a context of the same scene before objects moved (a replan after feedback): its
     robot models and covering shapes, which depend only on the fixed world, are taken over.
@@ -161,7 +163,8 @@ class RearrangementContext:
             for n in self.movable}
         q0 = WAM_HOME if world.initial_arm_q is None else world.initial_arm_q
         self.q_home = np.asarray(q0, dtype=float)
-        self.goto = GoToPlanner(world, GOTO_PRESHAPE, grid=self.grid)
+        self.goto = GoToPlanner(world, GOTO_PRESHAPE, grid=self.grid,
+                                reach_samples={n: self.samples[n] for n in self.movable})
         self.goto._object_volumes = self.volumes  # the same samples as everything else here
         self._mcr = None
         # Arm models without the movable objects (an action may go through them; volumes tell).
@@ -179,7 +182,6 @@ class RearrangementContext:
         self._grasp_planners: dict[str, GraspPlanner] = {}
         self._footprints: dict[str, object] = {}
         self._fixed: list | None = None
-        self._arm_shapes: RobotShapes | None = None
         self._wrist: WristReach | None = None
         #: Results the search reuses across its branches (actions that do not depend on the NGR),
         #: by the action's own key.
@@ -188,8 +190,22 @@ class RearrangementContext:
             if world.objects[n].type.graspable:
                 self.grasp_planner(n)
         _warm_simulator(world)
+        self._precompute()
         self.timings: collections.Counter[str] = collections.Counter()
         self.setup_s = time.perf_counter() - t0
+
+    def _precompute(self) -> None:
+        """Builds now what every plan in the scene uses and would otherwise build on first use
+        (FindPenetrated's index of the object volumes, the robot's covering points at the actions'
+        preshapes, the wrist-reach test, the samples' footprints): scene setup, not the first
+        plan's planning time."""
+        self.index  # noqa: B018
+        self.wrist  # noqa: B018
+        for p in (*self.grasp_preshapes, PUSH_PRESHAPE, SWEEP_PRESHAPE):
+            self.shapes(p)
+        self._arm_shapes: RobotShapes = self.shapes(GOTO_PRESHAPE).arm_only()
+        for n in self.movable:
+            self.footprint(n)
 
     # shared models --------------------------------------------------------------------------
     def model(self, preshape: Preshape) -> RobotPlanningModel:
@@ -222,8 +238,6 @@ class RearrangementContext:
     def arm_penetrated(self, qs: np.ndarray, exclude: Iterable[str] = ()) -> list[str]:
         """FindPenetrated(Volume(arm, tau)): the movable objects (less ``exclude``) that the arm's
         links (no hand) may overlap along the joint path ``qs``."""
-        if self._arm_shapes is None:
-            self._arm_shapes = self.shapes(GOTO_PRESHAPE).arm_only()
         return self.index.penetrated(self._arm_shapes, qs, exclude=exclude)
 
     @property

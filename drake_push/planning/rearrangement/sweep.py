@@ -12,8 +12,12 @@ Parameters: the direction (:data:`N_DIRECTIONS`, the two perpendicular to the ro
 line first, the one moving the object away from the robot before the one moving it closer, then
 the others by how far they turn from those), the object's lateral place along the hand's leading
 side (:data:`OFFSETS` from its middle), and the distance (:data:`DISTANCES`, the shortest that
-meets the goal). The hand starts with its leading side :data:`START_GAP` behind the nearest
-sample's outline, so it comes down beside the object without touching it.
+meets the goal, then shortened to the shortest that meets it at :data:`REFINE` steps). The hand
+is modelled by its collision geometry's footprint with each finger's two links as one convex piece
+(:func:`~drake_push.plant.hand.rounded_fingers`: the box links' notch on the fingers' outer side
+would hold an object's corner that in Drake slides along the finger). The hand starts with its
+leading side :data:`START_GAP` behind the nearest sample's outline, so it comes down beside the
+object without touching it.
 
 nu, conservative under the same samples and parameters as push-grasp: every pose sample is swept
 by the batched quasi-static simulator (:func:`~drake_push.mechanics.simulate.simulate_push`) for
@@ -38,7 +42,8 @@ exactly, and the arm's links (no hand) by their voxel volume.
 
 Cost (2-core dev machine): one direction and offset costs one batched simulation of n samples x
 6 cases over :data:`MAX_DISTANCE` (~10-20 ms for 10 samples); IK ~50 ms per try, at most
-:data:`MAX_IK_TRIES`.
+:data:`MAX_IK_TRIES`, each only where the sweep's first and last hand poses pass the exact
+necessary test of the wrist's reach.
 """
 
 from __future__ import annotations
@@ -51,6 +56,7 @@ from typing import ClassVar
 
 import numpy as np
 import shapely
+from pydrake.math import RigidTransform
 
 from drake_push.capture.region import PUSH_HEIGHT, push_models
 from drake_push.core import se2
@@ -72,15 +78,18 @@ from drake_push.planning.rearrangement.context import IK_RESTARTS, SWEEP_PRESHAP
 from drake_push.planning.rearrangement.leave import leave_probability
 from drake_push.planning.swept_hand import stack_polygons, swept_hand
 from drake_push.planning.volumes import union
-from drake_push.plant.hand import hand_footprint
+from drake_push.plant.hand import hand_footprint, rounded_fingers
 from drake_push.plant.kinematics import push_hand_pose
 
 #: Sweep directions tried.
 N_DIRECTIONS = 12
 #: The object's mean across the leading side: offsets (m) from the side's middle, in order.
 OFFSETS = (0.0, 0.03, -0.03)
-#: Sweep distances tried (m), shortest first.
+#: Sweep distances tried (m), shortest first; the first that meets the goal is then shortened in
+#: :data:`REFINE` steps (the shortest that meets it, to 1 cm: a sweep near the arm's reach may fit
+#: only there).
 DISTANCES = tuple(np.round(np.arange(0.10, 0.451, 0.05), 3))
+REFINE = 0.01
 MAX_DISTANCE = DISTANCES[-1]
 #: Gap (m) between the hand's leading side and the nearest sample outline at the start.
 START_GAP = 0.01
@@ -122,9 +131,10 @@ def sweep_directions(p_WB: np.ndarray, p_WO: np.ndarray, n: int = N_DIRECTIONS) 
 
 def _sweep_polygons(obj_type, side: int) -> tuple[np.ndarray, ...]:
     """The hand's footprint at the sweep preshape, cut to the object's heights, in frame s, for
-    the hand moving along ``side`` * y_h (x_s = side y_h, y_s = -side x_h)."""
+    the hand moving along ``side`` * y_h (x_s = side y_h, y_s = -side x_h), each finger one convex
+    piece (:func:`~drake_push.plant.hand.rounded_fingers`)."""
     band = (-PUSH_HEIGHT, obj_type.height - PUSH_HEIGHT)
-    polys = hand_footprint(SWEEP_PRESHAPE, band).polygons
+    polys = rounded_fingers(hand_footprint(SWEEP_PRESHAPE, band)).polygons
     return tuple(np.column_stack([side * p[:, 1], -side * p[:, 0]]) for p in polys)
 
 
@@ -254,6 +264,9 @@ def plan_sweep(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence[
         if not _reachable(p_WB, X_Ws0, phi, distance):
             fails.add("reach")
             continue
+        if not _wrist_reaches(ctx, obj, X_Ws0, phi, distance, side):
+            fails.add("reach")  # no IK exists: not worth one of the MAX_IK_TRIES
+            continue
         if ik_tries >= MAX_IK_TRIES:
             fails.add("ik")
             continue
@@ -295,7 +308,7 @@ def _planar_sweep(otype, side: int, X_Ws0: np.ndarray, distance: float, nu: np.n
     ``distance``, and the object's outline at every pose of nu (W, shapely)."""
     band = (-PUSH_HEIGHT, HAND_TOP)
     polys = [np.column_stack([side * p[:, 1], -side * p[:, 0]])
-             for p in hand_footprint(SWEEP_PRESHAPE, band).polygons]
+             for p in rounded_fingers(hand_footprint(SWEEP_PRESHAPE, band)).polygons]
     hand = list(swept_hand(stack_polygons(polys), X_Ws0, distance))
     outline = otype.section()
     poses = np.unique(nu.reshape(-1, 3).round(6), axis=0)  # the steps' repeated copies once
@@ -351,13 +364,11 @@ def _shortest(ctx, obj, goal, X_Ws0, poses, verts, region, fails, key, who=None
     ``key``: the candidate's key, under which the goal-independent facts of each distance (on the
     support or not, the final poses and their column cover) are kept for the search's other calls;
     ``who``: the object's memo name (with its calibration, if any; default ``obj``)."""
-    for D in DISTANCES:
-        idx = round(D / SIM_STEP)
+    def meets(idx):  # (whether the final poses after idx steps meet the goal, them) or None: off the support
         on_support, final, cover = ctx.memoised(("sweep_end", obj if who is None else who, key, idx), _end,
                                                 ctx, obj, X_Ws0, poses, idx, verts, region)
         if not on_support:
-            fails.add("support")
-            return None  # longer sweeps only go further off
+            return None
         if isinstance(goal, AwayGoal):
             ok = not goal.ngr.hits(cover)
             if not ok and ctx.p_leave < 1.0:  # thesis ch. 7, Attempt 3: leaves with probability >= P
@@ -366,14 +377,32 @@ def _shortest(ctx, obj, goal, X_Ws0, poses, verts, region, fails, key, who=None
             ok = goal.contains(final)
         else:
             ok = False
-        if ok:
-            # the steps before the end as simulated (each repeated to nu's width), the end with the
-            # model's margin: where the object ends matters to the NGR, its way there only to what
-            # it passes, and the simulation's steps are 2.5 cm apart (objects are wider)
-            keep = np.unique(np.arange(0, idx, round(NU_STEP / SIM_STEP)))
-            width = len(final) // len(poses)
-            steps = [np.tile(se2.compose(X_Ws0, poses[:, k]), (width, 1)) for k in keep]
-            return idx, np.stack([*steps, final])
+        return ok, final
+
+    previous = None  # the last distance's index that did not meet the goal
+    for D in DISTANCES:
+        idx = round(D / SIM_STEP)
+        met = meets(idx)
+        if met is None:
+            fails.add("support")
+            return None  # longer sweeps only go further off
+        ok, final = met
+        if not ok:
+            previous = idx
+            continue
+        if previous is not None:  # the shortest between the last that did not and this one
+            for short in range(previous + round(REFINE / SIM_STEP), idx, round(REFINE / SIM_STEP)):
+                met = meets(short)
+                if met is not None and met[0]:
+                    idx, final = short, met[1]
+                    break
+        # the steps before the end as simulated (each repeated to nu's width), the end with the
+        # model's margin: where the object ends matters to the NGR, its way there only to what
+        # it passes, and the simulation's steps are 2.5 cm apart (objects are wider)
+        keep = np.unique(np.arange(0, idx, round(NU_STEP / SIM_STEP)))
+        width = len(final) // len(poses)
+        steps = [np.tile(se2.compose(X_Ws0, poses[:, k]), (width, 1)) for k in keep]
+        return idx, np.stack([*steps, final])
     fails.add("goal")
     return None
 
@@ -441,6 +470,21 @@ def _reachable(p_WB, X_Ws0, phi, distance) -> bool:
     return max(np.hypot(*(X_Ws0[:2] - p_WB)), np.hypot(*(end - p_WB))) <= MAX_REACH_XY
 
 
+def _sweep_hand_pose(ctx, obj: str, X_Ws0: np.ndarray, phi: float, side: int):
+    """X_WH at the sweep's start: the palm vertical at the push height above the object's support."""
+    z = ctx.world.object(obj).z + PUSH_HEIGHT
+    return push_hand_pose([X_Ws0[0], X_Ws0[1], z], phi - side * math.pi / 2)
+
+
+def _wrist_reaches(ctx, obj: str, X_Ws0: np.ndarray, phi: float, distance: float, side: int) -> bool:
+    """Whether the sweep's first and last hand poses pass the exact necessary test of IK (the
+    wrist within the elbow's range of the shoulder: :class:`~drake_push.planning.arm_check.WristReach`)."""
+    X0 = _sweep_hand_pose(ctx, obj, X_Ws0, phi, side)
+    u = np.array([math.cos(phi), math.sin(phi), 0.0])
+    X1 = RigidTransform(X0.rotation(), X0.translation() + distance * u)
+    return ctx.wrist.reaches(X0) and ctx.wrist.reaches(X1)
+
+
 def _arm_and_hits(ctx, obj: str, X_Ws0: np.ndarray, phi: float, distance: float, side: int):
     """:func:`_arm` and the movable objects its arm links (no hand) come near, or the failed stage."""
     arm = _arm(ctx, obj, X_Ws0, phi, distance, side)
@@ -466,8 +510,7 @@ def _arm_from(ctx, obj: str, X_Ws0: np.ndarray, phi: float, distance: float, sid
     """:func:`_arm` with the approach from ``lift`` (m) above the sweep's start."""
     o = ctx.world.object(obj)
     model = ctx.model(SWEEP_PRESHAPE)
-    z = o.z + PUSH_HEIGHT
-    X_WH0 = push_hand_pose([X_Ws0[0], X_Ws0[1], z], phi - side * math.pi / 2)
+    X_WH0 = _sweep_hand_pose(ctx, obj, X_Ws0, phi, side)
     u = np.array([math.cos(phi), math.sin(phi), 0.0])
     p_WB = ctx.world.X_WB.translation()[:2]
     yaw = math.atan2(X_Ws0[1] - p_WB[1], X_Ws0[0] - p_WB[0])
