@@ -27,6 +27,7 @@ import math
 
 import numpy as np
 import shapely
+from scipy.optimize import minimize
 
 from drake_push.core import se2
 from drake_push.core.objects import ObjectType
@@ -35,6 +36,8 @@ from drake_push.core.objects import ObjectType
 TOP_BAND = 0.012
 #: Fewest top-face points for an estimate.
 MIN_PIXELS = 15
+#: Fits (RMS distance of the seen top points outside the top section, m) this close count as equal.
+FIT_TOL = 0.001
 #: Eigenvalue ratio below which a top section has no principal axis (round or square).
 ISOTROPIC_RATIO = 1.3
 #: The stated noise model's defaults (m, rad) and belief size.
@@ -125,7 +128,8 @@ def estimate_pose(points_W: np.ndarray, otype: ObjectType, support_z: float, pri
                   ) -> np.ndarray | None:
     """The planar pose X_WO (x, y, theta) of an object of type ``otype`` standing on a support at
     ``support_z`` from its back-projected points (see the module docstring), or None when too few
-    of its top face are seen. ``prior``: the last pose believed (resolves theta's ambiguity)."""
+    of its top face are seen. ``prior``: the last pose believed (resolves theta's ambiguity, and
+    which part a partly hidden top face shows)."""
     pts = np.asarray(points_W, dtype=float).reshape(-1, 3)
     top = pts[pts[:, 2] >= support_z + otype.height - TOP_BAND]
     if len(top) < MIN_PIXELS:
@@ -140,7 +144,50 @@ def estimate_pose(points_W: np.ndarray, otype: ObjectType, support_z: float, pri
     theta = float(se2.wrap(theta))
     c, s = math.cos(theta), math.sin(theta)
     p = top[:, :2].mean(axis=0) - np.array([c * c_O[0] - s * c_O[1], s * c_O[0] + c * c_O[1]])
-    return np.array([p[0], p[1], theta])
+    return _fit_top(top[:, :2], otype, np.array([p[0], p[1], theta]), prior,
+                    turn=alpha is not None and beta is not None)
+
+
+def _fit_top(top_W: np.ndarray, otype: ObjectType, estimate: np.ndarray, prior: np.ndarray,
+             turn: bool) -> np.ndarray:
+    """The centroid ``estimate`` if the top section placed there holds the seen top points
+    ``top_W`` (k, 2) (RMS distance outside it within :data:`FIT_TOL`), else the pose that holds them
+    best, refined from the estimate and from the ``prior`` (theta too if ``turn``), of fits equally
+    good the nearest the prior. The centroid is right only when the whole top face is seen: with a
+    dumbbell's plate hidden, the centroid of the other put it 11 cm along its bar, where the fit
+    from the prior finds the plates' places."""
+    section = _top_section(otype)
+    if math.sqrt(_outside_cost(estimate, top_W, section)) <= FIT_TOL:
+        return estimate
+    fits = []
+    for start in (estimate, prior if turn else np.array([prior[0], prior[1], estimate[2]])):
+        x0 = start if turn else start[:2]
+
+        def cost(x, th=float(start[2])):
+            return _outside_cost(x if turn else np.array([x[0], x[1], th]), top_W, section)
+
+        r = minimize(cost, x0, method="Nelder-Mead", options={"xatol": 1e-4, "fatol": 1e-10, "maxiter": 400})
+        x = np.array([r.x[0], r.x[1], float(se2.wrap(r.x[2])) if turn else float(start[2])])
+        fits.append((math.sqrt(max(float(r.fun), 0.0)), x))
+    best = min(f for f, _ in fits)
+    good = [x for f, x in fits if f <= best + FIT_TOL]
+    return min(good, key=lambda x: float(np.hypot(*(x[:2] - prior[:2]))))
+
+
+def _outside_cost(pose: np.ndarray, top_W: np.ndarray, section) -> float:
+    """Mean squared distance (m^2) of the points from the top section placed at ``pose``."""
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    d = top_W - pose[:2]
+    p_O = np.column_stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]])
+    return float(np.mean(shapely.distance(section, shapely.points(p_O)) ** 2))
+
+
+def _top_section(otype: ObjectType) -> shapely.Geometry:
+    """The union of the type's top parts' sections (in O), the face a camera above sees."""
+    top = max(p.z[1] for p in otype.parts)
+    g = shapely.union_all([p.section() for p in otype.parts if p.z[1] >= top - TOP_BAND])
+    shapely.prepare(g)
+    return g
 
 
 def estimate_poses(labels: np.ndarray, depth: np.ndarray, camera: DepthCamera,

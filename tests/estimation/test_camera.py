@@ -81,3 +81,24 @@ def test_noise_model_draws_what_it_states():
     assert b.shape == (10, 3) and np.allclose(b[0], X) and np.std(b[1:, 0]) > 0
     with pytest.raises(ValueError):
         CameraNoise(sigma_xy=-1.0)
+
+
+def test_a_partly_hidden_top_is_fitted_where_the_prior_says(types):
+    """One of a dumbbell's two plates hidden (the arm, a taller neighbour): the seen plate's
+    centroid alone would put the dumbbell 11 cm along its bar; the fit from the prior finds it."""
+    bell = types["dumbbell"]
+    X = np.array([0.73, -0.04, -0.75])
+    pts = _top_points(bell, X)
+    top = pts[pts[:, 2] > TABLE_Z + 0.1]
+    c, s = math.cos(X[2]), math.sin(X[2])
+    d = top[:, :2] - X[:2]
+    p_O = np.column_stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]])
+    top = top[np.abs(p_O[:, 0]) >= 0.08]  # the plates' tops (the bar is lower)
+    axis = np.array([math.cos(X[2]), math.sin(X[2])])
+    one_plate = top[(top[:, :2] - X[:2]) @ axis > 0]
+    est = estimate_pose(one_plate, bell, TABLE_Z, X + np.array([0.01, -0.008, 0.03]))
+    assert np.hypot(*(est[:2] - X[:2])) < 5e-3
+    assert abs((est[2] - X[2] + math.pi) % (2 * math.pi) - math.pi) < 0.05
+    # nothing hidden: the centroid estimate, whatever the prior
+    full = estimate_pose(top, bell, TABLE_Z, X + np.array([0.05, 0.05, 0.1]))
+    assert np.hypot(*(full[:2] - X[:2])) < 2e-3

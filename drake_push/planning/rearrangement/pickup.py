@@ -22,10 +22,12 @@ X_HO the grasp's (the palm stays vertical, the object upright). Round objects ma
 their yaw at the placement is chosen to point the palm radially from the robot's base (the easiest
 hand pose for IK); for other objects the hand's yaw follows the placement's yaw.
 
-Uncertainty: the hand holds the object rigidly from the grasp's end, X_HO being the hold of the
-mean of the grasp's final samples. If those samples spread (residual uncertainty in the hand), each
-keeps its planar offset from the mean in the hand's frame, so the placed samples are the placement
-pose (their mean) with the same spread.
+Uncertainty: the hand holds the object rigidly from the grasp's close, X_HO being where the close
+draws the first final sample (against the palm, centred between the fingers:
+:func:`~drake_push.capture.grasp.held_poses`). Each final sample, and the other end of what the
+close may do with it (centring stopped short, a flat face jammed short of the palm:
+:func:`~drake_push.capture.grasp.held_extremes`), keeps its planar offset from that hold in the
+hand's frame, so the placed samples are the placement pose (the hold's) with that spread.
 
 Volume: the grasp's volume, Volume(robot + held object, tau) of lift, transfer and place (with the
 hand at the grasp's closed preshape), Volume(robot) of the retreat (open hand) and Volume(o, nu[-1])
@@ -47,6 +49,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 
+from drake_push.core import se2
 from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import PUSH_PRESHAPE, Preshape
 from drake_push.planning.goto import HeldObject
@@ -222,7 +225,7 @@ def _try_placement(ctx, obj, goal, avoid, g: ActionPlan, pl: Placement, model, h
 
     ts = time.perf_counter()
     p_final = np.array([X_WO.translation()[0], X_WO.translation()[1], _yaw(X_WO.rotation())])
-    final = _compose(p_final, offsets)
+    final = se2.compose(p_final, offsets)
     held_shapes = ctx.shapes(closed).with_held(o.type, _X_PO(model, g.X_HO))
     placed = object_volume(o.type, final, pl.z, ctx.grid)
 
@@ -251,10 +254,12 @@ def _try_placement(ctx, obj, goal, avoid, g: ActionPlan, pl: Placement, model, h
     if isinstance(goal, PoseGoal) and not goal.contains(final):
         return None, 4, f"the placed samples are not {goal.describe()}"
 
-    nu = [*g.nu] if len(g.nu) else []
+    # the grasp's steps repeat their samples to the carried count (each final sample and its
+    # other end in the hand, :func:`_in_hand_offsets`): nu's steps share one sample count
+    nu = [np.resize(r, (len(offsets), 3)) for r in g.nu]
     idx = np.unique(np.linspace(0, len(tr.path) - 1, TRANSFER_STEPS + 2).round().astype(int))
     for q in [lift[-1], *tr.path[idx[1:-1]], place[0]]:
-        nu.append(_compose(_planar(model.hand_pose(q) @ g.X_HO), offsets))
+        nu.append(se2.compose(_planar(model.hand_pose(q) @ g.X_HO), offsets))
     nu.append(final)
     segments = [*g.segments,
                 Segment(lift, closed, "lift", held=obj),
@@ -359,23 +364,16 @@ def _planar(X_WO: RigidTransform) -> np.ndarray:
 
 
 def _in_hand_offsets(g: ActionPlan) -> np.ndarray:
-    """The grasp's final samples as planar offsets (n, 3) from their mean pose, in that pose's frame
-    (X_HO holds the mean; zeros where the grasp leaves no spread)."""
+    """Where the object may be in the hand, as planar offsets (n, 3) from the hold X_HO (the first
+    final sample's pose), in that pose's frame: the grasp's final samples (drawn in by the close)
+    and the other end of what the close may do (``info["held_extremes"]``)."""
     s = g.final_samples
     if not len(s):
         return np.zeros((1, 3))
-    th = math.atan2(np.sin(s[:, 2]).mean(), np.cos(s[:, 2]).mean())
-    d = s[:, :2] - s[:, :2].mean(axis=0)
-    c, sn = math.cos(th), math.sin(th)
-    return np.column_stack([c * d[:, 0] + sn * d[:, 1], -sn * d[:, 0] + c * d[:, 1],
-                            (s[:, 2] - th + math.pi) % (2 * math.pi) - math.pi])
-
-
-def _compose(pose: np.ndarray, offsets: np.ndarray) -> np.ndarray:
-    """The planar pose ``pose`` (3,) followed by each offset (n, 3): samples (n, 3) in W."""
-    c, s = math.cos(pose[2]), math.sin(pose[2])
-    return np.column_stack([pose[0] + c * offsets[:, 0] - s * offsets[:, 1],
-                            pose[1] + s * offsets[:, 0] + c * offsets[:, 1], pose[2] + offsets[:, 2]])
+    extremes = g.info.get("held_extremes")
+    if extremes is not None:
+        s = np.vstack([s, extremes])
+    return se2.relative(g.final_samples[0], s)
 
 
 def _X_PO(model, X_HO: RigidTransform) -> np.ndarray:

@@ -182,8 +182,8 @@ def test_a_pickup_grasp_holds_a_box_square_to_its_faces():
     world = load_world(DIAGRAMS_DIR / "rearrange_fig4_6.yaml")
     otype = world.object("poptarts").type
 
-    def turn(a):
-        return gr.face_misalignment(otype, a.final_samples[:, 2] - a.info["X_Wh_end"][2])
+    def turn(a):  # at the push's end (nu[-2]): the close then draws the box in (nu[-1])
+        return gr.face_misalignment(otype, a.nu[-2][:, 2] - a.info["X_Wh_end"][2])
 
     c = RearrangementContext(world)
     a = plan_push_grasp_action(c, "poptarts", [], square=True)  # PickUp's
