@@ -373,7 +373,11 @@ def _in_hand_offsets(g: ActionPlan) -> np.ndarray:
     extremes = g.info.get("held_extremes")
     if extremes is not None:
         s = np.vstack([s, extremes])
-    return se2.relative(g.final_samples[0], s)
+    offsets = se2.relative(g.final_samples[0], s)
+    # the close draws the samples to nearly one pose: one of each within 1 mm and 0.01 rad is
+    # enough for the placed region (and halves the carried samples' volumes)
+    _, first = np.unique(np.round(offsets / [1e-3, 1e-3, 1e-2]), axis=0, return_index=True)
+    return offsets[np.sort(first)]
 
 
 def _X_PO(model, X_HO: RigidTransform) -> np.ndarray:

@@ -92,8 +92,9 @@ def _check_plan(ctx, plan: ActionPlan, obj: str):
     assert plan.segments[-2].preshape.proximal < lift.preshape.proximal
     assert plan.action == "pickup" and plan.object == obj and not plan.in_hand
     # each sample where the close draws it, and the other end of what the close may do with it
+    # (the same pose once)
     n = len(ctx.samples[obj]) * (2 if "held_extremes" in plan.info["grasp_info"] else 1)
-    assert plan.nu.ndim == 3 and plan.nu.shape[1:] == (n, 3)
+    assert plan.nu.ndim == 3 and plan.nu.shape[2] == 3 and 1 <= plan.nu.shape[1] <= n
     # the held object under the hand at the place segment's end, PLACE_DROP above the support
     closed = ctx.model(plan.segments[-3].preshape)
     X_WO = closed.hand_pose(plan.segments[-3].q[-1]) @ plan.info["X_HO"]
