@@ -82,7 +82,7 @@ def _diagram(world: WorldModel, plan: RearrangementPlan, mode: str, meshcat: Mes
     if mode == "kinematic":
         period = world.scenario.simulation.publish_period
         objects = builder.AddNamedSystem("rearranged_objects", RearrangedObjects(
-            plant, robot, world, station.object_names, period=min(period, 0.01)))
+            plant, robot, world, station.object_names, period=min(period, 0.01), draw_in=True))
         builder.Connect(builder.GetSubsystemByName("plan_source").get_output_port(),
                         objects.GetInputPort("robot_positions"))
         for port in ("held", "pushed", "preshape"):
@@ -118,7 +118,7 @@ def connect_rearrangement_planner(builder: DiagramBuilder, station: Station, sys
     plant, robot = station.plant, station.robot
     objects = builder.AddNamedSystem("rearranged_objects", RearrangedObjects(
         plant, robot, truth, station.object_names,
-        period=min(truth.scenario.simulation.publish_period, 0.01)))
+        period=min(truth.scenario.simulation.publish_period, 0.01), draw_in=True))
     builder.Connect(system.GetOutputPort("robot_positions"), station.robot_positions_input)
     builder.Connect(system.GetOutputPort("robot_positions"), objects.GetInputPort("robot_positions"))
     builder.Connect(system.GetOutputPort("arm_position_command"),  # kinematic: the arm is where commanded

@@ -19,10 +19,12 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+import shapely
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
+from drake_push.capture.grasp import held_poses, palm_polygons
 from drake_push.core import se2
 from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import Preshape
@@ -30,6 +32,7 @@ from drake_push.core.world import WorldModel
 from drake_push.mechanics.limit_surface import limit_surface
 from drake_push.mechanics.pusher import Pusher
 from drake_push.mechanics.simulate import simulate_push
+from drake_push.planning.rearrangement.placement import is_round
 from drake_push.planning.rearrangement.playback import Timeline
 from drake_push.plant.hand import hand_footprint
 from drake_push.systems.held_objects import NOTHING, planar_poses, pose_to_vector, vector_to_pose
@@ -116,8 +119,10 @@ class RearrangedObjects(LeafSystem):
     State (discrete, updated every ``period`` s and on forced updates): per object [qw, qx, qy,
     qz, x, y, z] of X_WO (7 N), X_HO of the held object (7), the held index (1), the planar hand
     pose h (x m, y m, push direction rad) at the previous update (3) and whether it is valid (1).
-    Each update first grasps or releases (a new ``held`` is grasped where it stands, a released
-    object stays where the hand left it), then pushes the ``pushed`` object(s) (if not held) along
+    Each update first grasps or releases (a new ``held`` is grasped where it stands or, with
+    ``draw_in``, where the closing hand draws it, as PickUp plans it:
+    :func:`~drake_push.capture.grasp.held_poses`; a released object stays where the hand left
+    it), then pushes the ``pushed`` object(s) (if not held) along
     the hand's straight planar motion since the previous update, with the hand's footprint in
     the band of heights the object spans.
 
@@ -128,8 +133,9 @@ class RearrangedObjects(LeafSystem):
     """
 
     def __init__(self, plant: MultibodyPlant, robot, world: WorldModel, object_names: Sequence[str],
-                 period: float = 0.01, max_step: float = 1e-3) -> None:
+                 period: float = 0.01, max_step: float = 1e-3, draw_in: bool = False) -> None:
         super().__init__()
+        self._draw_in = draw_in
         if not period > 0:
             raise InputError(f"RearrangedObjects: period must be > 0, got {period}")
         self._plant, self._robot = plant, robot
@@ -194,6 +200,8 @@ class RearrangedObjects(LeafSystem):
         if wanted != held:
             poses = self._poses(context, x)  # releases the old object where the hand is now
             X_HO = RigidTransform() if wanted == NOTHING else X_WH.inverse() @ vector_to_pose(poses[wanted])
+            if wanted != NOTHING and self._draw_in:
+                X_HO = self._drawn(wanted, X_WH, X_WH @ X_HO, Preshape(*self.get_input_port(3).Eval(context)))
             x[:m] = poses.ravel()
             x[m:m + 7] = pose_to_vector(X_HO)
             x[m + 7] = wanted
@@ -211,6 +219,23 @@ class RearrangedObjects(LeafSystem):
         x[m + 8:m + 11] = hand
         x[m + 11] = 1.0
         discrete_state.set_value(self._state, x)
+
+    def _drawn(self, i: int, X_WH: RigidTransform, X_WO: RigidTransform, preshape: Preshape
+               ) -> RigidTransform:
+        """X_HO of object ``i`` (at X_WO) once the hand, closing to ``preshape``, has drawn it in."""
+        o = self._objects[i]
+        lo, hi = o.z_range
+        palm_z = X_WH.translation()[2]
+        try:
+            footprint = hand_footprint(preshape, (lo - palm_z, hi - palm_z))
+        except InputError:
+            return X_WH.inverse() @ X_WO
+        hull = shapely.orient_polygons(shapely.convex_hull(o.type.section()))
+        h = se2.from_transform(X_WH, axis=2)
+        X_hO = se2.relative(h, np.array([*X_WO.translation()[:2], RollPitchYaw(X_WO.rotation()).yaw_angle()]))
+        drawn = held_poses(np.asarray(hull.exterior.coords)[:-1], X_hO[None],
+                           palm_polygons(footprint.polygons, footprint.names), square=not is_round(o.type))
+        return X_WH.inverse() @ se2.to_transform(se2.compose(h, drawn[0]), X_WO.translation()[2])
 
     def _push(self, i: int, x: np.ndarray, path: np.ndarray, preshape: Preshape, palm_z: float) -> None:
         """Object ``i``'s pose in the state vector ``x``, pushed along the planar hand ``path`` (2, 3)."""

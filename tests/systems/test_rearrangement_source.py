@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import dataclasses as dc
+
 from functools import cache
 
 import numpy as np
@@ -128,8 +130,11 @@ def test_hand_speed_times_the_push():
     assert push.t1 - push.t0 == pytest.approx(PUSH_M / 0.05, rel=0.05)  # at 5 cm/s
 
 
-def _kinematic_run(plan, times):
+def _kinematic_run(plan, times, draw_in=False, dy=0.0):
     world = table_world()
+    if dy:  # the bottle stands dy off the line the plan pushes along
+        target = world.object("target")
+        world.objects["target"] = dc.replace(target, pose=target.pose + np.array([0.0, dy, 0.0]))
     motion, tl = rearrangement_motion(plan, **FAST)
     builder = DiagramBuilder()
     station = add_station(builder, world, mode="kinematic")
@@ -137,7 +142,7 @@ def _kinematic_run(plan, times):
     connect_robot_trajectory(builder, station, motion.trajectory(plant, robot))
     source = builder.AddNamedSystem("plan", RearrangementPlanSource(tl, station.object_names))
     objects = builder.AddNamedSystem("objects", RearrangedObjects(plant, robot, world, station.object_names,
-                                                                  period=0.02))
+                                                                  period=0.02, draw_in=draw_in))
     builder.Connect(builder.GetSubsystemByName("plan_source").get_output_port(),
                     objects.GetInputPort("robot_positions"))
     for port in ("held", "pushed", "preshape"):
@@ -183,6 +188,20 @@ def test_kinematic_push_then_hold_then_release():
     # released: it stays where it was put while the hand retreats
     assert np.allclose(p_end[4:7], p_open[4:7], atol=1e-9)
     assert np.linalg.norm(H_end.translation() - H_carry.translation()) > 0.1
+
+
+def test_the_closing_hand_draws_the_held_object_in():
+    """With ``draw_in`` (the rearrangement demos) a bottle grasped 2.5 cm off the hand's axis is
+    held centred and against the palm, as PickUp plans the hold; without, where it stood."""
+    def times(tl):
+        return [next(s for s in tl.segments if s.label == "lift").t1]
+
+    (p_off, H_off), = _kinematic_run(synthetic_plan(), times, dy=0.025)[1]
+    (p_in, H_in), = _kinematic_run(synthetic_plan(), times, draw_in=True, dy=0.025)[1]
+    off, drawn = H_off.inverse().multiply(p_off[4:7]), H_in.inverse().multiply(p_in[4:7])
+    assert abs(off[0]) > 0.015  # H's x is lateral, z the depth in front of the palm
+    r = table_world().object("target").type.footprint().bounding_radius
+    assert abs(drawn[0]) < 1e-3 and drawn[2] == pytest.approx(0.014 + r, abs=2e-3)
 
 
 def test_plan_source_outputs_indices_per_time():
