@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import dataclasses as dc
-
 from functools import cache
 
 import numpy as np
