@@ -8,8 +8,10 @@ hand-object friction from its range), plan with ``p_leave``, and hand
 * execute: the chunk of the plan up to the next action (its GoTos included) run by
   :func:`~drake_push.validation.rearrangement.execute` in the physics station from the current
   truth (every object a free body; the chunk's checks: objects it does not move stay still, moved
-  ones end inside their planned final region, the goal in the last chunk); the truth then becomes
-  where the objects ended (planar poses; each chunk starts them at rest);
+  ones end upright, the goal in the last chunk); the truth then becomes where the objects ended
+  (planar poses; each chunk starts them at rest). Where a moved object ended is not checked
+  against its planned region, as the open-loop validation does: the robot looks, and an object
+  still in its NGR makes the plan replan (Attempt 3);
 * observe: the scene rendered by the station's RgbdSensor (kinematic station, objects at the
   truth, the arm at its home configuration: the robot looks with its arm out of the view, a move
   not simulated), label and depth images -> :func:`~drake_push.estimation.camera.estimate_poses`
@@ -128,7 +130,7 @@ class PhysicsExecutor:
 
     def __call__(self, steps, plan, final: bool):
         chunk = dc.replace(plan, steps=list(steps), goal=plan.goal if final else None)
-        r = execute(self.world, chunk, Truth(dict(self.poses), self.mu_c))
+        r = execute(self.world, chunk, Truth(dict(self.poses), self.mu_c), check_regions=False)
         for n, pose in r["final"].items():
             if n in self.poses:
                 self.poses[n] = np.asarray(pose, dtype=float)

@@ -20,7 +20,7 @@ An execution succeeds when the goal is met and nothing ended where the plan did 
   frame H: within :data:`FINGER_HALF_WIDTH` of the palm's axis, 0 to :data:`FINGER_REACH` in front
   of the palm); a pose goal: the object's final planar pose inside the goal region;
 * every object the plan does not move: within :data:`STILL_XY` / :data:`STILL_THETA` of its true
-  initial pose;
+  initial pose (a round one's yaw not counted);
 * every object the plan moves (not the goal in the hand): its final outline inside the union of
   its outlines at the last moving action's ``nu[-1]`` samples grown by :data:`REGION_TOL`, and
   upright (tilt under :data:`UPRIGHT_TILT`).
@@ -47,6 +47,7 @@ from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import OPEN_HAND
 from drake_push.core.world import WorldModel, place
 from drake_push.planning.rearrangement.action import InHand, PoseGoal, RearrangementPlan
+from drake_push.planning.rearrangement.placement import is_round
 from drake_push.planning.rearrangement.planners import plan_rearrangement
 from drake_push.planning.rearrangement.playback import caption, rearrangement_motion
 from drake_push.plant.kinematics import RobotPlanningModel
@@ -181,11 +182,12 @@ def squeezed(plan: RearrangementPlan, extra: float) -> RearrangementPlan:
 
 
 def execute(world: WorldModel, plan: RearrangementPlan, truth: Truth, speeds: dict | None = None,
-            squeeze: float = 0.0) -> dict:
+            squeeze: float = 0.0, check_regions: bool = True) -> dict:
     """Run ``plan`` (its closed hand flexed ``squeeze`` rad further, :func:`squeezed`) in the
     physics station from ``truth``; returns ``{"ok", "failures": [(action,
     why)], "sim_s", "wall_s", "final": {name: pose}}`` (``action``: the caption of the step whose
-    object ended wrong, or "goal")."""
+    object ended wrong, or "goal"). ``check_regions`` False: a moved object need only end upright,
+    not inside its planned region (execution with feedback looks where it ended and replans)."""
     start = time.perf_counter()
     model = RobotPlanningModel(world, OPEN_HAND, include_objects=False)  # FK and the lift's IK
     motion, timeline = rearrangement_motion(squeezed(plan, squeeze), hand_pose=model.hand_pose,
@@ -253,6 +255,8 @@ def execute(world: WorldModel, plan: RearrangementPlan, truth: Truth, speeds: di
             a = truth.poses[n]
             d = float(np.hypot(*(pose[:2] - a[:2])))
             dth = abs(float(se2.wrap(pose[2] - a[2])))
+            if is_round(world.object(n).type):
+                dth = 0.0  # a cylinder's yaw is neither seen nor used
             if d > STILL_XY or dth > STILL_THETA:
                 failures.append(("unplanned", f"{n} moved {1e3 * d:.0f} mm, {math.degrees(dth):.0f} deg "
                                  "though no action moves it"))
@@ -265,7 +269,7 @@ def execute(world: WorldModel, plan: RearrangementPlan, truth: Truth, speeds: di
             failures.append((captions[k], f"{n} ended tilted {math.degrees(tilt):.0f} deg"))
             continue
         outline = place(world.object(n).type.section(), pose)
-        if not region.covers(outline):
+        if check_regions and not region.covers(outline):
             far = max(region.distance(shapely.Point(c)) for c in outline.exterior.coords) + REGION_TOL
             failures.append((captions[k], f"{n} ended outside its planned region: its outline reaches "
                              f"{1e3 * far:.0f} mm beyond the planned final outlines (tolerance "
