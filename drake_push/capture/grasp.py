@@ -26,6 +26,9 @@ from shapely.geometry import Polygon as ShapelyPolygon
 
 from drake_push.capture.geometry import point_in_convex
 from drake_push.core import se2
+from drake_push.core.objects import ObjectType, is_round
+from drake_push.core.robot_facts import Preshape
+from drake_push.plant.hand import hand_footprint
 
 #: Default grasp-zone margin (m).
 GRASP_MARGIN = 0.01
@@ -118,6 +121,21 @@ def held_extremes(X_hO: np.ndarray, drawn: np.ndarray, round_: bool) -> np.ndarr
     round object rolls back to the palm along the curling fingers."""
     X, D = np.atleast_2d(np.asarray(X_hO, dtype=float)), np.atleast_2d(drawn)
     return np.column_stack([D[:, 0] if round_ else X[:, 0], X[:, 1], X[:, 2]])
+
+
+def held_in_world(otype: ObjectType, X_Wh: np.ndarray, X_WO: np.ndarray, closed: Preshape,
+                  band: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
+    """Where the hand at planar pose ``X_Wh`` (x, y, push direction), closing to ``closed``,
+    leaves objects of type ``otype`` at planar poses ``X_WO`` (n, 3): (:func:`held_poses`,
+    :func:`held_extremes`) in W, (n, 3) each. ``band``: the object's heights relative to the palm
+    centre (the hand's footprint is cut to them)."""
+    footprint = hand_footprint(closed, band)
+    hull = shapely.orient_polygons(shapely.convex_hull(otype.section()))
+    X_hO = se2.relative(np.asarray(X_Wh, dtype=float), np.atleast_2d(X_WO))
+    round_ = is_round(otype)
+    drawn = held_poses(np.asarray(hull.exterior.coords)[:-1], X_hO,
+                       palm_polygons(footprint.polygons, footprint.names), square=not round_)
+    return se2.compose(X_Wh, drawn), se2.compose(X_Wh, held_extremes(X_hO, drawn, round_))
 
 
 def _slide_interval(px: np.ndarray, py: np.ndarray, poly: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

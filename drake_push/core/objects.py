@@ -153,6 +153,12 @@ class ObjectType:
         return inertia
 
 
+def is_round(obj_type: ObjectType) -> bool:
+    """Whether the object is one cylinder about its z axis (its yaw changes nothing)."""
+    return (len(obj_type.parts) == 1 and obj_type.parts[0].kind == "cylinder"
+            and list(obj_type.parts[0].xy) == [0.0, 0.0])
+
+
 @dc.dataclass
 class FurnitureBox:
     name: str = ""

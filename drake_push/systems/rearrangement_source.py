@@ -19,12 +19,11 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-import shapely
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import BasicVector, Context, DiscreteValues, LeafSystem
 
-from drake_push.capture.grasp import held_poses, palm_polygons
+from drake_push.capture.grasp import held_in_world
 from drake_push.core import se2
 from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import Preshape
@@ -32,7 +31,6 @@ from drake_push.core.world import WorldModel
 from drake_push.mechanics.limit_surface import limit_surface
 from drake_push.mechanics.pusher import Pusher
 from drake_push.mechanics.simulate import simulate_push
-from drake_push.planning.rearrangement.placement import is_round
 from drake_push.planning.rearrangement.playback import Timeline
 from drake_push.plant.hand import hand_footprint
 from drake_push.systems.held_objects import NOTHING, planar_poses, pose_to_vector, vector_to_pose
@@ -226,16 +224,13 @@ class RearrangedObjects(LeafSystem):
         o = self._objects[i]
         lo, hi = o.z_range
         palm_z = X_WH.translation()[2]
+        pose = np.array([*X_WO.translation()[:2], RollPitchYaw(X_WO.rotation()).yaw_angle()])
         try:
-            footprint = hand_footprint(preshape, (lo - palm_z, hi - palm_z))
-        except InputError:
+            drawn, _ = held_in_world(o.type, se2.from_transform(X_WH, axis=2), pose, preshape,
+                                     (lo - palm_z, hi - palm_z))
+        except InputError:  # a band the hand's footprint refuses: held where it stands
             return X_WH.inverse() @ X_WO
-        hull = shapely.orient_polygons(shapely.convex_hull(o.type.section()))
-        h = se2.from_transform(X_WH, axis=2)
-        X_hO = se2.relative(h, np.array([*X_WO.translation()[:2], RollPitchYaw(X_WO.rotation()).yaw_angle()]))
-        drawn = held_poses(np.asarray(hull.exterior.coords)[:-1], X_hO[None],
-                           palm_polygons(footprint.polygons, footprint.names), square=not is_round(o.type))
-        return X_WH.inverse() @ se2.to_transform(se2.compose(h, drawn[0]), X_WO.translation()[2])
+        return X_WH.inverse() @ se2.to_transform(drawn[0], X_WO.translation()[2])
 
     def _push(self, i: int, x: np.ndarray, path: np.ndarray, preshape: Preshape, palm_z: float) -> None:
         """Object ``i``'s pose in the state vector ``x``, pushed along the planar hand ``path`` (2, 3)."""

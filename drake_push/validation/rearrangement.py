@@ -44,10 +44,10 @@ from pydrake.systems.framework import DiagramBuilder
 from drake_push import DIAGRAMS_DIR
 from drake_push.core import se2
 from drake_push.core.errors import InputError
+from drake_push.core.objects import is_round
 from drake_push.core.robot_facts import OPEN_HAND
 from drake_push.core.world import WorldModel, place
 from drake_push.planning.rearrangement.action import InHand, PoseGoal, RearrangementPlan
-from drake_push.planning.rearrangement.placement import is_round
 from drake_push.planning.rearrangement.planners import plan_rearrangement
 from drake_push.planning.rearrangement.playback import caption, rearrangement_motion
 from drake_push.plant.kinematics import RobotPlanningModel

@@ -9,19 +9,17 @@ import dataclasses as dc
 
 import numpy as np
 import pytest
-import shapely
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_push import DIAGRAMS_DIR
-from drake_push.capture.grasp import held_extremes, held_poses, palm_polygons
+from drake_push.capture.grasp import held_in_world
 from drake_push.core import se2
 from drake_push.core.robot_facts import WAM_HOME, Preshape
 from drake_push.planning.rearrangement.action import ActionPlan, RearrangementPlan, Segment
 from drake_push.planning.rearrangement.grasp import GRIP_SQUEEZE
-from drake_push.planning.rearrangement.placement import is_round
 from drake_push.planning.rearrangement.playback import rearrangement_motion
-from drake_push.plant.hand import hand_footprint, preshape_for_aperture
+from drake_push.plant.hand import preshape_for_aperture
 from drake_push.plant.kinematics import RobotPlanningModel, push_hand_pose
 from drake_push.plant.robot import set_hand
 from drake_push.scenario.resolve import build_world, load_world
@@ -87,13 +85,11 @@ def _simulate(type_name: str, proximal: float, X_hO: np.ndarray) -> np.ndarray:
 
 
 def _model(type_name: str, X_hO: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    world = _world(type_name)
-    otype = world.object("o").type
-    fp = hand_footprint(_closed(otype), (-HEIGHT, otype.height - HEIGHT))
-    hull = shapely.orient_polygons(shapely.convex_hull(otype.section()))
-    outline = np.asarray(hull.exterior.coords)[:-1]
-    drawn = held_poses(outline, X_hO[None], palm_polygons(fp.polygons, fp.names), square=not is_round(otype))
-    return drawn[0], held_extremes(X_hO[None], drawn, is_round(otype))[0]
+    """(drawn, other end) in h: the hand at the planar origin."""
+    otype = _world(type_name).object("o").type
+    drawn, other = held_in_world(otype, np.zeros(3), X_hO[None], _closed(otype),
+                                 (-HEIGHT, otype.height - HEIGHT))
+    return drawn[0], other[0]
 
 
 @pytest.mark.parametrize("type_name, proximal, X_hO", [

@@ -42,8 +42,7 @@ import shapely.affinity
 from pydrake.math import RigidTransform, RotationMatrix
 from shapely.geometry.base import BaseGeometry
 
-from drake_push.capture.grasp import held_extremes, held_poses, palm_polygons
-from drake_push.core import se2
+from drake_push.capture.grasp import held_in_world
 from drake_push.core.errors import InputError
 from drake_push.core.robot_facts import BH_PROXIMAL_LIMITS, Preshape
 from drake_push.core.world import place_many
@@ -54,7 +53,6 @@ from drake_push.planning.prediction import predict_motion
 from drake_push.planning.push_grasp import plan_push_grasp
 from drake_push.planning.rearrangement.action import MIN_RETREAT, ActionPlan, Segment, failed
 from drake_push.planning.rearrangement.context import IK_RESTARTS, RearrangementContext
-from drake_push.planning.rearrangement.placement import is_round
 from drake_push.planning.static_grasp import plan_static_grasp
 from drake_push.planning.swept_hand import stack_polygons, swept_hand
 from drake_push.planning.volumes import union
@@ -259,25 +257,6 @@ def _way_in(ctx: RearrangementContext, obj: str, model, plan: GraspPlan
     return why
 
 
-def _held(ctx: RearrangementContext, obj: str, plan: GraspPlan, closed: Preshape, push_height: float,
-          final: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Where the close leaves ``obj`` from its samples' poses ``final`` (k, 3, W) at the grasp's end:
-    drawn against the palm and centred (:func:`~drake_push.capture.grasp.held_poses`, the hand at
-    the ``closed`` preshape, cut by the object's height band), and the other end of what the
-    close may do (:func:`~drake_push.capture.grasp.held_extremes`); both (k, 3) in W."""
-    o = ctx.world.object(obj)
-    footprint = hand_footprint(closed, (-push_height, o.type.height - push_height))
-    palm = palm_polygons(footprint.polygons, footprint.names)
-    hull = shapely.orient_polygons(shapely.convex_hull(o.type.section()))
-    outline = np.asarray(hull.exterior.coords)[:-1]
-    X_hO = se2.relative(np.asarray(plan.X_Wh_end, dtype=float), final)
-    round_ = is_round(o.type)
-    drawn = held_poses(outline, X_hO, palm, square=not round_)
-    extremes = held_extremes(X_hO, drawn, round_)
-    X_Wh = np.asarray(plan.X_Wh_end, dtype=float)
-    return se2.compose(X_Wh, drawn), se2.compose(X_Wh, extremes)
-
-
 def _in_hand(plan: GraspPlan, X_WO_end: np.ndarray, z_hand: float, z_obj: float) -> RigidTransform:
     """X_HO: the object at planar pose X_WO_end (on its support at z_obj) in the hand frame at the
     plan's end (palm centre at z_hand)."""
@@ -422,7 +401,9 @@ def _action(ctx: RearrangementContext, obj: str, kind: str, planner, scene: Gras
         return union([ctx.robot_volume(plan.preshape, q_path), ctx.robot_volume(closed, plan.q_arm[-1:]),
                       ctx.object_volume(obj, nu.reshape(-1, 3))])
 
-    drawn, extremes = _held(ctx, obj, plan, closed, scene.push_height, nu[-1])
+    # where the close leaves the samples (drawn in, and the other end of what it may do)
+    drawn, extremes = held_in_world(o.type, plan.X_Wh_end, nu[-1], closed,
+                                    (-scene.push_height, o.type.height - scene.push_height))
     nu = np.concatenate([nu, drawn[None]])  # the close draws the object in: nu's last step
     z_hand = o.z + scene.push_height
     X_HO = _in_hand(plan, drawn[0], z_hand, o.z)

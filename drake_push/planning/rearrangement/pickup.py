@@ -51,6 +51,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_push.core import se2
 from drake_push.core.errors import InputError
+from drake_push.core.objects import is_round
 from drake_push.core.robot_facts import PUSH_PRESHAPE, Preshape
 from drake_push.planning.goto import HeldObject
 from drake_push.planning.rearrangement.action import (
@@ -65,7 +66,7 @@ from drake_push.planning.rearrangement.action import (
 )
 from drake_push.planning.rearrangement.context import GOTO_CHECKS, IK_RESTARTS, RearrangementContext
 from drake_push.planning.rearrangement.grasp import finger_sweep_in_world
-from drake_push.planning.rearrangement.placement import Placement, is_round, stable_placements
+from drake_push.planning.rearrangement.placement import Placement, stable_placements
 from drake_push.planning.volumes import Volume, object_volume
 
 #: The least height (m) the hand lifts the object before the transfer (and lowers it onto the

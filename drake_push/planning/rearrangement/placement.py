@@ -38,7 +38,7 @@ import numpy as np
 import shapely
 
 from drake_push.core.errors import InputError
-from drake_push.core.objects import ObjectType
+from drake_push.core.objects import ObjectType, is_round
 from drake_push.core.world import OVERLAP_AREA_TOL, TOUCH_TOL, Support
 from drake_push.planning.rearrangement.action import AwayGoal, Goal, InHand, PoseGoal
 from drake_push.planning.rearrangement.context import RearrangementContext
@@ -66,12 +66,6 @@ class Placement:
     support: str
     z: float
     cost: float = 0.0
-
-
-def is_round(obj_type: ObjectType) -> bool:
-    """Whether the object is one cylinder about its z axis (its yaw changes nothing)."""
-    return (len(obj_type.parts) == 1 and obj_type.parts[0].kind == "cylinder"
-            and list(obj_type.parts[0].xy) == [0.0, 0.0])
 
 
 def stable_placements(ctx: RearrangementContext, obj: str, goal: Goal, avoid: Sequence[str], *,
